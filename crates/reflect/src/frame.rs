@@ -1,0 +1,719 @@
+//! Per-frame half of a glossy reflector: the reflection targets, the uniforms, the cached plane
+//! fit, and the `record` methods that encode the passes in the paper's order.
+
+use crate::view::{CameraView, ClipMethod, ReflectedView, ReflectorPlane};
+use crate::{
+    Attenuation, GlossyReflector, GlossySettings, ReflectError, MAX_PLANES,
+    REFLECTION_COLOR_FORMAT, REFLECTION_DEPTH_FORMAT, REFLECTOR_STENCIL_REFERENCE,
+};
+use glam::{Mat4, Vec3};
+use glossy_optics::{fit_planes, OpticsParams, PlaneFit, PlaneOrientation, FOLD_HEIGHT_M};
+use std::time::Instant;
+
+/// Keep in sync with `PlaneUniforms` in attenuation.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct PlaneUniforms {
+    clip_from_world: [[f32; 4]; 4],
+    origin_world: [f32; 4],
+    forward_world: [f32; 4],
+    side_world: [f32; 4],
+    normal_world: [f32; 4],
+}
+const _: () = assert!(size_of::<PlaneUniforms>() == 128);
+
+/// Keep in sync with `AnalyticUniforms` in analytic.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct AnalyticUniforms {
+    world_from_clip: [[f32; 4]; 4],
+    eye_world: [f32; 4],
+    forward_world: [f32; 4],
+    plane: [f32; 4],
+    params: [f32; 4],
+    target_size: [f32; 4],
+}
+const _: () = assert!(size_of::<AnalyticUniforms>() == 144);
+
+/// Keep in sync with `BlurUniforms` in blur.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct BlurUniforms {
+    texel_uv: [f32; 4],
+}
+const _: () = assert!(size_of::<BlurUniforms>() == 16);
+
+/// Keep in sync with `CompositeUniforms` in composite.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct CompositeUniforms {
+    params: [f32; 4],
+}
+const _: () = assert!(size_of::<CompositeUniforms>() == 16);
+
+/// One attenuation plane as the vertex shader reads it: slope, height (m), opacity, padding.
+type PlaneInstance = [f32; 4];
+const VERTICES_PER_PLANE: u32 = 12;
+
+/// What [`ReflectionFrame::prepare`] needs each frame.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameInputs<'a> {
+    /// The camera of the main pass.
+    pub camera: CameraView,
+    /// The reflecting plane.
+    pub plane: ReflectorPlane,
+    /// Size of the main pass's colour target in pixels.
+    pub output_size: [u32; 2],
+    /// The reflector's settings.
+    pub settings: &'a GlossySettings,
+    /// How the caller clips geometry below the plane in its mirrored pass.
+    pub clip_method: ClipMethod,
+}
+
+/// What the reflector did in the last prepared frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameStats {
+    /// Reflection buffer size in pixels.
+    pub reflection_size: [u32; 2],
+    /// Attenuation planes drawn (0 unless the attenuation is `Planes`).
+    pub planes: u32,
+    /// Triangles the reflector itself draws (planes and full-screen passes), not the scene's.
+    pub triangles: u64,
+    /// CPU time of the plane fit in milliseconds when this frame had to refit; `None` when
+    /// the cached fit was reused.
+    pub plane_fit_ms: Option<f64>,
+    /// Gain applied in the composite (the planes' base gain, else 1).
+    pub gain: f32,
+}
+
+/// Textures of one reflection buffer size, and the bind groups that read them.
+#[derive(Debug)]
+pub struct ReflectionTargets {
+    size: [u32; 2],
+    color: wgpu::TextureView,
+    depth: wgpu::TextureView,
+    blurred: wgpu::TextureView,
+    blur_source: wgpu::BindGroup,
+    composite_sharp: wgpu::BindGroup,
+    composite_blurred: wgpu::BindGroup,
+    analytic: wgpu::BindGroup,
+}
+
+impl ReflectionTargets {
+    /// Size in pixels.
+    pub fn size(&self) -> [u32; 2] {
+        self.size
+    }
+    /// The reflection colour target ([`REFLECTION_COLOR_FORMAT`]); the mirrored scene goes here.
+    pub fn color_view(&self) -> &wgpu::TextureView {
+        &self.color
+    }
+    /// The reflection depth target ([`REFLECTION_DEPTH_FORMAT`]).
+    pub fn depth_view(&self) -> &wgpu::TextureView {
+        &self.depth
+    }
+    /// The blurred reflection.
+    pub fn blurred_view(&self) -> &wgpu::TextureView {
+        &self.blurred
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct FitKey {
+    params: OpticsParams,
+    count: u32,
+    orientation: PlaneOrientation,
+    domain: glossy_optics::FitDomain,
+}
+
+/// Per-frame state of one reflector: create with [`GlossyReflector::create_frame`], call
+/// [`prepare`](Self::prepare) once a frame, then [`record`](Self::record).
+#[derive(Debug)]
+pub struct ReflectionFrame {
+    plane_uniforms: wgpu::Buffer,
+    plane_instances: wgpu::Buffer,
+    planes_bind_group: wgpu::BindGroup,
+    analytic_uniforms: wgpu::Buffer,
+    blur_uniforms: wgpu::Buffer,
+    composite_uniforms: wgpu::Buffer,
+    targets: Option<ReflectionTargets>,
+    fit: Option<(FitKey, PlaneFit)>,
+    settings: GlossySettings,
+    background: wgpu::Color,
+    stats: FrameStats,
+    prepared: bool,
+}
+
+/// Where [`ReflectionFrame::record`] writes GPU timestamps: the beginning and end of each of
+/// its passes at `first_index + 2 * pass` and `+ 1`, in the order of [`ReflectionPass::ALL`].
+#[derive(Clone, Copy, Debug)]
+pub struct PassTimestamps<'a> {
+    /// A timestamp query set with at least `first_index + 8` queries.
+    pub query_set: &'a wgpu::QuerySet,
+    /// Index of the first query to use.
+    pub first_index: u32,
+}
+
+/// The passes of a reflection, in recording order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReflectionPass {
+    /// The caller's scene, mirrored.
+    Reflected,
+    /// Attenuation planes or the analytic attenuation.
+    Attenuation,
+    /// The 4x4 blur.
+    Blur,
+    /// Upscale and add into the stencil mask.
+    Composite,
+}
+
+impl ReflectionPass {
+    /// Every pass in recording order.
+    pub const ALL: [ReflectionPass; 4] = [
+        ReflectionPass::Reflected,
+        ReflectionPass::Attenuation,
+        ReflectionPass::Blur,
+        ReflectionPass::Composite,
+    ];
+    /// A short name (`reflected`, `attenuation`, `blur`, `composite`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ReflectionPass::Reflected => "reflected",
+            ReflectionPass::Attenuation => "attenuation",
+            ReflectionPass::Blur => "blur",
+            ReflectionPass::Composite => "composite",
+        }
+    }
+}
+
+impl PassTimestamps<'_> {
+    fn writes(&self, pass: ReflectionPass) -> wgpu::RenderPassTimestampWrites<'_> {
+        let index = self.first_index + 2 * pass as u32;
+        wgpu::RenderPassTimestampWrites {
+            query_set: self.query_set,
+            beginning_of_pass_write_index: Some(index),
+            end_of_pass_write_index: Some(index + 1),
+        }
+    }
+}
+
+fn uniform_buffer(device: &wgpu::Device, label: &str, size: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+fn mat(m: Mat4) -> [[f32; 4]; 4] {
+    m.to_cols_array_2d()
+}
+
+impl ReflectionFrame {
+    pub(crate) fn new(device: &wgpu::Device, reflector: &GlossyReflector) -> Self {
+        let plane_uniforms = uniform_buffer(
+            device,
+            "glossy plane uniforms",
+            size_of::<PlaneUniforms>(),
+        );
+        let plane_instances = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("glossy plane instances"),
+            size: (MAX_PLANES as usize * size_of::<PlaneInstance>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let planes_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("glossy attenuation planes"),
+            layout: &reflector.planes_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: plane_uniforms.as_entire_binding(),
+            }],
+        });
+        Self {
+            plane_uniforms,
+            plane_instances,
+            planes_bind_group,
+            analytic_uniforms: uniform_buffer(
+                device,
+                "glossy analytic uniforms",
+                size_of::<AnalyticUniforms>(),
+            ),
+            blur_uniforms: uniform_buffer(device, "glossy blur uniforms", size_of::<BlurUniforms>()),
+            composite_uniforms: uniform_buffer(
+                device,
+                "glossy composite uniforms",
+                size_of::<CompositeUniforms>(),
+            ),
+            targets: None,
+            fit: None,
+            settings: GlossySettings::default(),
+            background: wgpu::Color::BLACK,
+            stats: FrameStats::default(),
+            prepared: false,
+        }
+    }
+
+    /// Colour the reflection buffer is cleared to: what the mirror shows where the mirrored scene
+    /// has no geometry (the sky). Black by default.
+    pub fn set_background(&mut self, color: wgpu::Color) {
+        self.background = color;
+    }
+
+    /// The current targets (after the first [`prepare`](Self::prepare)).
+    pub fn targets(&self) -> Option<&ReflectionTargets> {
+        self.targets.as_ref()
+    }
+
+    /// Statistics of the last prepared frame.
+    pub fn stats(&self) -> FrameStats {
+        self.stats
+    }
+
+    /// The plane fit in use, when the attenuation is `Planes`.
+    pub fn plane_fit(&self) -> Option<&PlaneFit> {
+        match self.settings.attenuation {
+            Attenuation::Planes { .. } => self.fit.as_ref().map(|(_, fit)| fit),
+            _ => None,
+        }
+    }
+
+    /// Validates the inputs, (re)creates targets for the output size, refits the attenuation
+    /// planes when the eye height or a parameter changed, and uploads this frame's uniforms.
+    /// Returns the mirrored view the caller draws its scene with.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        reflector: &GlossyReflector,
+        inputs: &FrameInputs<'_>,
+    ) -> Result<ReflectedView, ReflectError> {
+        self.prepared = false;
+        let settings = *inputs.settings;
+        settings.validate()?;
+        let max = device.limits().max_texture_dimension_2d;
+        let [width, height] = inputs.output_size;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(ReflectError::InvalidSize { width, height, max });
+        }
+        let plane = inputs.plane.validated()?;
+        let view = ReflectedView::new(&inputs.camera, &plane, inputs.clip_method)?;
+        let scaled = |v: u32| ((v as f32 * settings.reflection_scale).round() as u32).clamp(1, v);
+        let size = [scaled(width), scaled(height)];
+        if self.targets.as_ref().map(|t| t.size) != Some(size) {
+            self.targets = Some(self.create_targets(device, reflector, size));
+        }
+
+        let eye_height_m = plane.height_of(view.eye_world);
+        let forward = horizontal_forward(&inputs.camera, plane.normal);
+        let side = plane.normal.cross(forward);
+        let origin = view.eye_world - plane.normal * eye_height_m;
+        let params = settings.optics(eye_height_m)?;
+
+        let mut stats = FrameStats {
+            reflection_size: size,
+            gain: 1.0,
+            ..FrameStats::default()
+        };
+        match settings.attenuation {
+            Attenuation::Off => {}
+            Attenuation::Planes { count, orientation } => {
+                let key = FitKey {
+                    params,
+                    count,
+                    orientation,
+                    domain: settings.fit_domain,
+                };
+                if self.fit.as_ref().map(|(k, _)| k) != Some(&key) {
+                    let start = Instant::now();
+                    let fit = fit_planes(&params, count, &settings.fit_domain, orientation)?;
+                    stats.plane_fit_ms = Some(start.elapsed().as_secs_f64() * 1e3);
+                    // Back to front: the farthest plane first (see attenuation.wgsl on order).
+                    let instances: Vec<PlaneInstance> = fit
+                        .planes
+                        .iter()
+                        .rev()
+                        .map(|p| {
+                            [
+                                p.slope as f32,
+                                p.height_m as f32,
+                                (1.0 - p.transmittance).clamp(0.0, 1.0) as f32,
+                                0.0,
+                            ]
+                        })
+                        .collect();
+                    queue.write_buffer(&self.plane_instances, 0, bytemuck::cast_slice(&instances));
+                    self.fit = Some((key, fit));
+                }
+                let fit = self.fit.as_ref().map(|(_, f)| f);
+                stats.gain = fit.map_or(1.0, |f| f.base_gain as f32);
+                stats.planes = count;
+                stats.triangles = 4 * u64::from(count);
+                let extent_m = (4.0 * settings.fit_domain.d_max_m as f32).max(1000.0);
+                let uniforms = PlaneUniforms {
+                    clip_from_world: mat(view.clip_from_world),
+                    origin_world: origin.extend(extent_m).to_array(),
+                    forward_world: forward.extend(extent_m).to_array(),
+                    side_world: side.extend(0.0).to_array(),
+                    normal_world: plane.normal.extend(FOLD_HEIGHT_M as f32).to_array(),
+                };
+                queue.write_buffer(&self.plane_uniforms, 0, bytemuck::bytes_of(&uniforms));
+            }
+            Attenuation::Analytic => {
+                stats.triangles = 1;
+                let uniforms = AnalyticUniforms {
+                    world_from_clip: mat(view.clip_from_world.inverse()),
+                    eye_world: view.eye_world.extend(eye_height_m).to_array(),
+                    forward_world: forward.extend(0.0).to_array(),
+                    plane: plane.as_vec4().to_array(),
+                    params: [
+                        settings.alpha_deg.to_radians().tan(),
+                        settings.ior,
+                        settings.fade_rate,
+                        if settings.fresnel { 1.0 } else { 0.0 },
+                    ],
+                    target_size: [size[0] as f32, size[1] as f32, 0.0, 0.0],
+                };
+                queue.write_buffer(&self.analytic_uniforms, 0, bytemuck::bytes_of(&uniforms));
+            }
+        }
+        let texel = [1.0 / size[0] as f32, 1.0 / size[1] as f32];
+        queue.write_buffer(
+            &self.blur_uniforms,
+            0,
+            bytemuck::bytes_of(&BlurUniforms {
+                texel_uv: [texel[0], texel[1], 0.0, 0.0],
+            }),
+        );
+        // The blurred texel x holds the kernel centred half a texel further on (blur.wgsl).
+        let shift = if settings.blur { -0.5 } else { 0.0 };
+        queue.write_buffer(
+            &self.composite_uniforms,
+            0,
+            bytemuck::bytes_of(&CompositeUniforms {
+                params: [shift * texel[0], shift * texel[1], stats.gain, 0.0],
+            }),
+        );
+        if settings.blur {
+            stats.triangles += 1;
+        }
+        stats.triangles += 1; // composite
+        self.settings = settings;
+        self.stats = stats;
+        self.prepared = true;
+        Ok(view)
+    }
+
+    fn create_targets(
+        &self,
+        device: &wgpu::Device,
+        reflector: &GlossyReflector,
+        size: [u32; 2],
+    ) -> ReflectionTargets {
+        let texture = |label: &str, format: wgpu::TextureFormat| {
+            device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d {
+                        width: size[0],
+                        height: size[1],
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                        | wgpu::TextureUsages::TEXTURE_BINDING
+                        | wgpu::TextureUsages::COPY_SRC,
+                    view_formats: &[],
+                })
+                .create_view(&wgpu::TextureViewDescriptor::default())
+        };
+        let color = texture("glossy reflection colour", REFLECTION_COLOR_FORMAT);
+        let depth = texture("glossy reflection depth", REFLECTION_DEPTH_FORMAT);
+        let blurred = texture("glossy reflection blurred", REFLECTION_COLOR_FORMAT);
+        let sampled = |label: &str, uniforms: &wgpu::Buffer, view: &wgpu::TextureView| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(label),
+                layout: &reflector.sampled_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: uniforms.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::Sampler(&reflector.sampler),
+                    },
+                ],
+            })
+        };
+        let analytic = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("glossy analytic attenuation"),
+            layout: &reflector.analytic_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.analytic_uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&depth),
+                },
+            ],
+        });
+        ReflectionTargets {
+            size,
+            blur_source: sampled("glossy blur source", &self.blur_uniforms, &color),
+            composite_sharp: sampled("glossy composite sharp", &self.composite_uniforms, &color),
+            composite_blurred: sampled(
+                "glossy composite blurred",
+                &self.composite_uniforms,
+                &blurred,
+            ),
+            analytic,
+            color,
+            depth,
+            blurred,
+        }
+    }
+
+    fn prepared_targets(&self) -> &ReflectionTargets {
+        match (&self.targets, self.prepared) {
+            (Some(targets), true) => targets,
+            // A programming error of the caller, not an input: recording requires prepare().
+            _ => panic!("ReflectionFrame::prepare must succeed before recording"),
+        }
+    }
+
+    /// Begins the mirrored-scene pass on the reflection targets (colour cleared to the
+    /// background, depth to 1). The caller draws its scene into it with the [`ReflectedView`]
+    /// returned by [`prepare`](Self::prepare).
+    ///
+    /// # Panics
+    /// When [`prepare`](Self::prepare) has not succeeded for this frame (as every `record*`).
+    pub fn begin_reflected_pass<'e>(
+        &self,
+        encoder: &'e mut wgpu::CommandEncoder,
+        timestamps: Option<PassTimestamps<'_>>,
+    ) -> wgpu::RenderPass<'e> {
+        let targets = self.prepared_targets();
+        encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("glossy reflected scene"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &targets.color,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(self.background),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &targets.depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timestamps
+                .as_ref()
+                .map(|t| t.writes(ReflectionPass::Reflected)),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
+    }
+
+    /// Fades the reflection: attenuation planes (depth-tested against the mirrored scene) or
+    /// the exact per-pixel attenuation. Does nothing when the attenuation is `Off`.
+    pub fn record_attenuation(
+        &self,
+        reflector: &GlossyReflector,
+        encoder: &mut wgpu::CommandEncoder,
+        timestamps: Option<PassTimestamps<'_>>,
+    ) {
+        let targets = self.prepared_targets();
+        let timestamp_writes = timestamps
+            .as_ref()
+            .map(|t| t.writes(ReflectionPass::Attenuation));
+        let color = wgpu::RenderPassColorAttachment {
+            view: &targets.color,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Load,
+                store: wgpu::StoreOp::Store,
+            },
+        };
+        match self.settings.attenuation {
+            Attenuation::Off => {}
+            Attenuation::Planes { count, .. } => {
+                encoder.push_debug_group("glossy attenuation planes");
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("glossy attenuation planes"),
+                    color_attachments: &[Some(color)],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: &targets.depth,
+                        depth_ops: None,
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_pipeline(&reflector.planes_pipeline);
+                pass.set_bind_group(0, &self.planes_bind_group, &[]);
+                pass.set_vertex_buffer(0, self.plane_instances.slice(..));
+                pass.draw(0..VERTICES_PER_PLANE, 0..count);
+                drop(pass);
+                encoder.pop_debug_group();
+            }
+            Attenuation::Analytic => {
+                encoder.push_debug_group("glossy analytic attenuation");
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("glossy analytic attenuation"),
+                    color_attachments: &[Some(color)],
+                    depth_stencil_attachment: None,
+                    timestamp_writes,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_pipeline(&reflector.analytic_pipeline);
+                pass.set_bind_group(0, &targets.analytic, &[]);
+                pass.draw(0..3, 0..1);
+                drop(pass);
+                encoder.pop_debug_group();
+            }
+        }
+    }
+
+    /// Blurs the faded reflection with the 4x4 kernel. Does nothing when blur is off.
+    pub fn record_blur(
+        &self,
+        reflector: &GlossyReflector,
+        encoder: &mut wgpu::CommandEncoder,
+        timestamps: Option<PassTimestamps<'_>>,
+    ) {
+        let targets = self.prepared_targets();
+        if !self.settings.blur {
+            return;
+        }
+        encoder.push_debug_group("glossy blur");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("glossy blur 4x4"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &targets.blurred,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: timestamps.as_ref().map(|t| t.writes(ReflectionPass::Blur)),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&reflector.blur_pipeline);
+        pass.set_bind_group(0, &targets.blur_source, &[]);
+        pass.draw(0..3, 0..1);
+        drop(pass);
+        encoder.pop_debug_group();
+    }
+
+    /// Adds the reflection onto `output` inside the stencil mask of `depth_stencil` (both from
+    /// the caller's main pass, which must have drawn the floor with
+    /// [`REFLECTOR_STENCIL_REFERENCE`]).
+    pub fn record_composite(
+        &self,
+        reflector: &GlossyReflector,
+        encoder: &mut wgpu::CommandEncoder,
+        output: &wgpu::TextureView,
+        depth_stencil: &wgpu::TextureView,
+        timestamps: Option<PassTimestamps<'_>>,
+    ) {
+        let targets = self.prepared_targets();
+        encoder.push_debug_group("glossy composite");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("glossy composite"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: output,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: depth_stencil,
+                depth_ops: None,
+                stencil_ops: None,
+            }),
+            timestamp_writes: timestamps
+                .as_ref()
+                .map(|t| t.writes(ReflectionPass::Composite)),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&reflector.composite_pipeline);
+        pass.set_stencil_reference(REFLECTOR_STENCIL_REFERENCE);
+        let source = if self.settings.blur {
+            &targets.composite_blurred
+        } else {
+            &targets.composite_sharp
+        };
+        pass.set_bind_group(0, source, &[]);
+        pass.draw(0..3, 0..1);
+        drop(pass);
+        encoder.pop_debug_group();
+    }
+
+    /// Records the whole reflection after the caller's main pass: the mirrored scene (drawn by
+    /// `draw_scene` with the view from [`prepare`](Self::prepare)), attenuation, blur and
+    /// composite, each in its own debug group.
+    pub fn record(
+        &self,
+        reflector: &GlossyReflector,
+        encoder: &mut wgpu::CommandEncoder,
+        output: &wgpu::TextureView,
+        depth_stencil: &wgpu::TextureView,
+        view: &ReflectedView,
+        timestamps: Option<PassTimestamps<'_>>,
+        draw_scene: impl FnOnce(&mut wgpu::RenderPass<'_>, &ReflectedView),
+    ) {
+        encoder.push_debug_group("glossy reflected scene");
+        {
+            let mut pass = self.begin_reflected_pass(encoder, timestamps);
+            draw_scene(&mut pass, view);
+        }
+        encoder.pop_debug_group();
+        self.record_attenuation(reflector, encoder, timestamps);
+        self.record_blur(reflector, encoder, timestamps);
+        self.record_composite(reflector, encoder, output, depth_stencil, timestamps);
+    }
+}
+
+/// The view direction projected onto the plane, normalised. Looking straight down, the
+/// camera's up vector (projected) stands in for it.
+fn horizontal_forward(camera: &CameraView, normal: Vec3) -> Vec3 {
+    let world_from_view = camera.view_from_world.inverse();
+    let project = |v: Vec3| v - normal * normal.dot(v);
+    let forward = project(world_from_view.transform_vector3(Vec3::NEG_Z));
+    if forward.length_squared() > 1e-8 {
+        return forward.normalize();
+    }
+    let up = project(world_from_view.transform_vector3(Vec3::Y));
+    if up.length_squared() > 1e-8 {
+        return up.normalize();
+    }
+    normal.any_orthonormal_vector()
+}

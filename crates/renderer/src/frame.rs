@@ -1,0 +1,300 @@
+//! One frame of the reference renderer, in the paper's order: main pass with the floor writing
+//! the stencil mask, then (for `mirror` and `glossy`) the reflection from glossy-reflect.
+
+use crate::scene_gpu::{GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
+use crate::RenderError;
+use glossy_reflect::{
+    CameraView, ClipMethod, FrameInputs, FrameStats, GlossyReflector, GlossySettings,
+    PassTimestamps, ReflectionFrame, ReflectorDescriptor, ReflectorPlane,
+};
+
+/// Which reflection the floor shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// No reflection (paper figure 10).
+    None,
+    /// Perfect full-resolution planar mirror with stencil (figure 11; the paper's baseline).
+    Mirror,
+    /// The paper's glossy reflection (figure 14), or the analytic variant.
+    Glossy,
+}
+
+impl Mode {
+    /// `none`, `mirror` or `glossy`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::None => "none",
+            Mode::Mirror => "mirror",
+            Mode::Glossy => "glossy",
+        }
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "none" => Ok(Mode::None),
+            "mirror" => Ok(Mode::Mirror),
+            "glossy" => Ok(Mode::Glossy),
+            other => Err(format!("unknown mode `{other}` (expected none, mirror or glossy)")),
+        }
+    }
+}
+
+/// Everything that changes how a frame looks, besides scene and camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// Reflection mode.
+    pub mode: Mode,
+    /// Settings of the glossy reflection (used in `Glossy` mode).
+    pub glossy: GlossySettings,
+    /// Show the floor's texture (the paper omits it in figures 10, 11, 13 and 14).
+    pub floor_texture: bool,
+    /// Lambert lighting; off, every surface shows its texture colour (for path-traced checks).
+    pub lit: bool,
+    /// Clip method for the mirrored pass (falls back to the oblique near plane where the
+    /// device lacks clip distances).
+    pub clip_method: ClipMethod,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self {
+            mode: Mode::Glossy,
+            glossy: GlossySettings::default(),
+            floor_texture: true,
+            lit: true,
+            clip_method: ClipMethod::ClipDistance,
+        }
+    }
+}
+
+/// What one frame drew.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameReport {
+    /// Triangles in the scene.
+    pub triangles_scene: u64,
+    /// Scene triangles submitted this frame: main pass plus mirrored pass.
+    pub triangles_drawn: u64,
+    /// The reflector's own statistics (`None` in mode `none`).
+    pub reflection: Option<FrameStats>,
+    /// How the mirrored pass clipped below the floor.
+    pub clip_method: ClipMethod,
+}
+
+/// Direction towards the light of the `lit` shading.
+const LIGHT_DIR: [f32; 3] = [0.35, 0.85, 0.4];
+/// Linear colour behind everything (and in the mirror where nothing is reflected).
+pub const BACKGROUND: wgpu::Color = wgpu::Color {
+    r: 0.55,
+    g: 0.65,
+    b: 0.8,
+    a: 1.0,
+};
+
+/// Pipelines, reflector and per-frame state for one output format.
+#[derive(Debug)]
+pub struct Renderer {
+    pipelines: ScenePipelines,
+    reflector: GlossyReflector,
+    reflection: ReflectionFrame,
+    main_view: (wgpu::Buffer, wgpu::BindGroup),
+    reflected_view: (wgpu::Buffer, wgpu::BindGroup),
+    depth_stencil: Option<([u32; 2], wgpu::TextureView)>,
+}
+
+impl Renderer {
+    /// Creates everything for rendering into `output_format`.
+    pub fn new(
+        device: &wgpu::Device,
+        output_format: wgpu::TextureFormat,
+        clip_method: ClipMethod,
+    ) -> Result<Self, RenderError> {
+        let pipelines = ScenePipelines::new(device, output_format, clip_method);
+        let reflector = GlossyReflector::new(
+            device,
+            &ReflectorDescriptor {
+                output_format,
+                depth_stencil_format: MAIN_DEPTH_FORMAT,
+            },
+        )?;
+        let mut reflection = reflector.create_frame(device);
+        reflection.set_background(BACKGROUND);
+        Ok(Self {
+            main_view: pipelines.create_view(device, "main view"),
+            reflected_view: pipelines.create_view(device, "reflected view"),
+            pipelines,
+            reflector,
+            reflection,
+            depth_stencil: None,
+        })
+    }
+
+    /// Pipelines of the scene (for uploading scenes with [`GpuScene::new`]).
+    pub fn pipelines(&self) -> &ScenePipelines {
+        &self.pipelines
+    }
+
+    /// The reflector's per-frame state (plane fit, targets) for inspection.
+    pub fn reflection(&self) -> &ReflectionFrame {
+        &self.reflection
+    }
+
+    fn depth_stencil_view(&mut self, device: &wgpu::Device, size: [u32; 2]) -> wgpu::TextureView {
+        if let Some((s, view)) = &self.depth_stencil {
+            if *s == size {
+                return view.clone();
+            }
+        }
+        let view = device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("main depth-stencil"),
+                size: wgpu::Extent3d {
+                    width: size[0],
+                    height: size[1],
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: MAIN_DEPTH_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            })
+            .create_view(&wgpu::TextureViewDescriptor::default());
+        self.depth_stencil = Some((size, view.clone()));
+        view
+    }
+
+    /// Records one frame into `encoder`, drawing onto `output` (of `size`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn render(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &GpuScene,
+        plane: Option<ReflectorPlane>,
+        camera: &CameraView,
+        output: &wgpu::TextureView,
+        size: [u32; 2],
+        options: &RenderOptions,
+        timestamps: Option<PassTimestamps<'_>>,
+    ) -> Result<FrameReport, RenderError> {
+        let max = device.limits().max_texture_dimension_2d;
+        if size[0] == 0 || size[1] == 0 || size[0] > max || size[1] > max {
+            return Err(RenderError::InvalidSize {
+                width: size[0],
+                height: size[1],
+                max,
+            });
+        }
+        let light = glam::Vec3::from(LIGHT_DIR).normalize();
+        let light_dir = light.extend(if options.lit { 1.0 } else { 0.0 }).to_array();
+        let settings = match options.mode {
+            Mode::None => None,
+            Mode::Mirror => Some(GlossySettings::perfect_mirror()),
+            Mode::Glossy => Some(options.glossy),
+        };
+        // Prepare (and so validate) the reflection before recording anything.
+        let reflected = match (settings, plane) {
+            (Some(settings), Some(plane)) => {
+                let view = self.reflection.prepare(
+                    device,
+                    queue,
+                    &self.reflector,
+                    &FrameInputs {
+                        camera: *camera,
+                        plane,
+                        output_size: size,
+                        settings: &settings,
+                        clip_method: self.pipelines.clip_method(),
+                    },
+                )?;
+                Some(view)
+            }
+            _ => None,
+        };
+        queue.write_buffer(
+            &self.main_view.0,
+            0,
+            bytemuck::bytes_of(&ViewUniforms {
+                clip_from_world: camera.clip_from_world().to_cols_array_2d(),
+                clip_plane: [0.0; 4],
+                light_dir,
+            }),
+        );
+        let depth_stencil = self.depth_stencil_view(device, size);
+
+        encoder.push_debug_group("main scene");
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("main scene"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: output,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(BACKGROUND),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_stencil,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            scene.draw_main(
+                &mut pass,
+                &self.pipelines,
+                &self.main_view.1,
+                options.floor_texture,
+                reflected.is_some(),
+            );
+        }
+        encoder.pop_debug_group();
+
+        let mut report = FrameReport {
+            triangles_scene: scene.triangles(),
+            triangles_drawn: scene.triangles(),
+            reflection: None,
+            clip_method: self.pipelines.clip_method(),
+        };
+        if let Some(view) = reflected {
+            queue.write_buffer(
+                &self.reflected_view.0,
+                0,
+                bytemuck::bytes_of(&ViewUniforms {
+                    clip_from_world: view.clip_from_world.to_cols_array_2d(),
+                    clip_plane: view.clip_plane_world.to_array(),
+                    light_dir,
+                }),
+            );
+            let pipelines = &self.pipelines;
+            let view_bind_group = &self.reflected_view.1;
+            self.reflection.record(
+                &self.reflector,
+                encoder,
+                output,
+                &depth_stencil,
+                &view,
+                timestamps,
+                |pass, view| scene.draw_reflected(pass, pipelines, view_bind_group, view),
+            );
+            report.triangles_drawn += scene.reflected_triangles();
+            report.reflection = Some(self.reflection.stats());
+        }
+        Ok(report)
+    }
+}

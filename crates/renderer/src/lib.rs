@@ -1,0 +1,76 @@
+//! The reference renderer of glossy: draws a [`glossy_scene::Scene`] with the reflections of
+//! [`glossy_reflect`], headless (for the command line and the tests) or into a window's surface
+//! (for the viewer).
+//!
+//! It is also the worked example of integrating glossy-reflect into a renderer: the scene's
+//! pipelines use [`glossy_reflect::scene_stencil_state`] so the floor writes the mask, and the
+//! mirrored pass uses flipped winding and clip distances (`scene_clip.wgsl`) or the oblique near
+//! plane.
+
+mod frame;
+mod gpu;
+mod offscreen;
+mod scene_gpu;
+
+pub use frame::{FrameReport, Mode, RenderOptions, Renderer, BACKGROUND};
+pub use gpu::{BackendChoice, Gpu};
+pub use offscreen::{read_texture, render_to_image, OFFSCREEN_FORMAT};
+pub use scene_gpu::{
+    scene_shader_with_clip_distances, GpuScene, ScenePipelines, MAIN_DEPTH_FORMAT,
+    SCENE_CLIP_SHADER, SCENE_SHADER,
+};
+
+use glossy_reflect::{CameraView, ReflectorPlane};
+use glossy_scene::{NamedView, Scene};
+
+/// Near plane of the renderer's cameras in metres.
+pub const NEAR_M: f32 = 0.05;
+/// Far plane of the renderer's cameras in metres.
+pub const FAR_M: f32 = 500.0;
+
+/// Errors of the renderer.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// No adapter could be opened on the requested backends (each attempt's reason given).
+    #[error("no usable GPU adapter ({0}); on a machine without a GPU install Mesa's lavapipe (apt-get install mesa-vulkan-drivers libvulkan1)")]
+    NoAdapter(String),
+    /// The output size is zero or above the device's texture limit.
+    #[error("image size {width}x{height} is not within 1..={max} pixels per side on this adapter")]
+    InvalidSize {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+        /// The adapter's `max_texture_dimension_2d`.
+        max: u32,
+    },
+    /// The scene is invalid or does not fit the device.
+    #[error("scene: {0}")]
+    Scene(String),
+    /// The reflection could not be set up.
+    #[error(transparent)]
+    Reflect(#[from] glossy_reflect::ReflectError),
+    /// The GPU failed while reading back or waiting.
+    #[error("GPU: {0}")]
+    Gpu(String),
+}
+
+/// The camera of a named view for an image of `size`.
+pub fn camera_for_view(view: &NamedView, size: [u32; 2]) -> CameraView {
+    CameraView::look_at(
+        view.eye,
+        view.target,
+        view.fov_y_deg,
+        size[0] as f32 / size[1].max(1) as f32,
+        NEAR_M,
+        FAR_M,
+    )
+}
+
+/// The reflector plane of a scene, as glossy-reflect takes it.
+pub fn reflector_plane(scene: &Scene) -> Option<ReflectorPlane> {
+    scene.reflector.as_ref().map(|r| ReflectorPlane {
+        normal: r.plane.normal,
+        offset: r.plane.offset,
+    })
+}

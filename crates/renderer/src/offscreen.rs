@@ -1,0 +1,123 @@
+//! Headless rendering: a frame into an off-screen sRGB texture, read back into an image.
+
+use crate::frame::{FrameReport, RenderOptions, Renderer};
+use crate::gpu::Gpu;
+use crate::scene_gpu::GpuScene;
+use crate::RenderError;
+use glossy_reflect::{CameraView, ReflectorPlane};
+
+/// Colour format of headless renders (8-bit sRGB, what PNG stores).
+pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+/// Renders one frame of `scene` and returns its pixels (RGBA8, sRGB, rows top to bottom).
+pub fn render_to_image(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    scene: &GpuScene,
+    plane: Option<ReflectorPlane>,
+    camera: &CameraView,
+    size: [u32; 2],
+    options: &RenderOptions,
+) -> Result<(image::RgbaImage, FrameReport), RenderError> {
+    let [width, height] = size;
+    let max = gpu.max_texture_side();
+    if width == 0 || height == 0 || width > max || height > max {
+        return Err(RenderError::InvalidSize { width, height, max });
+    }
+    let device = &gpu.device;
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("offscreen colour"),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: OFFSCREEN_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("offscreen frame"),
+    });
+    let report = renderer.render(
+        device,
+        &gpu.queue,
+        &mut encoder,
+        scene,
+        plane,
+        camera,
+        &view,
+        size,
+        options,
+        None,
+    )?;
+    let image = read_texture(gpu, encoder, &texture, size)?;
+    Ok((image, report))
+}
+
+/// Copies an RGBA8 texture into an image, finishing `encoder` on the way.
+pub fn read_texture(
+    gpu: &Gpu,
+    mut encoder: wgpu::CommandEncoder,
+    texture: &wgpu::Texture,
+    size: [u32; 2],
+) -> Result<image::RgbaImage, RenderError> {
+    let [width, height] = size;
+    let unpadded = 4 * width;
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let padded = unpadded.div_ceil(align) * align;
+    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("offscreen readback"),
+        size: u64::from(padded) * u64::from(height),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(height),
+            },
+        },
+        wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+    );
+    gpu.queue.submit([encoder.finish()]);
+    let (sender, receiver) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, .., move |result| {
+        let _ = sender.send(result);
+    });
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| RenderError::Gpu(e.to_string()))?;
+    receiver
+        .recv()
+        .map_err(|e| RenderError::Gpu(e.to_string()))?
+        .map_err(|e| RenderError::Gpu(e.to_string()))?;
+    let mapped = buffer
+        .get_mapped_range(..)
+        .map_err(|e| RenderError::Gpu(e.to_string()))?;
+    let mut pixels = Vec::with_capacity((unpadded * height) as usize);
+    for row in mapped.chunks_exact(padded as usize) {
+        pixels.extend_from_slice(&row[..unpadded as usize]);
+    }
+    drop(mapped);
+    buffer.unmap();
+    image::RgbaImage::from_raw(width, height, pixels)
+        .ok_or_else(|| RenderError::Gpu("readback size mismatch".into()))
+}
