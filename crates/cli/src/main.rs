@@ -1,1 +1,22 @@
-fn main() {}
+//! `glossy`: render, and more, for real-time glossy reflections on planar surfaces.
+
+mod args;
+mod render;
+mod scene_args;
+
+use clap::Parser;
+
+fn main() -> std::process::ExitCode {
+    let cli = args::Cli::parse();
+    let result = match cli.command {
+        args::Command::Render(args) => render::run(&args),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(error) => {
+            // One line: the error and its causes joined by ": ".
+            eprintln!("error: {error:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -22,7 +22,9 @@ struct AnalyticUniforms {
 }
 
 @group(0) @binding(0) var<uniform> u: AnalyticUniforms;
-@group(0) @binding(1) var reflection_depth: texture_depth_2d;
+// Bound as unfilterable float rather than texture_depth_2d: GLSL cannot textureLoad depth
+// textures, and WebGPU allows depth formats in unfilterable-float bindings.
+@group(0) @binding(1) var reflection_depth: texture_2d<f32>;
 
 @vertex
 fn vs_main(@builtin(vertex_index) vertex_index: u32) -> @builtin(position) vec4<f32> {
@@ -61,7 +63,7 @@ fn attenuation(d_in: f32, h_in: f32, e: f32) -> f32 {
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let pixel = vec2<i32>(frag.xy);
-    let depth = textureLoad(reflection_depth, pixel, 0);
+    let depth = textureLoad(reflection_depth, pixel, 0).r;
     let ndc = vec2<f32>(frag.x / u.target_size.x * 2.0 - 1.0, 1.0 - frag.y / u.target_size.y * 2.0);
     let world_h = u.world_from_clip * vec4<f32>(ndc, depth, 1.0);
     // Degenerate w only happens for points at infinity: treat them as fully faded.

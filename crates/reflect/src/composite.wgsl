@@ -1,6 +1,6 @@
 // Copies the (blurred) reflection into the floor's stencil mask, upscaled bilinearly and added
 // onto what the floor already shows (paper section 4, "Combining Reflection and Scene"). The
-// stencil test and the additive blend are pipeline state; this shader only samples.
+// stencil test and the additive blend are pipeline state; this shader samples and fills holes.
 
 // Keep in sync with `CompositeUniforms` in frame.rs.
 struct CompositeUniforms {
@@ -30,5 +30,12 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32) -> VertexOut {
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let c = textureSampleLevel(reflection, linear_clamp, in.uv + u.params.xy, 0.0);
-    return vec4<f32>(c.rgb * u.params.z, 0.0);
+    // The buffer is premultiplied by coverage: where the mirrored scene has no geometry (above
+    // the mirrored horizon, or clipped away) alpha is 0. Dividing by the filtered coverage fills
+    // those holes from their covered neighbours instead of letting the blur and the bilinear
+    // upscale bleed the clear colour along every contact line between floor and walls.
+    if c.a <= 1e-4 {
+        return vec4<f32>(0.0);
+    }
+    return vec4<f32>(c.rgb / c.a * u.params.z, 0.0);
 }

@@ -3,8 +3,8 @@
 
 use crate::view::{CameraView, ClipMethod, ReflectedView, ReflectorPlane};
 use crate::{
-    Attenuation, GlossyReflector, GlossySettings, ReflectError, MAX_PLANES,
-    REFLECTION_COLOR_FORMAT, REFLECTION_DEPTH_FORMAT, REFLECTOR_STENCIL_REFERENCE,
+    Attenuation, GlossyReflector, GlossySettings, ReflectError, MAX_PLANES, REFLECTION_DEPTH_FORMAT,
+    REFLECTOR_STENCIL_REFERENCE,
 };
 use glam::{Mat4, Vec3};
 use glossy_optics::{fit_planes, OpticsParams, PlaneFit, PlaneOrientation, FOLD_HEIGHT_M};
@@ -104,7 +104,8 @@ impl ReflectionTargets {
     pub fn size(&self) -> [u32; 2] {
         self.size
     }
-    /// The reflection colour target ([`REFLECTION_COLOR_FORMAT`]); the mirrored scene goes here.
+    /// The reflection colour target (of [`GlossyReflector::reflection_color_format`]); the
+    /// mirrored scene goes here.
     pub fn color_view(&self) -> &wgpu::TextureView {
         &self.color
     }
@@ -249,14 +250,16 @@ impl ReflectionFrame {
             targets: None,
             fit: None,
             settings: GlossySettings::default(),
-            background: wgpu::Color::BLACK,
+            background: wgpu::Color::TRANSPARENT,
             stats: FrameStats::default(),
             prepared: false,
         }
     }
 
-    /// Colour the reflection buffer is cleared to: what the mirror shows where the mirrored scene
-    /// has no geometry (the sky). Black by default.
+    /// Colour the reflection buffer is cleared to, premultiplied by alpha. Alpha is coverage:
+    /// with alpha 0 (the default, transparent black) places without mirrored geometry are holes
+    /// that the composite fills from their neighbours; with alpha 1 the colour is reflected as a
+    /// sky would be.
     pub fn set_background(&mut self, color: wgpu::Color) {
         self.background = color;
     }
@@ -431,9 +434,9 @@ impl ReflectionFrame {
                 })
                 .create_view(&wgpu::TextureViewDescriptor::default())
         };
-        let color = texture("glossy reflection colour", REFLECTION_COLOR_FORMAT);
+        let color = texture("glossy reflection colour", reflector.color_format);
         let depth = texture("glossy reflection depth", REFLECTION_DEPTH_FORMAT);
-        let blurred = texture("glossy reflection blurred", REFLECTION_COLOR_FORMAT);
+        let blurred = texture("glossy reflection blurred", reflector.color_format);
         let sampled = |label: &str, uniforms: &wgpu::Buffer, view: &wgpu::TextureView| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(label),

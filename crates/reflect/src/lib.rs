@@ -59,8 +59,9 @@ pub use frame::{
 pub use glossy_optics as optics;
 pub use glossy_optics::{FitDomain, PlaneOrientation};
 pub use reflector::{
-    scene_stencil_state, GlossyReflector, ReflectorDescriptor, REFLECTION_COLOR_FORMAT,
-    REFLECTION_DEPTH_FORMAT, REFLECTOR_STENCIL_REFERENCE,
+    reflection_color_format, scene_stencil_state, GlossyReflector, ReflectorDescriptor,
+    REFLECTION_COLOR_FORMAT, REFLECTION_COLOR_FORMAT_FALLBACK, REFLECTION_DEPTH_FORMAT,
+    REFLECTOR_STENCIL_REFERENCE,
 };
 pub use settings::{Attenuation, GlossySettings, MAX_PLANES};
 pub use view::{CameraView, ClipMethod, ReflectedView, ReflectorPlane};

@@ -42,6 +42,16 @@ impl std::str::FromStr for Mode {
     }
 }
 
+/// What the frame shows instead of the final image, for debugging.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DebugView {
+    /// The final image.
+    #[default]
+    Off,
+    /// The floor's stencil mask: white inside, black outside.
+    StencilMask,
+}
+
 /// Everything that changes how a frame looks, besides scene and camera.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderOptions {
@@ -56,6 +66,8 @@ pub struct RenderOptions {
     /// Clip method for the mirrored pass (falls back to the oblique near plane where the
     /// device lacks clip distances).
     pub clip_method: ClipMethod,
+    /// Debug view.
+    pub debug: DebugView,
 }
 
 impl Default for RenderOptions {
@@ -66,6 +78,7 @@ impl Default for RenderOptions {
             floor_texture: true,
             lit: true,
             clip_method: ClipMethod::ClipDistance,
+            debug: DebugView::Off,
         }
     }
 }
@@ -102,6 +115,7 @@ pub struct Renderer {
     main_view: (wgpu::Buffer, wgpu::BindGroup),
     reflected_view: (wgpu::Buffer, wgpu::BindGroup),
     depth_stencil: Option<([u32; 2], wgpu::TextureView)>,
+    mask_pipeline: wgpu::RenderPipeline,
 }
 
 impl Renderer {
@@ -119,9 +133,11 @@ impl Renderer {
                 depth_stencil_format: MAIN_DEPTH_FORMAT,
             },
         )?;
-        let mut reflection = reflector.create_frame(device);
-        reflection.set_background(BACKGROUND);
+        // The default transparent background: scenes are closed or their sky is not reflected.
+        let reflection = reflector.create_frame(device);
+        let mask_pipeline = mask_pipeline(device, output_format);
         Ok(Self {
+            mask_pipeline,
             main_view: pipelines.create_view(device, "main view"),
             reflected_view: pipelines.create_view(device, "reflected view"),
             pipelines,
@@ -193,6 +209,7 @@ impl Renderer {
         let light = glam::Vec3::from(LIGHT_DIR).normalize();
         let light_dir = light.extend(if options.lit { 1.0 } else { 0.0 }).to_array();
         let settings = match options.mode {
+            _ if options.debug == DebugView::StencilMask => None,
             Mode::None => None,
             Mode::Mirror => Some(GlossySettings::perfect_mirror()),
             Mode::Glossy => Some(options.glossy),
@@ -260,10 +277,13 @@ impl Renderer {
                 &self.pipelines,
                 &self.main_view.1,
                 options.floor_texture,
-                reflected.is_some(),
+                reflected.is_some() || options.debug == DebugView::StencilMask,
             );
         }
         encoder.pop_debug_group();
+        if options.debug == DebugView::StencilMask {
+            self.record_mask(encoder, output, &depth_stencil);
+        }
 
         let mut report = FrameReport {
             triangles_scene: scene.triangles(),
@@ -297,4 +317,88 @@ impl Renderer {
         }
         Ok(report)
     }
+}
+
+impl Renderer {
+    fn record_mask(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        output: &wgpu::TextureView,
+        depth_stencil: &wgpu::TextureView,
+    ) {
+        encoder.push_debug_group("debug stencil mask");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("debug stencil mask"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: output,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: depth_stencil,
+                depth_ops: None,
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.mask_pipeline);
+        pass.set_stencil_reference(glossy_reflect::REFLECTOR_STENCIL_REFERENCE);
+        pass.draw(0..3, 0..1);
+        drop(pass);
+        encoder.pop_debug_group();
+    }
+}
+
+/// WGSL of the stencil-mask debug view.
+pub const MASK_SHADER: &str = include_str!("mask.wgsl");
+
+fn mask_pipeline(device: &wgpu::Device, format: wgpu::TextureFormat) -> wgpu::RenderPipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("debug stencil mask"),
+        source: wgpu::ShaderSource::Wgsl(MASK_SHADER.into()),
+    });
+    let equal = wgpu::StencilFaceState {
+        compare: wgpu::CompareFunction::Equal,
+        fail_op: wgpu::StencilOperation::Keep,
+        depth_fail_op: wgpu::StencilOperation::Keep,
+        pass_op: wgpu::StencilOperation::Keep,
+    };
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("debug stencil mask"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: MAIN_DEPTH_FORMAT,
+            depth_write_enabled: Some(false),
+            depth_compare: Some(wgpu::CompareFunction::Always),
+            stencil: wgpu::StencilState {
+                front: equal,
+                back: equal,
+                read_mask: 0xff,
+                write_mask: 0,
+            },
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(format.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }

@@ -61,24 +61,25 @@ impl Gpu {
     }
 
     fn open(backends: wgpu::Backends) -> Result<Self, String> {
-        let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
-        descriptor.backends = backends;
-        let instance = wgpu::Instance::new(descriptor);
-        let mut adapters = pollster::block_on(instance.enumerate_adapters(backends));
-        if adapters.is_empty() {
-            return Err("no adapter".into());
-        }
-        // A real GPU before a software rasteriser; the order is stable for equal kinds.
-        let rank = |a: &wgpu::Adapter| match a.get_info().device_type {
-            wgpu::DeviceType::DiscreteGpu => 0,
-            wgpu::DeviceType::IntegratedGpu => 1,
-            wgpu::DeviceType::VirtualGpu => 2,
-            wgpu::DeviceType::Other => 3,
-            wgpu::DeviceType::Cpu => 4,
+        let flags = wgpu::InstanceFlags::default().with_env();
+        let (instance, adapter) = Self::pick(backends, flags)?;
+        let info = adapter.get_info();
+        // Mesa 22.3's lavapipe segfaults in vkCmdBeginDebugUtilsLabelEXT on our reflection
+        // frames (seen on Debian 12), so debug labels reach it only when asked for with
+        // WGPU_DEBUG=1.
+        let lavapipe = info.backend == wgpu::Backend::Vulkan
+            && info.device_type == wgpu::DeviceType::Cpu;
+        let (instance, adapter) = if lavapipe
+            && flags.contains(wgpu::InstanceFlags::DEBUG)
+            && std::env::var_os("WGPU_DEBUG").is_none()
+        {
+            drop(adapter);
+            drop(instance);
+            Self::pick(backends, flags - wgpu::InstanceFlags::DEBUG)?
+        } else {
+            (instance, adapter)
         };
-        adapters.sort_by_key(rank);
-        let adapter = adapters.remove(0);
-        let wanted = wgpu::Features::CLIP_DISTANCES | wgpu::Features::TIMESTAMP_QUERY;
+        let wanted = wgpu::Features::CLIP_DISTANCES | wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::FLOAT32_FILTERABLE;
         let features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("glossy device"),
@@ -97,6 +98,31 @@ impl Gpu {
             queue,
             info,
         })
+    }
+
+    fn pick(
+        backends: wgpu::Backends,
+        flags: wgpu::InstanceFlags,
+    ) -> Result<(wgpu::Instance, wgpu::Adapter), String> {
+        let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
+        descriptor.backends = backends;
+        descriptor.flags = flags;
+        let instance = wgpu::Instance::new(descriptor);
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(backends));
+        if adapters.is_empty() {
+            return Err("no adapter".into());
+        }
+        // A real GPU before a software rasteriser; the order is stable for equal kinds.
+        let rank = |a: &wgpu::Adapter| match a.get_info().device_type {
+            wgpu::DeviceType::DiscreteGpu => 0,
+            wgpu::DeviceType::IntegratedGpu => 1,
+            wgpu::DeviceType::VirtualGpu => 2,
+            wgpu::DeviceType::Other => 3,
+            wgpu::DeviceType::Cpu => 4,
+        };
+        adapters.sort_by_key(rank);
+        let adapter = adapters.remove(0);
+        Ok((instance, adapter))
     }
 
     /// Lowercase backend name: `vulkan`, `gl`, ...

@@ -12,7 +12,7 @@ mod gpu;
 mod offscreen;
 mod scene_gpu;
 
-pub use frame::{FrameReport, Mode, RenderOptions, Renderer, BACKGROUND};
+pub use frame::{DebugView, FrameReport, Mode, RenderOptions, Renderer, BACKGROUND, MASK_SHADER};
 pub use gpu::{BackendChoice, Gpu};
 pub use offscreen::{read_texture, render_to_image, OFFSCREEN_FORMAT};
 pub use scene_gpu::{

@@ -4,7 +4,7 @@
 
 use crate::RenderError;
 use glossy_reflect::{
-    scene_stencil_state, ClipMethod, ReflectedView, REFLECTION_COLOR_FORMAT,
+    reflection_color_format, scene_stencil_state, ClipMethod, ReflectedView,
     REFLECTION_DEPTH_FORMAT, REFLECTOR_STENCIL_REFERENCE,
 };
 use glossy_scene::{Scene, Vertex};
@@ -188,7 +188,7 @@ impl ScenePipelines {
             "scene reflected",
             module,
             entry,
-            REFLECTION_COLOR_FORMAT,
+            reflection_color_format(device),
             wgpu::DepthStencilState {
                 format: REFLECTION_DEPTH_FORMAT,
                 depth_write_enabled: Some(true),

@@ -1,0 +1,324 @@
+//! Command-line surface of `glossy`: subcommands and the flags they share, each value parsed
+//! and range-checked here so a bad input fails with one clear line before any GPU work.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use glam::Vec3;
+
+/// Real-time glossy reflections on planar surfaces (Fuhrmann, Tobler, Maierhofer 2004) on wgpu.
+#[derive(Debug, Parser)]
+#[command(name = "glossy", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render one frame headless to a PNG (and optionally its statistics to JSON).
+    ///
+    /// Example, the paper's figure 14 at a quarter of its size:
+    ///   glossy render --view paper --size 320x256 --floor-texture off --out fig14.png
+    Render(RenderArgs),
+}
+
+/// On or off.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Switch {
+    /// Enabled.
+    On,
+    /// Disabled.
+    Off,
+}
+
+impl Switch {
+    /// `true` for `on`.
+    pub fn on(self) -> bool {
+        self == Switch::On
+    }
+}
+
+/// Reflection mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ModeArg {
+    /// No reflection (paper figure 10).
+    None,
+    /// Perfect full-resolution mirror (figure 11; the paper's baseline).
+    Mirror,
+    /// Glossy reflection (figure 14).
+    Glossy,
+}
+
+/// How the glossy reflection fades.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum AttenuationArg {
+    /// Semi-transparent attenuation planes fitted to A(d, h) (the paper).
+    Planes,
+    /// A(d, h) evaluated exactly per pixel.
+    Analytic,
+    /// No fading (glossy blur only).
+    Off,
+}
+
+/// Orientation of the attenuation planes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OrientationArg {
+    /// Tilted with the view direction (figure 14).
+    Tilted,
+    /// Parallel to the floor (figure 13; pair with --fresnel off).
+    Parallel,
+}
+
+/// Shading of the scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ShadingArg {
+    /// Lambert lighting.
+    Lit,
+    /// Texture colour only (for comparisons with a path tracer's emitting surfaces).
+    Unlit,
+}
+
+/// Graphics backend.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BackendArg {
+    /// Vulkan if present, else GL.
+    Auto,
+    /// Vulkan only.
+    Vulkan,
+    /// OpenGL only.
+    Gl,
+}
+
+/// How the mirrored pass removes geometry below the floor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ClipArg {
+    /// Clip distances where the adapter has them, else the oblique near plane.
+    Auto,
+    /// Lengyel's oblique near plane, even where clip distances exist.
+    Oblique,
+}
+
+/// Debug views.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum DebugViewArg {
+    /// The final image.
+    Off,
+    /// The floor's stencil mask, white on black.
+    StencilMask,
+}
+
+/// Scene, camera and material flags shared by the commands that render.
+#[derive(Debug, Args)]
+pub struct SceneArgs {
+    /// Scene: `cathedral` (the paper's procedural hall) or a path to a glTF file.
+    #[arg(long, default_value = "cathedral")]
+    pub scene: String,
+    /// Tessellation of the cathedral: 1 is the paper's 40,250 triangles, roughly proportional.
+    #[arg(long, default_value_t = 1.0, value_parser = parse_detail)]
+    pub detail: f32,
+    /// Named view of the scene (cathedral: paper, overview, ...). Ignored with --eye/--target.
+    #[arg(long, default_value = "paper")]
+    pub view: String,
+    /// Eye position in metres, `x,y,z` (with --target instead of --view).
+    #[arg(long, value_parser = parse_vec3, requires = "target", allow_hyphen_values = true)]
+    pub eye: Option<Vec3>,
+    /// Point looked at in metres, `x,y,z` (with --eye).
+    #[arg(long, value_parser = parse_vec3, requires = "eye", allow_hyphen_values = true)]
+    pub target: Option<Vec3>,
+    /// Vertical field of view in degrees with --eye/--target (default: the named view's).
+    #[arg(long, value_parser = parse_fov)]
+    pub fov_deg: Option<f32>,
+    /// Reflection mode.
+    #[arg(long, value_enum, default_value_t = ModeArg::Glossy)]
+    pub mode: ModeArg,
+    /// Fading of the glossy reflection.
+    #[arg(long, value_enum, default_value_t = AttenuationArg::Planes)]
+    pub attenuation: AttenuationArg,
+    /// Number of attenuation planes, 1 to 1024 (the paper: 64 or 128).
+    #[arg(long, default_value_t = 64, value_parser = parse_planes)]
+    pub planes: u32,
+    /// Orientation of the attenuation planes.
+    #[arg(long, value_enum, default_value_t = OrientationArg::Tilted)]
+    pub orientation: OrientationArg,
+    /// Maximal microfacet deviation alpha in degrees, [0, 45) (paper text: 5; figure 5: 0.5).
+    #[arg(long, default_value_t = 5.0, value_parser = parse_alpha, allow_hyphen_values = true)]
+    pub alpha_deg: f32,
+    /// Index of refraction eta of the floor's coating, > 1.
+    #[arg(long, default_value_t = 1.5, value_parser = parse_ior, allow_hyphen_values = true)]
+    pub ior: f32,
+    /// Blur fade rate k in exp(-k r/d), >= 0 (0: fade by Fresnel only).
+    #[arg(long, default_value_t = 30.0, value_parser = parse_fade_rate, allow_hyphen_values = true)]
+    pub fade_rate: f32,
+    /// Include the Fresnel factor in the attenuation.
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub fresnel: Switch,
+    /// Run the 4x4 blur.
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub blur: Switch,
+    /// Reflection buffer resolution relative to the image, per axis, (0, 1].
+    #[arg(long, default_value_t = 0.25, value_parser = parse_scale, allow_hyphen_values = true)]
+    pub reflection_scale: f32,
+    /// Show the floor's texture (the paper leaves it out in figures 10, 11, 13, 14).
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub floor_texture: Switch,
+    /// Shading of the scene.
+    #[arg(long, value_enum, default_value_t = ShadingArg::Lit)]
+    pub shading: ShadingArg,
+    /// Graphics backend.
+    #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
+    pub backend: BackendArg,
+    /// Clipping of the mirrored pass below the floor.
+    #[arg(long, value_enum, default_value_t = ClipArg::Auto)]
+    pub clip: ClipArg,
+    /// Show a debug view instead of the image.
+    #[arg(long, value_enum, default_value_t = DebugViewArg::Off)]
+    pub debug_view: DebugViewArg,
+}
+
+/// `glossy render`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// Scene, camera and material.
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Image size in pixels, `WxH` (the paper: 1280x1024).
+    #[arg(long, default_value = "1280x1024", value_parser = parse_size)]
+    pub size: [u32; 2],
+    /// Output PNG file; written only once the render has succeeded.
+    #[arg(long, default_value = "glossy.png")]
+    pub out: std::path::PathBuf,
+    /// Also write statistics (adapter, backend, triangles, timings) to this JSON file.
+    #[arg(long)]
+    pub stats: Option<std::path::PathBuf>,
+}
+
+fn parse_f32(s: &str, what: &str) -> Result<f32, String> {
+    let v: f32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{what} `{s}` is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!("{what} `{s}` is not finite"));
+    }
+    Ok(v)
+}
+
+/// `WxH`, each side at least 1 (the adapter's upper limit is checked once it is known).
+pub fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("size `{s}` is not WxH, e.g. 1280x1024"))?;
+    let side = |v: &str| -> Result<u32, String> {
+        let n: u32 = v
+            .trim()
+            .parse()
+            .map_err(|_| format!("size `{s}`: `{v}` is not a whole number of pixels"))?;
+        if n == 0 {
+            return Err(format!("size `{s}`: sides must be at least 1 pixel"));
+        }
+        Ok(n)
+    };
+    Ok([side(w)?, side(h)?])
+}
+
+/// `x,y,z` in metres, finite.
+pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("`{s}` is not x,y,z"));
+    }
+    let mut v = [0.0f32; 3];
+    for (slot, part) in v.iter_mut().zip(parts) {
+        *slot = parse_f32(part, "coordinate")?;
+    }
+    Ok(Vec3::from(v))
+}
+
+fn parse_planes(s: &str) -> Result<u32, String> {
+    let n: u32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("plane count `{s}` is not a whole number"))?;
+    if !(1..=glossy_reflect::MAX_PLANES).contains(&n) {
+        return Err(format!(
+            "plane count {n} is not in 1..={}",
+            glossy_reflect::MAX_PLANES
+        ));
+    }
+    Ok(n)
+}
+
+fn parse_alpha(s: &str) -> Result<f32, String> {
+    let v = parse_f32(s, "alpha")?;
+    if !(0.0..45.0).contains(&v) {
+        return Err(format!("alpha {v} degrees is not in [0, 45)"));
+    }
+    Ok(v)
+}
+
+fn parse_ior(s: &str) -> Result<f32, String> {
+    let v = parse_f32(s, "index of refraction")?;
+    if v <= 1.0 {
+        return Err(format!("index of refraction {v} must be greater than 1"));
+    }
+    Ok(v)
+}
+
+fn parse_fade_rate(s: &str) -> Result<f32, String> {
+    let v = parse_f32(s, "fade rate")?;
+    if v < 0.0 {
+        return Err(format!("fade rate {v} must not be negative"));
+    }
+    Ok(v)
+}
+
+fn parse_scale(s: &str) -> Result<f32, String> {
+    let v = parse_f32(s, "reflection scale")?;
+    if !(v > 0.0 && v <= 1.0) {
+        return Err(format!("reflection scale {v} is not in (0, 1]"));
+    }
+    Ok(v)
+}
+
+fn parse_fov(s: &str) -> Result<f32, String> {
+    let v = parse_f32(s, "field of view")?;
+    if !(v > 0.0 && v < 180.0) {
+        return Err(format!("field of view {v} degrees is not in (0, 180)"));
+    }
+    Ok(v)
+}
+
+fn parse_detail(s: &str) -> Result<f32, String> {
+    let v = parse_f32(s, "detail")?;
+    if !(0.1..=32.0).contains(&v) {
+        return Err(format!("detail {v} is not in [0.1, 32]"));
+    }
+    Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parsers_accept_good_and_reject_bad_values() {
+        assert_eq!(parse_size("256x192"), Ok([256, 192]));
+        assert!(parse_size("0x10").is_err());
+        assert!(parse_size("10").is_err());
+        assert!(parse_size("-3x4").is_err());
+        assert_eq!(parse_vec3("1,-2,3.5"), Ok(Vec3::new(1.0, -2.0, 3.5)));
+        assert!(parse_vec3("1,2").is_err());
+        assert!(parse_vec3("1,NaN,2").is_err());
+        assert!(parse_planes("0").is_err());
+        assert!(parse_planes("1025").is_err());
+        assert_eq!(parse_planes("1024"), Ok(1024));
+        assert!(parse_alpha("-1").is_err());
+        assert!(parse_alpha("NaN").is_err());
+        assert!(parse_ior("1").is_err());
+        assert!(parse_ior("0.5").is_err());
+        assert!(parse_scale("0").is_err());
+        assert!(parse_scale("1.5").is_err());
+        assert!(parse_fov("180").is_err());
+    }
+}

@@ -1,0 +1,176 @@
+//! `glossy render`: one frame, headless, to a PNG written atomically.
+
+use crate::args::RenderArgs;
+use crate::scene_args;
+use anyhow::{bail, Context, Result};
+use glossy_reflect::{Attenuation, ClipMethod};
+use glossy_renderer::{camera_for_view, reflector_plane, render_to_image, Gpu, GpuScene, Renderer};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// A file that becomes `target` only when [`commit`](Self::commit)ted; dropped, it vanishes,
+/// so a failed render never leaves a half-written image behind.
+pub struct PendingFile {
+    temp: PathBuf,
+    target: PathBuf,
+    committed: bool,
+}
+
+impl PendingFile {
+    /// Creates the temporary file next to `target` now, so an unwritable destination fails
+    /// before any work is done.
+    pub fn create(target: &Path) -> Result<Self> {
+        let dir = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        if !dir.is_dir() {
+            bail!("cannot write `{}`: folder `{}` does not exist", target.display(), dir.display());
+        }
+        let name = target
+            .file_name()
+            .with_context(|| format!("`{}` is not a file name", target.display()))?;
+        let temp = dir.join(format!(
+            ".{}.{}.partial",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        std::fs::File::create(&temp)
+            .with_context(|| format!("cannot write `{}`", target.display()))?;
+        Ok(Self {
+            temp,
+            target: target.to_path_buf(),
+            committed: false,
+        })
+    }
+
+    /// Where to write the content.
+    pub fn path(&self) -> &Path {
+        &self.temp
+    }
+
+    /// Moves the finished file into place.
+    pub fn commit(mut self) -> Result<()> {
+        std::fs::rename(&self.temp, &self.target)
+            .with_context(|| format!("cannot write `{}`", self.target.display()))?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for PendingFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+    }
+}
+
+/// Runs `glossy render`.
+pub fn run(args: &RenderArgs) -> Result<()> {
+    let is_png = args
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !is_png {
+        bail!("output `{}` must be a .png file", args.out.display());
+    }
+    let options = scene_args::options(&args.scene);
+    options.glossy.validate()?;
+    let scene = scene_args::load_scene(&args.scene)?;
+    let view = scene_args::view(&args.scene, &scene)?;
+    let image_file = PendingFile::create(&args.out)?;
+    let stats_file = args.stats.as_deref().map(PendingFile::create).transpose()?;
+
+    let gpu = Gpu::new(scene_args::backend(&args.scene))?;
+    eprintln!(
+        "adapter: {} ({}, {})",
+        gpu.info.name,
+        gpu.backend_name(),
+        gpu.info.driver_info
+    );
+    let max = gpu.max_texture_side();
+    let [width, height] = args.size;
+    if width > max || height > max {
+        bail!("size {width}x{height} is above this adapter's limit of {max} pixels per side");
+    }
+    let start = Instant::now();
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        glossy_renderer::OFFSCREEN_FORMAT,
+        options.clip_method,
+    )?;
+    let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), &scene)?;
+    let setup_ms = start.elapsed().as_secs_f64() * 1e3;
+    let camera = camera_for_view(&view, args.size);
+    let start = Instant::now();
+    let (image, report) = render_to_image(
+        &gpu,
+        &mut renderer,
+        &gpu_scene,
+        reflector_plane(&scene),
+        &camera,
+        args.size,
+        &options,
+    )?;
+    let frame_ms = start.elapsed().as_secs_f64() * 1e3;
+    image
+        .save_with_format(image_file.path(), image::ImageFormat::Png)
+        .with_context(|| format!("cannot write `{}`", args.out.display()))?;
+
+    if let Some(stats_file) = stats_file {
+        let reflection = report.reflection.unwrap_or_default();
+        let planes = match (options.mode, options.glossy.attenuation) {
+            (glossy_renderer::Mode::Glossy, Attenuation::Planes { count, .. }) => count,
+            _ => 0,
+        };
+        let attenuation = match options.glossy.attenuation {
+            Attenuation::Off => "off",
+            Attenuation::Planes { .. } => "planes",
+            Attenuation::Analytic => "analytic",
+        };
+        let stats = serde_json::json!({
+            "adapter": gpu.info.name,
+            "backend": gpu.backend_name(),
+            "driver": gpu.info.driver_info,
+            "width": width,
+            "height": height,
+            "scene": args.scene.scene,
+            "view": {
+                "name": view.name,
+                "eye": view.eye.to_array(),
+                "target": view.target.to_array(),
+                "fov_y_deg": view.fov_y_deg,
+            },
+            "mode": options.mode.name(),
+            "attenuation": if options.mode == glossy_renderer::Mode::Glossy { attenuation } else { "off" },
+            "planes": planes,
+            "alpha_deg": options.glossy.alpha_deg,
+            "ior": options.glossy.ior,
+            "fade_rate": options.glossy.fade_rate,
+            "reflection_size": reflection.reflection_size,
+            "triangles_scene": report.triangles_scene,
+            "triangles_drawn": report.triangles_drawn,
+            "triangles_reflector_passes": reflection.triangles,
+            "clip_method": match report.clip_method {
+                ClipMethod::ClipDistance => "clip-distances",
+                ClipMethod::ObliqueNearPlane => "oblique-near-plane",
+            },
+            "plane_fit_ms": reflection.plane_fit_ms,
+            "setup_ms": setup_ms,
+            "frame_ms": frame_ms,
+        });
+        let text = serde_json::to_string_pretty(&stats)?;
+        std::fs::write(stats_file.path(), text + "\n")
+            .with_context(|| format!("cannot write `{}`", stats_file.target.display()))?;
+        stats_file.commit()?;
+    }
+    image_file.commit()?;
+    eprintln!(
+        "wrote {} ({width}x{height}, mode {}, {} triangles drawn)",
+        args.out.display(),
+        options.mode.name(),
+        report.triangles_drawn
+    );
+    Ok(())
+}

@@ -1,0 +1,26 @@
+//! Scenes as plain CPU data, shared by the command line, the viewer and the tests.
+//!
+//! A [`Scene`] is a list of world-space triangle [`Mesh`]es, their [`Material`]s and
+//! [`Texture`]s, at most one planar [`Reflector`] (the glossy floor of the paper) and a set of
+//! [`NamedView`]s. Nothing here knows about the GPU beyond the [`Vertex`] layout, so the same data
+//! can come from the procedural [`cathedral`] (the test scene of Fuhrmann, Tobler and Maierhofer
+//! 2004) or, later, from a file importer.
+//!
+//! Conventions: metres, right-handed, +y up, counter-clockwise front faces, vertex normals of unit
+//! length pointing out of the front face.
+
+pub mod cathedral;
+mod error;
+mod mesh;
+mod noise;
+pub mod primitives;
+mod scene;
+mod texture;
+
+pub use error::SceneError;
+pub use glam::{Mat4, Vec3};
+pub use mesh::{Mesh, Vertex};
+pub use scene::{Aabb, Material, NamedView, Plane, Reflector, Scene};
+pub use texture::{
+    linear_to_srgb, linear_to_srgb8, solid_color_texture, srgb_to_linear, MipLevel, Texture,
+};

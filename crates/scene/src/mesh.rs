@@ -1,0 +1,128 @@
+//! Vertices and triangle meshes.
+
+use glam::Vec3;
+
+/// GPU-ready vertex; keep in sync with the renderer's scene.wgsl (location 0 position, 1 normal, 2 uv).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Vertex {
+    /// World-space position in metres.
+    pub position: [f32; 3],
+    /// World-space unit normal, pointing out of the front (counter-clockwise) face.
+    pub normal: [f32; 3],
+    /// Texture coordinate; the built-in scenes use roughly one unit per texture repeat, with the
+    /// repeat sized in metres so texel density is uniform across surfaces.
+    pub uv: [f32; 2],
+}
+
+// The renderer's vertex buffer layout hard-codes a 32-byte stride.
+const _: () = assert!(std::mem::size_of::<Vertex>() == 32);
+
+impl Vertex {
+    /// Builds a vertex from glam types.
+    pub fn new(position: Vec3, normal: Vec3, uv: [f32; 2]) -> Self {
+        Self {
+            position: position.to_array(),
+            normal: normal.to_array(),
+            uv,
+        }
+    }
+
+    /// The position as a [`Vec3`].
+    pub fn position(&self) -> Vec3 {
+        Vec3::from_array(self.position)
+    }
+
+    /// The normal as a [`Vec3`].
+    pub fn normal(&self) -> Vec3 {
+        Vec3::from_array(self.normal)
+    }
+}
+
+/// An indexed triangle list in world space with one material; CCW front faces (right-handed, y up).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Mesh {
+    /// Human-readable name, for debugging, statistics and error messages.
+    pub name: String,
+    /// The vertices, in world space.
+    pub vertices: Vec<Vertex>,
+    /// Three indices per triangle into [`Mesh::vertices`].
+    pub indices: Vec<u32>,
+    /// Index into [`crate::Scene::materials`].
+    pub material: usize,
+}
+
+impl Mesh {
+    /// An empty mesh with the given name and material.
+    pub fn new(name: impl Into<String>, material: usize) -> Self {
+        Self {
+            name: name.into(),
+            material,
+            ..Self::default()
+        }
+    }
+
+    /// Number of triangles (index count / 3).
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// Appends another mesh's geometry (its material is ignored), so many parts with one material
+    /// become one draw call.
+    pub fn append(&mut self, other: &Mesh) {
+        let base = self.vertices.len() as u32;
+        self.vertices.extend_from_slice(&other.vertices);
+        self.indices.extend(other.indices.iter().map(|&i| i + base));
+    }
+
+    /// Adds a vertex and returns its index.
+    pub fn push_vertex(&mut self, position: Vec3, normal: Vec3, uv: [f32; 2]) -> u32 {
+        self.vertices.push(Vertex::new(position, normal, uv));
+        (self.vertices.len() - 1) as u32
+    }
+
+    /// Adds a triangle from three vertex indices, in the given (counter-clockwise) order.
+    pub fn push_triangle(&mut self, a: u32, b: u32, c: u32) {
+        self.indices.extend_from_slice(&[a, b, c]);
+    }
+
+    /// Adds a triangle whose winding is chosen so that its front face looks along `facing`; for
+    /// builders whose vertex order is data-driven (strips along arbitrary curves).
+    pub fn push_triangle_facing(&mut self, a: u32, b: u32, c: u32, facing: Vec3) {
+        let [pa, pb, pc] = [a, b, c].map(|i| self.vertices[i as usize].position());
+        if (pb - pa).cross(pc - pa).dot(facing) >= 0.0 {
+            self.push_triangle(a, b, c);
+        } else {
+            self.push_triangle(a, c, b);
+        }
+    }
+
+    /// Adds a regular (nu x nv)-quad grid of (nu + 1) x (nv + 1) vertices. `point(i, j)` with
+    /// i in 0..=nu and j in 0..=nv returns position, unit normal and uv. The front face is the
+    /// side `dP/di x dP/dj` points to, so the caller orients the parameters to match its normals.
+    pub fn push_grid(
+        &mut self,
+        nu: u32,
+        nv: u32,
+        mut point: impl FnMut(u32, u32) -> (Vec3, Vec3, [f32; 2]),
+    ) {
+        let base = self.vertices.len() as u32;
+        for j in 0..=nv {
+            for i in 0..=nu {
+                let (position, normal, uv) = point(i, j);
+                self.push_vertex(position, normal, uv);
+            }
+        }
+        let row = nu + 1;
+        for j in 0..nv {
+            for i in 0..nu {
+                let p00 = base + j * row + i;
+                let p10 = p00 + 1;
+                let p01 = p00 + row;
+                let p11 = p01 + 1;
+                self.push_triangle(p00, p10, p11);
+                self.push_triangle(p00, p11, p01);
+            }
+        }
+    }
+}

@@ -1,0 +1,445 @@
+//! The scene container and the small value types around it: materials, the reflector plane,
+//! named camera views and bounding boxes.
+
+use glam::{Mat4, Vec3};
+
+use crate::{Mesh, SceneError, Texture};
+
+/// How a mesh is shaded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Human-readable name, for debugging and error messages.
+    pub name: String,
+    /// linear RGBA multiplier
+    pub base_color_factor: [f32; 4],
+    /// Index into [`Scene::textures`] of the base colour texture, if any.
+    pub base_color_texture: Option<usize>,
+    /// shade without lighting (emitters, markers)
+    pub unlit: bool,
+}
+
+impl Material {
+    /// A lit material with a white factor and the given texture.
+    pub fn textured(name: impl Into<String>, texture: usize) -> Self {
+        Self {
+            name: name.into(),
+            base_color_factor: [1.0; 4],
+            base_color_texture: Some(texture),
+            unlit: false,
+        }
+    }
+}
+
+/// An infinite plane: the points `p` with `normal.dot(p) + offset == 0`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plane {
+    /// unit normal
+    pub normal: Vec3,
+    /// Signed offset in metres: minus the distance of the plane from the origin along `normal`.
+    pub offset: f32,
+}
+
+impl Plane {
+    /// The horizontal plane at `height_m`, normal +y (a floor seen from above).
+    pub fn y(height_m: f32) -> Plane {
+        Plane {
+            normal: Vec3::Y,
+            offset: -height_m,
+        }
+    }
+
+    /// The plane through `point` with the given normal (normalised here); `None` when the normal
+    /// has no direction.
+    pub fn from_point_normal(point: Vec3, normal: Vec3) -> Option<Plane> {
+        let normal = normal.try_normalize()?;
+        Some(Plane {
+            normal,
+            offset: -normal.dot(point),
+        })
+    }
+
+    /// Signed height of `p` above the plane in metres (positive on the normal's side).
+    pub fn height_of(&self, p: Vec3) -> f32 {
+        self.normal.dot(p) + self.offset
+    }
+
+    /// The mirror image of `p` in the plane.
+    pub fn reflect_point(&self, p: Vec3) -> Vec3 {
+        p - 2.0 * self.height_of(p) * self.normal
+    }
+
+    /// The affine matrix that mirrors world space in the plane (`M * p` = [`Plane::reflect_point`]).
+    /// It flips handedness, so geometry drawn through it needs its front-face winding inverted.
+    pub fn reflection_matrix(&self) -> Mat4 {
+        let n = self.normal;
+        let d = self.offset;
+        Mat4::from_cols_array(&[
+            1.0 - 2.0 * n.x * n.x,
+            -2.0 * n.x * n.y,
+            -2.0 * n.x * n.z,
+            0.0,
+            -2.0 * n.y * n.x,
+            1.0 - 2.0 * n.y * n.y,
+            -2.0 * n.y * n.z,
+            0.0,
+            -2.0 * n.z * n.x,
+            -2.0 * n.z * n.y,
+            1.0 - 2.0 * n.z * n.z,
+            0.0,
+            -2.0 * d * n.x,
+            -2.0 * d * n.y,
+            -2.0 * d * n.z,
+            1.0,
+        ])
+    }
+}
+
+/// The planar glossy reflector of the scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reflector {
+    /// The reflecting plane; scene content in front of it (on the normal side) is mirrored.
+    pub plane: Plane,
+    /// index of the mesh that is the reflecting floor (drawn writing the stencil mask, skipped in the mirrored pass)
+    pub mesh: usize,
+}
+
+/// A named camera: a pinhole looking from `eye` to `target`, +y up.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedView {
+    /// Name used on the command line and in golden-image file names.
+    pub name: String,
+    /// Eye position in metres.
+    pub eye: Vec3,
+    /// A point the camera looks at, in metres.
+    pub target: Vec3,
+    /// Vertical field of view in degrees.
+    pub fov_y_deg: f32,
+}
+
+impl NamedView {
+    /// Unit viewing direction.
+    pub fn forward(&self) -> Vec3 {
+        (self.target - self.eye).normalize_or_zero()
+    }
+
+    /// Right-handed world-to-view matrix (camera looks down -z in view space, +y up).
+    pub fn view_matrix(&self) -> Mat4 {
+        Mat4::look_at_rh(self.eye, self.target, Vec3::Y)
+    }
+
+    /// Checks that the view yields a usable camera.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        let invalid = |reason: &str| SceneError::InvalidView {
+            name: self.name.clone(),
+            reason: reason.to_owned(),
+        };
+        if !self.eye.is_finite() || !self.target.is_finite() || !self.fov_y_deg.is_finite() {
+            return Err(invalid("non-finite eye, target or field of view"));
+        }
+        let forward = self.target - self.eye;
+        if forward.length() < 1e-6 {
+            return Err(invalid("eye and target coincide"));
+        }
+        // look_at with +y up degenerates when looking straight up or down.
+        if forward.normalize().cross(Vec3::Y).length() < 1e-4 {
+            return Err(invalid(
+                "looks straight up or down, so +y cannot be the up vector",
+            ));
+        }
+        if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
+            return Err(invalid("field of view must lie in (0, 180) degrees"));
+        }
+        Ok(())
+    }
+}
+
+/// An axis-aligned bounding box in metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Smallest corner.
+    pub min: Vec3,
+    /// Largest corner.
+    pub max: Vec3,
+}
+
+impl Aabb {
+    /// The empty box (min = +inf, max = -inf), the identity for [`Aabb::extend`].
+    pub const EMPTY: Aabb = Aabb {
+        min: Vec3::INFINITY,
+        max: Vec3::NEG_INFINITY,
+    };
+
+    /// Grows the box to contain `p`.
+    pub fn extend(&mut self, p: Vec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+
+    /// Whether the box contains no point.
+    pub fn is_empty(&self) -> bool {
+        self.min.cmpgt(self.max).any()
+    }
+
+    /// Edge lengths in metres (zero for an empty box).
+    pub fn size(&self) -> Vec3 {
+        if self.is_empty() {
+            Vec3::ZERO
+        } else {
+            self.max - self.min
+        }
+    }
+
+    /// Centre point.
+    pub fn center(&self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+
+    /// Whether `p` lies inside or on the box, with `tolerance_m` slack on every side.
+    pub fn contains(&self, p: Vec3, tolerance_m: f32) -> bool {
+        p.cmpge(self.min - tolerance_m).all() && p.cmple(self.max + tolerance_m).all()
+    }
+}
+
+/// A complete scene: geometry, materials, textures, the reflector and named views.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Scene {
+    /// Human-readable name.
+    pub name: String,
+    /// World-space triangle meshes.
+    pub meshes: Vec<Mesh>,
+    /// Materials, referenced by [`Mesh::material`].
+    pub materials: Vec<Material>,
+    /// Textures, referenced by [`Material::base_color_texture`].
+    pub textures: Vec<Texture>,
+    /// The glossy planar reflector, if the scene has one.
+    pub reflector: Option<Reflector>,
+    /// Named cameras; the first one is the default.
+    pub views: Vec<NamedView>,
+}
+
+/// Largest distance (metres) a reflector vertex may lie off the reflector plane.
+const REFLECTOR_PLANARITY_TOLERANCE_M: f32 = 1e-3;
+
+impl Scene {
+    /// Total triangle count over all meshes, the reflector included.
+    pub fn triangle_count(&self) -> usize {
+        self.meshes.iter().map(Mesh::triangle_count).sum()
+    }
+
+    /// Triangle count of the reflector mesh (0 without a reflector or with an invalid index).
+    pub fn reflector_triangle_count(&self) -> usize {
+        self.reflector
+            .and_then(|r| self.meshes.get(r.mesh))
+            .map_or(0, Mesh::triangle_count)
+    }
+
+    /// The reflector mesh, if there is a reflector and its index is valid.
+    pub fn reflector_mesh(&self) -> Option<&Mesh> {
+        self.reflector.and_then(|r| self.meshes.get(r.mesh))
+    }
+
+    /// Bounding box of all vertex positions ([`Aabb::EMPTY`] for a scene without vertices).
+    pub fn bounds(&self) -> Aabb {
+        let mut bounds = Aabb::EMPTY;
+        for vertex in self.meshes.iter().flat_map(|m| &m.vertices) {
+            bounds.extend(vertex.position());
+        }
+        bounds
+    }
+
+    /// The names of all views, in scene order.
+    pub fn view_names(&self) -> Vec<String> {
+        self.views.iter().map(|v| v.name.clone()).collect()
+    }
+
+    /// Looks a view up by name; the error lists the available names.
+    pub fn view(&self, name: &str) -> Result<&NamedView, SceneError> {
+        self.views
+            .iter()
+            .find(|v| v.name == name)
+            .ok_or_else(|| SceneError::UnknownView {
+                name: name.to_owned(),
+                available: self.view_names(),
+            })
+    }
+
+    /// A 64-bit FNV-1a hash of all geometry, material, texture, reflector and view data; equal
+    /// scenes hash equal, so it serves determinism checks and caches.
+    pub fn content_hash(&self) -> u64 {
+        let mut hash = Fnv1a::default();
+        hash.write(self.name.as_bytes());
+        for mesh in &self.meshes {
+            hash.write(mesh.name.as_bytes());
+            hash.write(bytemuck::cast_slice(&mesh.vertices));
+            hash.write(bytemuck::cast_slice(&mesh.indices));
+            hash.write(&(mesh.material as u64).to_le_bytes());
+        }
+        for material in &self.materials {
+            hash.write(material.name.as_bytes());
+            hash.write(bytemuck::cast_slice(&material.base_color_factor));
+            let texture = material.base_color_texture.map_or(u64::MAX, |t| t as u64);
+            hash.write(&texture.to_le_bytes());
+            hash.write(&[u8::from(material.unlit)]);
+        }
+        for texture in &self.textures {
+            hash.write(texture.name.as_bytes());
+            hash.write(&texture.width.to_le_bytes());
+            hash.write(&texture.height.to_le_bytes());
+            hash.write(&texture.rgba8);
+        }
+        if let Some(reflector) = self.reflector {
+            hash.write(bytemuck::cast_slice(&reflector.plane.normal.to_array()));
+            hash.write(&reflector.plane.offset.to_le_bytes());
+            hash.write(&(reflector.mesh as u64).to_le_bytes());
+        }
+        for view in &self.views {
+            hash.write(view.name.as_bytes());
+            hash.write(bytemuck::cast_slice(&view.eye.to_array()));
+            hash.write(bytemuck::cast_slice(&view.target.to_array()));
+            hash.write(&view.fov_y_deg.to_le_bytes());
+        }
+        hash.0
+    }
+
+    /// Checks internal consistency: triangle lists with indices in range, finite vertex data,
+    /// valid material and texture indices, texture byte sizes, a planar reflector with a valid
+    /// mesh index and unit normal, and usable, uniquely named views.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        for texture in &self.textures {
+            let expected_bytes = texture.expected_byte_len();
+            if expected_bytes == 0 || texture.rgba8.len() != expected_bytes {
+                return Err(SceneError::TextureSizeMismatch {
+                    texture: texture.name.clone(),
+                    width: texture.width,
+                    height: texture.height,
+                    expected_bytes,
+                    actual_bytes: texture.rgba8.len(),
+                });
+            }
+        }
+        for material in &self.materials {
+            if material.base_color_factor.iter().any(|c| !c.is_finite()) {
+                return Err(SceneError::NonFiniteMaterial {
+                    material: material.name.clone(),
+                });
+            }
+            if let Some(texture) = material.base_color_texture {
+                if texture >= self.textures.len() {
+                    return Err(SceneError::InvalidTextureIndex {
+                        material: material.name.clone(),
+                        texture,
+                        texture_count: self.textures.len(),
+                    });
+                }
+            }
+        }
+        for mesh in &self.meshes {
+            validate_mesh(mesh, self.materials.len())?;
+        }
+        if let Some(reflector) = self.reflector {
+            self.validate_reflector(reflector)?;
+        }
+        for (i, view) in self.views.iter().enumerate() {
+            view.validate()?;
+            if self.views[..i].iter().any(|v| v.name == view.name) {
+                return Err(SceneError::DuplicateViewName {
+                    name: view.name.clone(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_reflector(&self, reflector: Reflector) -> Result<(), SceneError> {
+        let plane = reflector.plane;
+        if !plane.normal.is_finite()
+            || !plane.offset.is_finite()
+            || (plane.normal.length() - 1.0).abs() > 1e-4
+        {
+            return Err(SceneError::InvalidReflectorPlane {
+                normal: plane.normal.to_array(),
+                offset: plane.offset,
+            });
+        }
+        let mesh = self
+            .meshes
+            .get(reflector.mesh)
+            .ok_or(SceneError::InvalidReflectorMesh {
+                mesh: reflector.mesh,
+                mesh_count: self.meshes.len(),
+            })?;
+        let distance_m = mesh
+            .vertices
+            .iter()
+            .map(|v| plane.height_of(v.position()).abs())
+            .fold(0.0f32, f32::max);
+        if distance_m > REFLECTOR_PLANARITY_TOLERANCE_M {
+            return Err(SceneError::ReflectorNotPlanar {
+                mesh: mesh.name.clone(),
+                distance_m,
+            });
+        }
+        Ok(())
+    }
+}
+
+fn validate_mesh(mesh: &Mesh, material_count: usize) -> Result<(), SceneError> {
+    if mesh.material >= material_count {
+        return Err(SceneError::InvalidMaterialIndex {
+            mesh: mesh.name.clone(),
+            material: mesh.material,
+            material_count,
+        });
+    }
+    if !mesh.indices.len().is_multiple_of(3) {
+        return Err(SceneError::IndexCountNotTriangles {
+            mesh: mesh.name.clone(),
+            index_count: mesh.indices.len(),
+        });
+    }
+    if let Some(&index) = mesh
+        .indices
+        .iter()
+        .find(|&&i| i as usize >= mesh.vertices.len())
+    {
+        return Err(SceneError::IndexOutOfRange {
+            mesh: mesh.name.clone(),
+            index,
+            vertex_count: mesh.vertices.len(),
+        });
+    }
+    if let Some(vertex) = mesh.vertices.iter().position(|v| {
+        v.position
+            .iter()
+            .chain(&v.normal)
+            .chain(&v.uv)
+            .any(|c| !c.is_finite())
+    }) {
+        return Err(SceneError::NonFiniteVertex {
+            mesh: mesh.name.clone(),
+            vertex,
+        });
+    }
+    Ok(())
+}
+
+/// 64-bit FNV-1a: tiny, dependency-free and stable across platforms and Rust versions (unlike
+/// `std`'s `DefaultHasher`, whose algorithm is unspecified).
+struct Fnv1a(u64);
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv1a {
+    fn write(&mut self, bytes: &[u8]) {
+        for &byte in bytes {
+            self.0 ^= u64::from(byte);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        // Separate fields so that ("ab", "c") and ("a", "bc") hash differently.
+        self.0 = (self.0 ^ 0xff).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+}
