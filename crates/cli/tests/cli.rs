@@ -1,0 +1,126 @@
+//! The `glossy` command end to end: a successful render with its statistics, and every bad
+//! input rejected with one line, a non-zero exit and no PNG left behind.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn glossy(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_glossy"))
+        .args(args)
+        .output()
+        .expect("run glossy")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// stderr without the loader's XDG_RUNTIME_DIR noise of headless machines.
+fn errors(output: &Output) -> Vec<String> {
+    String::from_utf8_lossy(&output.stderr)
+        .lines()
+        .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
+        .map(str::to_owned)
+        .collect()
+}
+
+#[test]
+fn render_writes_a_png_and_stats() {
+    let dir = temp_dir("render_ok");
+    let out = dir.join("glossy.png");
+    let stats = dir.join("stats.json");
+    let output = glossy(&[
+        "render",
+        "--size",
+        "256x192",
+        "--out",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{:?}", errors(&output));
+    assert!(errors(&output).iter().any(|l| l.starts_with("adapter: ")));
+    let image = image::open(&out).unwrap();
+    assert_eq!((image.width(), image.height()), (256, 192));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    for key in [
+        "adapter",
+        "backend",
+        "width",
+        "height",
+        "mode",
+        "planes",
+        "triangles_scene",
+        "triangles_drawn",
+    ] {
+        assert!(json.get(key).is_some(), "stats lack `{key}`: {json}");
+    }
+    assert_eq!(json["mode"], "glossy");
+    assert_eq!(json["planes"], 64);
+    let scene = json["triangles_scene"].as_u64().unwrap();
+    let drawn = json["triangles_drawn"].as_u64().unwrap();
+    assert!(drawn > scene && drawn < 2 * scene, "{drawn} vs {scene}");
+    // Nothing but the two outputs in the folder: no temporary files left over.
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2);
+}
+
+fn assert_rejected(name: &str, args: &[&str], expect: &str) {
+    let dir = temp_dir(&format!("bad_{name}"));
+    let out = dir.join("out.png");
+    let mut all = vec!["render"];
+    if !args.contains(&"--size") {
+        all.extend_from_slice(&["--size", "64x48"]);
+    }
+    all.extend_from_slice(args);
+    let out_arg = out.to_str().unwrap().to_owned();
+    if !args.contains(&"--out") {
+        all.extend_from_slice(&["--out", &out_arg]);
+    }
+    let output = glossy(&all);
+    let lines = errors(&output);
+    assert!(!output.status.success(), "{name}: succeeded");
+    assert!(
+        output.status.code().is_some(),
+        "{name}: killed by a signal: {lines:?}"
+    );
+    let error_lines: Vec<&String> = lines.iter().filter(|l| l.starts_with("error")).collect();
+    assert_eq!(error_lines.len(), 1, "{name}: {lines:?}");
+    assert!(
+        !lines.iter().any(|l| l.contains("panicked")),
+        "{name}: panicked: {lines:?}"
+    );
+    assert!(
+        error_lines[0].to_lowercase().contains(&expect.to_lowercase()),
+        "{name}: `{}` does not mention `{expect}`",
+        error_lines[0]
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert!(left.is_empty(), "{name}: left files behind: {left:?}");
+}
+
+#[test]
+fn bad_inputs_fail_with_one_line() {
+    assert_rejected("planes0", &["--planes", "0"], "plane count");
+    assert_rejected("planes_many", &["--planes", "5000"], "plane count");
+    assert_rejected("size0", &["--size", "0x10"], "at least 1 pixel");
+    assert_rejected("size_text", &["--size", "big"], "not WxH");
+    assert_rejected("size_huge", &["--size", "100000x8"], "limit");
+    assert_rejected("alpha_neg", &["--alpha-deg", "-1"], "alpha");
+    assert_rejected("alpha_nan", &["--alpha-deg", "NaN"], "alpha");
+    assert_rejected("ior", &["--ior", "1.0"], "refraction");
+    assert_rejected("scale", &["--reflection-scale", "0"], "reflection scale");
+    assert_rejected("view", &["--view", "nowhere"], "paper");
+    assert_rejected("missing_scene", &["--scene", "no/such/file.gltf"], "no/such/file.gltf");
+    assert_rejected("below_floor", &["--eye", "0,-1,0", "--target", "0,0,-5"], "above");
+    assert_rejected("same_point", &["--eye", "1,1,1", "--target", "1,1,1"], "same point");
+    assert_rejected("not_png", &["--out", "picture.jpg"], ".png");
+    assert_rejected(
+        "unwritable",
+        &["--out", "/nonexistent-folder/out.png"],
+        "does not exist",
+    );
+}

@@ -1,0 +1,77 @@
+//! Golden images of the three modes, compared with FLIP against references committed under
+//! `tests/golden/`. On failure the actual image and the FLIP map go to
+//! `target/golden-failures/`. Re-bless only deliberately: `UPDATE_GOLDEN=1 cargo test --test golden`.
+
+mod common;
+
+use common::*;
+use glossy_renderer::{Mode, RenderOptions};
+
+fn check(name: &str, options: &RenderOptions, threshold: f32) {
+    let scene = cathedral();
+    let view = scene.view("paper").unwrap();
+    let (actual, _) = render(scene, view, SIZE, options);
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(format!("{name}.png"));
+    if std::env::var_os("UPDATE_GOLDEN").is_some_and(|v| v == "1") {
+        actual.save(&path).expect("write golden image");
+        eprintln!("re-blessed {}", path.display());
+        return;
+    }
+    let reference = image::open(&path)
+        .unwrap_or_else(|e| {
+            panic!(
+                "{}: {e}; create it deliberately with UPDATE_GOLDEN=1",
+                path.display()
+            )
+        })
+        .to_rgba8();
+    assert_eq!(reference.dimensions(), actual.dimensions(), "{name}: size changed");
+    let (mean, map) = flip_map(&reference, &actual);
+    if mean > threshold {
+        let dir = failure_dir();
+        actual.save(dir.join(format!("{name}-actual.png"))).ok();
+        let colored = map.apply_color_lut(&nv_flip::magma_lut());
+        image::RgbImage::from_raw(SIZE[0], SIZE[1], colored.to_vec())
+            .map(|im| im.save(dir.join(format!("{name}-flip.png"))));
+        panic!(
+            "{name}: mean FLIP {mean:.4} above {threshold}; see {}",
+            dir.display()
+        );
+    }
+}
+
+// Thresholds: lavapipe renders these bit-exactly run to run (see rendering_is_deterministic);
+// a different rasteriser (llvmpipe GL, a real GPU) differs in texture filtering and edge
+// rules by about 0.01-0.02 mean FLIP. The mirror is the sharpest image and so the most
+// sensitive to such differences.
+
+#[test]
+fn golden_none() {
+    let options = RenderOptions {
+        mode: Mode::None,
+        ..RenderOptions::default()
+    };
+    check("paper-none", &options, 0.03);
+}
+
+#[test]
+fn golden_mirror() {
+    let options = RenderOptions {
+        mode: Mode::Mirror,
+        floor_texture: false,
+        ..RenderOptions::default()
+    };
+    check("paper-mirror", &options, 0.04);
+}
+
+#[test]
+fn golden_glossy() {
+    let options = RenderOptions {
+        mode: Mode::Glossy,
+        floor_texture: false,
+        ..RenderOptions::default()
+    };
+    check("paper-glossy", &options, 0.03);
+}

@@ -1,0 +1,35 @@
+//! The renderer's WGSL (scene, with and without clip distances, and the mask view) validates
+//! with naga, without a GPU.
+
+fn validate(name: &str, source: &str) {
+    let module = naga::front::wgsl::parse_str(source)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+}
+
+#[test]
+fn every_shader_validates() {
+    validate("scene.wgsl", glossy_renderer::SCENE_SHADER);
+    validate(
+        "scene.wgsl + scene_clip.wgsl",
+        &glossy_renderer::scene_shader_with_clip_distances(),
+    );
+    validate("mask.wgsl", glossy_renderer::MASK_SHADER);
+}
+
+#[test]
+fn the_clip_entry_point_needs_the_extension() {
+    // Without `enable clip_distances;` the clipped entry point must not validate, so the
+    // shader really uses the builtin rather than passing vacuously.
+    let source = format!(
+        "{}\n{}",
+        glossy_renderer::SCENE_SHADER,
+        glossy_renderer::SCENE_CLIP_SHADER
+    );
+    assert!(naga::front::wgsl::parse_str(&source).is_err());
+}
