@@ -25,7 +25,11 @@ impl PendingFile {
             _ => PathBuf::from("."),
         };
         if !dir.is_dir() {
-            bail!("cannot write `{}`: folder `{}` does not exist", target.display(), dir.display());
+            bail!(
+                "cannot write `{}`: folder `{}` does not exist",
+                target.display(),
+                dir.display()
+            );
         }
         let name = target
             .file_name()

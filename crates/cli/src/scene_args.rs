@@ -1,7 +1,8 @@
 //! Turning the shared scene and camera flags into a scene, a camera and render options.
 
 use crate::args::{
-    AttenuationArg, BackendArg, ClipArg, DebugViewArg, ModeArg, OrientationArg, SceneArgs, ShadingArg,
+    AttenuationArg, BackendArg, ClipArg, DebugViewArg, ModeArg, OrientationArg, SceneArgs,
+    ShadingArg,
 };
 use anyhow::{bail, Context, Result};
 use glossy_reflect::{Attenuation, ClipMethod, GlossySettings, PlaneOrientation};

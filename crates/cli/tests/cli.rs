@@ -94,7 +94,9 @@ fn assert_rejected(name: &str, args: &[&str], expect: &str) {
         "{name}: panicked: {lines:?}"
     );
     assert!(
-        error_lines[0].to_lowercase().contains(&expect.to_lowercase()),
+        error_lines[0]
+            .to_lowercase()
+            .contains(&expect.to_lowercase()),
         "{name}: `{}` does not mention `{expect}`",
         error_lines[0]
     );
@@ -114,9 +116,21 @@ fn bad_inputs_fail_with_one_line() {
     assert_rejected("ior", &["--ior", "1.0"], "refraction");
     assert_rejected("scale", &["--reflection-scale", "0"], "reflection scale");
     assert_rejected("view", &["--view", "nowhere"], "paper");
-    assert_rejected("missing_scene", &["--scene", "no/such/file.gltf"], "no/such/file.gltf");
-    assert_rejected("below_floor", &["--eye", "0,-1,0", "--target", "0,0,-5"], "above");
-    assert_rejected("same_point", &["--eye", "1,1,1", "--target", "1,1,1"], "same point");
+    assert_rejected(
+        "missing_scene",
+        &["--scene", "no/such/file.gltf"],
+        "no/such/file.gltf",
+    );
+    assert_rejected(
+        "below_floor",
+        &["--eye", "0,-1,0", "--target", "0,0,-5"],
+        "above",
+    );
+    assert_rejected(
+        "same_point",
+        &["--eye", "1,1,1", "--target", "1,1,1"],
+        "same point",
+    );
     assert_rejected("not_png", &["--out", "picture.jpg"], ".png");
     assert_rejected(
         "unwritable",

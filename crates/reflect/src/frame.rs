@@ -3,8 +3,8 @@
 
 use crate::view::{CameraView, ClipMethod, ReflectedView, ReflectorPlane};
 use crate::{
-    Attenuation, GlossyReflector, GlossySettings, ReflectError, MAX_PLANES, REFLECTION_DEPTH_FORMAT,
-    REFLECTOR_STENCIL_REFERENCE,
+    Attenuation, GlossyReflector, GlossySettings, ReflectError, MAX_PLANES,
+    REFLECTION_DEPTH_FORMAT, REFLECTOR_STENCIL_REFERENCE,
 };
 use glam::{Mat4, Vec3};
 use glossy_optics::{fit_planes, OpticsParams, PlaneFit, PlaneOrientation, FOLD_HEIGHT_M};
@@ -213,11 +213,8 @@ fn mat(m: Mat4) -> [[f32; 4]; 4] {
 
 impl ReflectionFrame {
     pub(crate) fn new(device: &wgpu::Device, reflector: &GlossyReflector) -> Self {
-        let plane_uniforms = uniform_buffer(
-            device,
-            "glossy plane uniforms",
-            size_of::<PlaneUniforms>(),
-        );
+        let plane_uniforms =
+            uniform_buffer(device, "glossy plane uniforms", size_of::<PlaneUniforms>());
         let plane_instances = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("glossy plane instances"),
             size: (MAX_PLANES as usize * size_of::<PlaneInstance>()) as u64,
@@ -241,7 +238,11 @@ impl ReflectionFrame {
                 "glossy analytic uniforms",
                 size_of::<AnalyticUniforms>(),
             ),
-            blur_uniforms: uniform_buffer(device, "glossy blur uniforms", size_of::<BlurUniforms>()),
+            blur_uniforms: uniform_buffer(
+                device,
+                "glossy blur uniforms",
+                size_of::<BlurUniforms>(),
+            ),
             composite_uniforms: uniform_buffer(
                 device,
                 "glossy composite uniforms",
@@ -683,6 +684,9 @@ impl ReflectionFrame {
     /// Records the whole reflection after the caller's main pass: the mirrored scene (drawn by
     /// `draw_scene` with the view from [`prepare`](Self::prepare)), attenuation, blur and
     /// composite, each in its own debug group.
+    // The arguments are the main pass's two targets, the view and the callback: bundling them
+    // into a struct would only move the list into the caller's code.
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         reflector: &GlossyReflector,

@@ -86,10 +86,7 @@ impl GlossySettings {
         }
         if let Attenuation::Planes { count, .. } = self.attenuation {
             if !(1..=MAX_PLANES).contains(&count) {
-                return bad(format!(
-                    "plane count {count} is not in 1..={}",
-                    MAX_PLANES
-                ));
+                return bad(format!("plane count {count} is not in 1..={}", MAX_PLANES));
             }
         }
         // Eye height is only known per frame; validate the rest with a nominal one.

@@ -168,11 +168,13 @@ impl ReflectedView {
         let plane = plane.validated()?;
         let finite = |m: &Mat4| m.to_cols_array().iter().all(|v| v.is_finite());
         if !finite(&camera.view_from_world) || !finite(&camera.clip_from_view) {
-            return Err(ReflectError::Degenerate("camera matrix is not finite".into()));
+            return Err(ReflectError::Degenerate(
+                "camera matrix is not finite".into(),
+            ));
         }
         let eye_world = camera.eye_world();
         let eye_height_m = plane.height_of(eye_world);
-        if !(eye_height_m > 0.0) {
+        if eye_height_m.is_nan() || eye_height_m <= 0.0 {
             return Err(ReflectError::EyeBelowPlane {
                 height_m: eye_height_m,
             });
@@ -282,7 +284,11 @@ mod tests {
     #[test]
     fn eye_below_plane_is_an_error() {
         let cam = camera();
-        let err = ReflectedView::new(&cam, &ReflectorPlane::horizontal(2.0), ClipMethod::ClipDistance);
+        let err = ReflectedView::new(
+            &cam,
+            &ReflectorPlane::horizontal(2.0),
+            ClipMethod::ClipDistance,
+        );
         assert!(matches!(err, Err(ReflectError::EyeBelowPlane { .. })));
         let zero = ReflectorPlane {
             normal: Vec3::ZERO,

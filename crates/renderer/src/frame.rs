@@ -37,7 +37,9 @@ impl std::str::FromStr for Mode {
             "none" => Ok(Mode::None),
             "mirror" => Ok(Mode::Mirror),
             "glossy" => Ok(Mode::Glossy),
-            other => Err(format!("unknown mode `{other}` (expected none, mirror or glossy)")),
+            other => Err(format!(
+                "unknown mode `{other}` (expected none, mirror or glossy)"
+            )),
         }
     }
 }

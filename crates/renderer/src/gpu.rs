@@ -21,7 +21,9 @@ impl std::str::FromStr for BackendChoice {
             "auto" => Ok(Self::Auto),
             "vulkan" => Ok(Self::Vulkan),
             "gl" => Ok(Self::Gl),
-            other => Err(format!("unknown backend `{other}` (expected auto, vulkan or gl)")),
+            other => Err(format!(
+                "unknown backend `{other}` (expected auto, vulkan or gl)"
+            )),
         }
     }
 }
@@ -67,8 +69,8 @@ impl Gpu {
         // Mesa 22.3's lavapipe segfaults in vkCmdBeginDebugUtilsLabelEXT on our reflection
         // frames (seen on Debian 12), so debug labels reach it only when asked for with
         // WGPU_DEBUG=1.
-        let lavapipe = info.backend == wgpu::Backend::Vulkan
-            && info.device_type == wgpu::DeviceType::Cpu;
+        let lavapipe =
+            info.backend == wgpu::Backend::Vulkan && info.device_type == wgpu::DeviceType::Cpu;
         let (instance, adapter) = if lavapipe
             && flags.contains(wgpu::InstanceFlags::DEBUG)
             && std::env::var_os("WGPU_DEBUG").is_none()
@@ -79,7 +81,10 @@ impl Gpu {
         } else {
             (instance, adapter)
         };
-        let wanted = wgpu::Features::CLIP_DISTANCES | wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::FLOAT32_FILTERABLE;
+        let wanted = wgpu::Features::CLIP_DISTANCES
+            | wgpu::Features::TIMESTAMP_QUERY
+            | wgpu::Features::FLOAT32_BLENDABLE
+            | wgpu::Features::FLOAT32_FILTERABLE;
         let features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("glossy device"),

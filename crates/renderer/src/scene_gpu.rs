@@ -214,7 +214,11 @@ impl ScenePipelines {
     }
 
     /// A view uniform buffer and its bind group.
-    pub fn create_view(&self, device: &wgpu::Device, label: &str) -> (wgpu::Buffer, wgpu::BindGroup) {
+    pub fn create_view(
+        &self,
+        device: &wgpu::Device,
+        label: &str,
+    ) -> (wgpu::Buffer, wgpu::BindGroup) {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
             size: size_of::<ViewUniforms>() as u64,
@@ -336,35 +340,36 @@ impl GpuScene {
             queue,
             &glossy_scene::solid_color_texture("white", [255, 255, 255, 255]),
         );
-        let material_group = |label: &str, factor: [f32; 4], unlit: bool, view: &wgpu::TextureView| {
-            let uniforms = MaterialUniforms {
-                base_color_factor: factor,
-                flags: [if unlit { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0],
+        let material_group =
+            |label: &str, factor: [f32; 4], unlit: bool, view: &wgpu::TextureView| {
+                let uniforms = MaterialUniforms {
+                    base_color_factor: factor,
+                    flags: [if unlit { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0],
+                };
+                let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents: bytemuck::bytes_of(&uniforms),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(label),
+                    layout: &pipelines.material_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: buffer.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::TextureView(view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: wgpu::BindingResource::Sampler(&sampler),
+                        },
+                    ],
+                })
             };
-            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: bytemuck::bytes_of(&uniforms),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(label),
-                layout: &pipelines.material_layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: buffer.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: wgpu::BindingResource::Sampler(&sampler),
-                    },
-                ],
-            })
-        };
         let materials = scene
             .materials
             .iter()
@@ -376,7 +381,8 @@ impl GpuScene {
                 material_group(&m.name, m.base_color_factor, m.unlit, view)
             })
             .collect();
-        let black_floor = material_group("floor without texture", [0.0, 0.0, 0.0, 1.0], true, &white);
+        let black_floor =
+            material_group("floor without texture", [0.0, 0.0, 0.0, 1.0], true, &white);
         Ok(Self {
             vertices: vertex_buffer,
             indices: index_buffer,

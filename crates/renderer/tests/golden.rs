@@ -27,7 +27,11 @@ fn check(name: &str, options: &RenderOptions, threshold: f32) {
             )
         })
         .to_rgba8();
-    assert_eq!(reference.dimensions(), actual.dimensions(), "{name}: size changed");
+    assert_eq!(
+        reference.dimensions(),
+        actual.dimensions(),
+        "{name}: size changed"
+    );
     let (mean, map) = flip_map(&reference, &actual);
     if mean > threshold {
         let dir = failure_dir();

@@ -72,7 +72,12 @@ fn none_and_mirror_differ_only_inside_the_floor_mask() {
 }
 
 /// Centroid of the pixels brighter than `threshold` within `radius` of `around`.
-fn bright_centroid(image: &RgbaImage, around: [f32; 2], radius: f32, threshold: f32) -> Option<[f32; 2]> {
+fn bright_centroid(
+    image: &RgbaImage,
+    around: [f32; 2],
+    radius: f32,
+    threshold: f32,
+) -> Option<[f32; 2]> {
     let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
     for (x, y, _) in image.enumerate_pixels() {
         let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
@@ -90,7 +95,10 @@ fn a_marker_appears_mirrored_at_its_projected_position() {
     let center = Vec3::new(0.8, 0.9, -6.0);
     let half = Vec3::splat(0.08);
     let view = view(Vec3::new(0.0, 1.65, 0.0), Vec3::new(0.3, 0.3, -6.0));
-    let scene = box_scene(&[(center - half, center + half, [1.0; 3])], vec![view.clone()]);
+    let scene = box_scene(
+        &[(center - half, center + half, [1.0; 3])],
+        vec![view.clone()],
+    );
     for clip_method in [ClipMethod::ClipDistance, ClipMethod::ObliqueNearPlane] {
         let opts = RenderOptions {
             clip_method,
@@ -122,8 +130,16 @@ fn geometry_below_the_floor_is_clipped_from_the_reflection() {
     let view = view(Vec3::new(0.0, 1.65, 0.0), Vec3::new(0.0, 0.4, -6.0));
     let scene = box_scene(
         &[
-            (Vec3::new(-0.5, 0.0, -6.5), Vec3::new(0.5, 0.6, -5.5), [0.0, 1.0, 0.0]),
-            (Vec3::new(-0.5, -1.5, -6.5), Vec3::new(0.5, 0.0, -5.5), [1.0, 0.0, 0.0]),
+            (
+                Vec3::new(-0.5, 0.0, -6.5),
+                Vec3::new(0.5, 0.6, -5.5),
+                [0.0, 1.0, 0.0],
+            ),
+            (
+                Vec3::new(-0.5, -1.5, -6.5),
+                Vec3::new(0.5, 0.0, -5.5),
+                [1.0, 0.0, 0.0],
+            ),
         ],
         vec![view.clone()],
     );
@@ -142,12 +158,21 @@ fn geometry_below_the_floor_is_clipped_from_the_reflection() {
                 .pixels()
                 .filter(|p| p.0[0] > 60 && u16::from(p.0[0]) > 2 * u16::from(p.0[1].max(p.0[2])))
                 .count();
-            let green = image.pixels().filter(|p| p.0[1] > 60 && p.0[0] < 30).count();
+            let green = image
+                .pixels()
+                .filter(|p| p.0[1] > 60 && p.0[0] < 30)
+                .count();
             if red > 0 {
                 image.save(failure_dir().join("clipped.png")).ok();
             }
-            assert_eq!(red, 0, "{clip_method:?} {mode:?}: geometry below the floor reflected");
-            assert!(green > 200, "{clip_method:?} {mode:?}: the box and its reflection are missing");
+            assert_eq!(
+                red, 0,
+                "{clip_method:?} {mode:?}: geometry below the floor reflected"
+            );
+            assert!(
+                green > 200,
+                "{clip_method:?} {mode:?}: the box and its reflection are missing"
+            );
         }
     }
 }
@@ -161,11 +186,17 @@ fn high_frequency(image: &RgbaImage, mask: &RgbaImage) -> f64 {
         for x in 1..w - 1 {
             let inside = [(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1)]
                 .iter()
-                .all(|&(dx, dy)| mask.get_pixel((x as i32 + dx) as u32, (y as i32 + dy) as u32).0[0] > 127);
+                .all(|&(dx, dy)| {
+                    mask.get_pixel((x as i32 + dx) as u32, (y as i32 + dy) as u32)
+                        .0[0]
+                        > 127
+                });
             if !inside {
                 continue;
             }
-            let v = |dx: i32, dy: i32| f64::from(value(image, (x as i32 + dx) as u32, (y as i32 + dy) as u32));
+            let v = |dx: i32, dy: i32| {
+                f64::from(value(image, (x as i32 + dx) as u32, (y as i32 + dy) as u32))
+            };
             let lap = 4.0 * v(0, 0) - v(1, 0) - v(-1, 0) - v(0, 1) - v(0, -1);
             hf += lap * lap;
             energy += v(0, 0) * v(0, 0);
@@ -186,7 +217,10 @@ fn glossy_is_blurrier_than_the_mirror_on_the_floor() {
     let (mirror_image, _) = render(scene, view, SIZE, &mirror);
     for attenuation in [Attenuation::Off, planes(64)] {
         let (glossy_image, _) = render(scene, view, SIZE, &glossy(attenuation));
-        let (m, g) = (high_frequency(&mirror_image, &mask), high_frequency(&glossy_image, &mask));
+        let (m, g) = (
+            high_frequency(&mirror_image, &mask),
+            high_frequency(&glossy_image, &mask),
+        );
         assert!(
             g < 0.5 * m,
             "{attenuation:?}: relative high-frequency energy glossy {g:.5} vs mirror {m:.5}"
@@ -214,14 +248,23 @@ fn attenuation_fades_tall_parts_and_keeps_grazing_reflections() {
     // A tall white wall across the view: its reflection must darken with height (blur fade,
     // figure 5) and brighten with distance at the same height (Fresnel, figure 6).
     let near = view(Vec3::new(0.0, 1.65, 0.0), Vec3::new(0.0, 0.0, -8.0));
-    let wall = |z: f32| (Vec3::new(-30.0, 0.0, z - 0.2), Vec3::new(30.0, 6.0, z), [1.0; 3]);
+    let wall = |z: f32| {
+        (
+            Vec3::new(-30.0, 0.0, z - 0.2),
+            Vec3::new(30.0, 6.0, z),
+            [1.0; 3],
+        )
+    };
     for attenuation in [planes(128), Attenuation::Analytic] {
         let opts = glossy(attenuation);
         let scene = box_scene(&[wall(-8.0)], vec![near.clone()]);
         let (image, _) = render(&scene, &near, SIZE, &opts);
         let low = reflection_at(&image, &near, Vec3::new(0.0, 0.4, -8.0));
         let high = reflection_at(&image, &near, Vec3::new(0.0, 2.0, -8.0));
-        assert!(low > high + 0.02, "{attenuation:?}: reflection at 0.4 m {low:.3}, at 2 m {high:.3}");
+        assert!(
+            low > high + 0.02,
+            "{attenuation:?}: reflection at 0.4 m {low:.3}, at 2 m {high:.3}"
+        );
 
         let far_scene = box_scene(&[wall(-24.0)], vec![near.clone()]);
         let (far_image, _) = render(&far_scene, &near, SIZE, &opts);
@@ -245,13 +288,19 @@ fn planes_approach_the_analytic_attenuation() {
     };
     let (e16, e128) = (error(16), error(128));
     eprintln!("floor FLIP against analytic: 16 planes {e16:.4}, 128 planes {e128:.4}");
-    assert!(e128 < e16, "128 planes ({e128:.4}) not closer than 16 ({e16:.4})");
+    assert!(
+        e128 < e16,
+        "128 planes ({e128:.4}) not closer than 16 ({e16:.4})"
+    );
     // The bound comes from the fit, not from this render: straight planes leave an error floor
     // of RMS 0.014 and max 0.10 in A that more planes do not remove (docs/model.md), which
     // shows as the planes' floor being darker near column bases. 0.075 keeps 128 planes well
     // below the visibly stepped 16-plane result (0.113 measured) while allowing that floor
     // (0.063 measured on lavapipe); a regression in plane placement or blending exceeds it.
-    assert!(e128 < 0.075, "128 planes differ from analytic by FLIP {e128:.4}");
+    assert!(
+        e128 < 0.075,
+        "128 planes differ from analytic by FLIP {e128:.4}"
+    );
 }
 
 #[test]
@@ -289,7 +338,8 @@ fn bad_sizes_are_errors_not_panics() {
     )
     .unwrap();
     let gpu_scene =
-        glossy_renderer::GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), scene).unwrap();
+        glossy_renderer::GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), scene)
+            .unwrap();
     let camera = glossy_renderer::camera_for_view(view, SIZE);
     for size in [[0, 10], [10, 0], [gpu.max_texture_side() + 1, 8]] {
         let result = glossy_renderer::render_to_image(
@@ -302,7 +352,10 @@ fn bad_sizes_are_errors_not_panics() {
             &options(Mode::Glossy),
         );
         assert!(
-            matches!(result, Err(glossy_renderer::RenderError::InvalidSize { .. })),
+            matches!(
+                result,
+                Err(glossy_renderer::RenderError::InvalidSize { .. })
+            ),
             "{size:?}"
         );
     }

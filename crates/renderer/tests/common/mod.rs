@@ -53,9 +53,8 @@ pub fn render(
 /// The cathedral, built once per test binary.
 pub fn cathedral() -> &'static Scene {
     static SCENE: OnceLock<Scene> = OnceLock::new();
-    SCENE.get_or_init(|| {
-        glossy_scene::cathedral::cathedral(&Default::default()).expect("cathedral")
-    })
+    SCENE
+        .get_or_init(|| glossy_scene::cathedral::cathedral(&Default::default()).expect("cathedral"))
 }
 
 /// An unlit material of one linear colour.
@@ -133,7 +132,11 @@ pub fn flip_map(reference: &RgbaImage, test: &RgbaImage) -> (f32, nv_flip::FlipI
         let data: Vec<u8> = im.pixels().flat_map(|p| [p.0[0], p.0[1], p.0[2]]).collect();
         nv_flip::FlipImageRgb8::with_data(im.width(), im.height(), &data)
     };
-    let map = nv_flip::flip(rgb(reference), rgb(test), nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    let map = nv_flip::flip(
+        rgb(reference),
+        rgb(test),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
     let mean = nv_flip::FlipPool::from_image(&map).mean();
     (mean, map)
 }
