@@ -33,9 +33,8 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     // The buffer is premultiplied by coverage: where the mirrored scene has no geometry (above
     // the mirrored horizon, or clipped away) alpha is 0. Dividing by the filtered coverage fills
     // those holes from their covered neighbours instead of letting the blur and the bilinear
-    // upscale bleed the clear colour along every contact line between floor and walls.
-    if c.a <= 1e-4 {
-        return vec4<f32>(0.0);
-    }
-    return vec4<f32>(c.rgb / c.a * u.params.z, 0.0);
+    // upscale bleed the clear colour along every contact line between floor and walls, where
+    // coverage is about one half. Dividing by less than one half would instead dilate the
+    // silhouettes of objects seen against the void into hard-edged halos, so it stops there.
+    return vec4<f32>(c.rgb / max(c.a, 0.5) * u.params.z, 0.0);
 }
