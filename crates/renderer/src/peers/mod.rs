@@ -239,10 +239,11 @@ pub fn gauss_sigma_px(alpha_deg: f32, focal_px: f32) -> f32 {
 /// `sigma` texels truncated at 3 sigma (at most 32 texels): the centre texel alone, then each
 /// pair of neighbours (i, i + 1) merged into one bilinear fetch at their weighted mean offset.
 pub fn gauss_taps(sigma: f32) -> Vec<[f32; 2]> {
-    if !(sigma > 1e-3) {
+    // NaN and tiny sigmas alike mean no blur.
+    if sigma.is_nan() || sigma <= 1e-3 {
         return vec![[0.0, 1.0]];
     }
-    let radius = ((3.0 * sigma).ceil() as usize).clamp(1, 2 * (GAUSS_MAX_TAPS - 1) / 2);
+    let radius = ((3.0 * sigma).ceil() as usize).clamp(1, GAUSS_MAX_TAPS - 1);
     let weight = |i: usize| (-((i * i) as f32) / (2.0 * sigma * sigma)).exp();
     let total: f32 = weight(0) + 2.0 * (1..=radius).map(weight).sum::<f32>();
     let mut taps = vec![[0.0, weight(0) / total]];
@@ -276,7 +277,7 @@ pub fn kawase_sigma_texels(scale: f32) -> f32 {
 /// The offset scale that makes the Kawase passes a Gaussian of `sigma_texels` (bisection;
 /// the sigma grows with the scale), clamped to [0, KAWASE_MAX_SCALE].
 pub fn kawase_scale(sigma_texels: f32) -> f32 {
-    if !(sigma_texels > 0.0) {
+    if sigma_texels.is_nan() || sigma_texels <= 0.0 {
         return 0.0;
     }
     let (mut lo, mut hi) = (0.0f32, KAWASE_MAX_SCALE);
