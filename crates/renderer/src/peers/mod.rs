@@ -116,6 +116,16 @@ impl PeerTechnique {
         }
     }
 
+    /// Render passes [`PeerFrame::record`] records, each timed under its name when given a
+    /// [`GpuTimer`] (size the timer for these plus the caller's own passes).
+    pub fn timed_passes(self) -> u32 {
+        match self {
+            PeerTechnique::GaussFullres => GAUSS_PASSES.len() as u32,
+            PeerTechnique::KawaseDepth => KAWASE_PASSES.len() as u32,
+            PeerTechnique::Accum16 => 2 * ACCUM_SAMPLES as u32 + 1,
+        }
+    }
+
     /// Full-screen triangles the technique's own passes draw (blur, accumulation, composite).
     pub fn own_triangles(self) -> u64 {
         match self {
@@ -1284,6 +1294,11 @@ mod tests {
         let names: Vec<_> = PeerTechnique::ALL.iter().map(|t| t.name()).collect();
         assert_eq!(names, ["gauss-fullres", "kawase-depth", "accum-16"]);
         assert_eq!(PeerTechnique::Accum16.reflected_renders(), 16);
+        let timed: Vec<_> = PeerTechnique::ALL
+            .iter()
+            .map(|t| t.timed_passes())
+            .collect();
+        assert_eq!(timed, [4, 7, 33]);
         assert_eq!(
             PeerTechnique::KawaseDepth.reflection_size([160, 128]),
             [80, 64]
