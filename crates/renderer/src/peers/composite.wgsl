@@ -2,6 +2,15 @@
 // inside the stencil mask, exactly like glossy-reflect's composite (additive blend and stencil
 // test are pipeline state), optionally times the Fresnel factor of the view ray, and for
 // kawase-depth mixed between sharp and blurred by the height of the reflected point.
+//
+// The two switches are pipeline-overridable constants, one pipeline per combination, rather than
+// uniforms: a software rasteriser (lavapipe) cannot know a uniform branch is uniform and pays for
+// both sides, which tripled this pass's time there and would have skewed the benchmark.
+
+// 1: multiply by the Fresnel factor of the view ray.
+override FRESNEL: bool = true;
+// 1: mix sharp and blurred by the height of the reflected point (kawase-depth); 0: blurred only.
+override DEPTH_MIX: bool = false;
 
 // Keep in sync with `CompositeUniforms` in peers/mod.rs.
 struct CompositeUniforms {
@@ -15,8 +24,7 @@ struct CompositeUniforms {
     plane: vec4<f32>,
     // drei's depth mix: x min threshold (m), y max threshold (m), z depth scale, w bias.
     depth_mix: vec4<f32>,
-    // x: 1 to multiply by Fresnel; y: 1 to mix sharp and blurred by depth (else blurred only);
-    // zw: output size in pixels.
+    // xy: unused; zw: output size in pixels.
     params: vec4<f32>,
     // Fresnel reflectance F(cos theta) at cos theta = i / 63, i = 0..63, four per vector
     // (computed by glossy-optics' `fresnel_dielectric`).
@@ -59,7 +67,7 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let uv = frag.xy / u.params.zw;
     let ndc = vec2<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0);
     var c = textureSampleLevel(blurred, linear_clamp, uv, 0.0);
-    if u.params.y > 0.5 {
+    if DEPTH_MIX {
         // Height of the reflected point above the plane, from the reflection depth at the
         // nearest reflection texel (drei reads its depth texture the same way).
         let size = vec2<f32>(textureDimensions(reflection_depth));
@@ -74,7 +82,7 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         c = mix(textureSampleLevel(sharp, linear_clamp, uv, 0.0), c, t);
     }
     var gain = 1.0;
-    if u.params.x > 0.5 {
+    if FRESNEL {
         let far = u.world_from_clip * vec4<f32>(ndc, 1.0, 1.0);
         let dir = normalize(far.xyz / far.w - u.eye_world.xyz);
         gain = fresnel(abs(dot(dir, u.plane.xyz)));

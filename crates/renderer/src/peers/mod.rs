@@ -375,7 +375,8 @@ pub struct PeerReflector {
     gauss_pipeline: wgpu::RenderPipeline,
     kawase_pipeline: wgpu::RenderPipeline,
     accumulate_pipeline: wgpu::RenderPipeline,
-    composite_pipeline: wgpu::RenderPipeline,
+    /// Indexed by `2 * depth_mix + fresnel` (the composite's override constants).
+    composite_pipelines: [wgpu::RenderPipeline; 4],
     sampler: wgpu::Sampler,
     color_format: wgpu::TextureFormat,
 }
@@ -415,19 +416,22 @@ fn sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
+// A pipeline's description: one argument each, as wgpu's own descriptor has them.
+#[allow(clippy::too_many_arguments)]
 fn fullscreen_pipeline(
     device: &wgpu::Device,
     label: &str,
     layout: &wgpu::BindGroupLayout,
-    source: &str,
+    module: &wgpu::ShaderModule,
+    constants: &[(&str, f64)],
     format: wgpu::TextureFormat,
     blend: Option<wgpu::BlendState>,
     depth_stencil: Option<wgpu::DepthStencilState>,
 ) -> wgpu::RenderPipeline {
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
+    let compilation_options = wgpu::PipelineCompilationOptions {
+        constants,
+        ..Default::default()
+    };
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
         bind_group_layouts: &[Some(layout)],
@@ -437,18 +441,18 @@ fn fullscreen_pipeline(
         label: Some(label),
         layout: Some(&pipeline_layout),
         vertex: wgpu::VertexState {
-            module: &module,
+            module,
             entry_point: Some("vs_main"),
-            compilation_options: Default::default(),
+            compilation_options: compilation_options.clone(),
             buffers: &[],
         },
         primitive: wgpu::PrimitiveState::default(),
         depth_stencil,
         multisample: wgpu::MultisampleState::default(),
         fragment: Some(wgpu::FragmentState {
-            module: &module,
+            module,
             entry_point: Some("fs_main"),
-            compilation_options: Default::default(),
+            compilation_options,
             targets: &[Some(wgpu::ColorTargetState {
                 format,
                 blend,
@@ -518,11 +522,18 @@ impl PeerReflector {
                 sampler_entry(4),
             ],
         });
+        let module = |label: &str, source: &str| {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            })
+        };
         let gauss_pipeline = fullscreen_pipeline(
             device,
             "peer gauss blur",
             &gauss_layout,
-            GAUSS_BLUR_SHADER,
+            &module("peer gauss blur", GAUSS_BLUR_SHADER),
+            &[],
             color_format,
             None,
             None,
@@ -531,7 +542,8 @@ impl PeerReflector {
             device,
             "peer kawase blur",
             &sampled_layout,
-            KAWASE_BLUR_SHADER,
+            &module("peer kawase blur", KAWASE_BLUR_SHADER),
+            &[],
             color_format,
             None,
             None,
@@ -540,7 +552,8 @@ impl PeerReflector {
             device,
             "peer accumulate",
             &sampled_layout,
-            ACCUMULATE_SHADER,
+            &module("peer accumulate", ACCUMULATE_SHADER),
+            &[],
             color_format,
             Some(additive(true)),
             None,
@@ -551,26 +564,31 @@ impl PeerReflector {
             depth_fail_op: wgpu::StencilOperation::Keep,
             pass_op: wgpu::StencilOperation::Keep,
         };
-        let composite_pipeline = fullscreen_pipeline(
-            device,
-            "peer composite",
-            &composite_layout,
-            PEER_COMPOSITE_SHADER,
-            output_format,
-            Some(additive(false)),
-            Some(wgpu::DepthStencilState {
-                format: depth_stencil_format,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::Always),
-                stencil: wgpu::StencilState {
-                    front: mask,
-                    back: mask,
-                    read_mask: 0xff,
-                    write_mask: 0,
-                },
-                bias: wgpu::DepthBiasState::default(),
-            }),
-        );
+        let composite_module = module("peer composite", PEER_COMPOSITE_SHADER);
+        let composite_pipelines = std::array::from_fn(|i| {
+            let (depth_mix, fresnel) = (i / 2, i % 2);
+            fullscreen_pipeline(
+                device,
+                &format!("peer composite (depth mix {depth_mix}, fresnel {fresnel})"),
+                &composite_layout,
+                &composite_module,
+                &[("DEPTH_MIX", depth_mix as f64), ("FRESNEL", fresnel as f64)],
+                output_format,
+                Some(additive(false)),
+                Some(wgpu::DepthStencilState {
+                    format: depth_stencil_format,
+                    depth_write_enabled: Some(false),
+                    depth_compare: Some(wgpu::CompareFunction::Always),
+                    stencil: wgpu::StencilState {
+                        front: mask,
+                        back: mask,
+                        read_mask: 0xff,
+                        write_mask: 0,
+                    },
+                    bias: wgpu::DepthBiasState::default(),
+                }),
+            )
+        });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("peer linear clamp"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -588,7 +606,7 @@ impl PeerReflector {
             gauss_pipeline,
             kawase_pipeline,
             accumulate_pipeline,
-            composite_pipeline,
+            composite_pipelines,
             sampler,
             color_format,
         })
@@ -976,8 +994,8 @@ impl PeerFrame {
                     DEPTH_TO_BLUR_RATIO_BIAS,
                 ],
                 params: [
-                    if settings.fresnel { 1.0 } else { 0.0 },
-                    if depth_mix { 1.0 } else { 0.0 },
+                    0.0,
+                    0.0,
                     inputs.output_size[0] as f32,
                     inputs.output_size[1] as f32,
                 ],
@@ -1101,7 +1119,8 @@ impl PeerFrame {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&reflector.composite_pipeline);
+            let variant = 2 * usize::from(depth_mix) + usize::from(settings.fresnel);
+            pass.set_pipeline(&reflector.composite_pipelines[variant]);
             pass.set_stencil_reference(REFLECTOR_STENCIL_REFERENCE);
             pass.set_bind_group(0, &targets.composite, &[]);
             pass.draw(0..3, 0..1);
