@@ -21,6 +21,11 @@ pub enum Command {
     /// Example, the paper's figure 14 at a quarter of its size:
     ///   glossy render --view paper --size 320x256 --floor-texture off --out fig14.png
     Render(RenderArgs),
+    /// Open an interactive viewer window: orbit, fly, and change every parameter live.
+    ///
+    /// Scripted (for tests and demos): render N frames, write a screenshot, exit:
+    ///   glossy view --size 256x192 --frames 3 --screenshot view.png --no-ui
+    View(crate::view::ViewArgs),
 }
 
 /// On or off.
@@ -109,7 +114,7 @@ pub enum DebugViewArg {
 }
 
 /// Scene, camera and material flags shared by the commands that render.
-#[derive(Debug, Args)]
+#[derive(Clone, Debug, Args)]
 pub struct SceneArgs {
     /// Scene: `cathedral` (the paper's procedural hall) or a path to a glTF file.
     #[arg(long, default_value = "cathedral")]

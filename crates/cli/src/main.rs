@@ -3,6 +3,7 @@
 mod args;
 mod render;
 mod scene_args;
+mod view;
 
 use clap::Parser;
 
@@ -10,6 +11,7 @@ fn main() -> std::process::ExitCode {
     let cli = args::Cli::parse();
     let result = match cli.command {
         args::Command::Render(args) => render::run(&args),
+        args::Command::View(args) => view::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
