@@ -53,6 +53,11 @@ impl PendingFile {
         &self.temp
     }
 
+    /// The file it will become.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
     /// Moves the finished file into place.
     pub fn commit(mut self) -> Result<()> {
         std::fs::rename(&self.temp, &self.target)

@@ -275,6 +275,12 @@ impl ReflectionFrame {
         self.stats
     }
 
+    /// Settings of the last prepared frame (which passes [`record`](Self::record) runs
+    /// follows from them: no attenuation pass when it is `Off`, no blur pass without blur).
+    pub fn settings(&self) -> &GlossySettings {
+        &self.settings
+    }
+
     /// The plane fit in use, when the attenuation is `Planes`.
     pub fn plane_fit(&self) -> Option<&PlaneFit> {
         match self.settings.attenuation {

@@ -4,9 +4,10 @@
 use crate::scene_gpu::{GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
 use crate::RenderError;
 use glossy_reflect::{
-    CameraView, ClipMethod, FrameInputs, FrameStats, GlossyReflector, GlossySettings,
-    PassTimestamps, ReflectionFrame, ReflectorDescriptor, ReflectorPlane,
+    Attenuation, CameraView, ClipMethod, FrameInputs, FrameStats, GlossyReflector,
+    GlossySettings, ReflectionFrame, ReflectionPass, ReflectorDescriptor, ReflectorPlane,
 };
+use crate::timing::GpuTimer;
 
 /// Which reflection the floor shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -185,7 +186,9 @@ impl Renderer {
         view
     }
 
-    /// Records one frame into `encoder`, drawing onto `output` (of `size`).
+    /// Records one frame into `encoder`, drawing onto `output` (of `size`). With a `timer`
+    /// (after its [`GpuTimer::begin_frame`]), every pass is timed under its name: `main`, then
+    /// the reflector's `reflected`, `attenuation`, `blur`, `composite` where they run.
     #[allow(clippy::too_many_arguments)]
     pub fn render(
         &mut self,
@@ -198,7 +201,7 @@ impl Renderer {
         output: &wgpu::TextureView,
         size: [u32; 2],
         options: &RenderOptions,
-        timestamps: Option<PassTimestamps<'_>>,
+        timer: Option<&GpuTimer>,
     ) -> Result<FrameReport, RenderError> {
         let max = device.limits().max_texture_dimension_2d;
         if size[0] == 0 || size[1] == 0 || size[0] > max || size[1] > max {
@@ -270,7 +273,7 @@ impl Renderer {
                         store: wgpu::StoreOp::Store,
                     }),
                 }),
-                timestamp_writes: None,
+                timestamp_writes: timer.and_then(|t| t.pass_writes("main")),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
@@ -305,6 +308,16 @@ impl Renderer {
             );
             let pipelines = &self.pipelines;
             let view_bind_group = &self.reflected_view.1;
+            let settings = self.reflection.settings();
+            let recorded: Vec<ReflectionPass> = ReflectionPass::ALL
+                .into_iter()
+                .filter(|pass| match pass {
+                    ReflectionPass::Attenuation => settings.attenuation != Attenuation::Off,
+                    ReflectionPass::Blur => settings.blur,
+                    ReflectionPass::Reflected | ReflectionPass::Composite => true,
+                })
+                .collect();
+            let timestamps = timer.and_then(|t| t.reflector_timestamps(&recorded));
             self.reflection.record(
                 &self.reflector,
                 encoder,

@@ -1,0 +1,764 @@
+//! `glossy bench`: the paper's figure 9 (no mirror / perfect mirror / glossy with 64 and 128
+//! planes) measured on this adapter, with our analytic variant and the techniques users pick
+//! today rendered by the same renderer on the same scene and camera path.
+//!
+//! Every mode renders the same frames of the same camera path, one frame per submission, waiting
+//! for each to finish, so a frame's time is all of its work and nothing of the next one. Pass
+//! times come from GPU timestamp queries where the adapter has them, else only the frame's CPU
+//! wall time (submit to completion) is known.
+
+use crate::args::{BenchArgs, ClockArg, SweepArg};
+use crate::render::PendingFile;
+use crate::scene_args;
+use anyhow::{bail, Context, Result};
+use glam::Vec3;
+use glossy_reflect::{Attenuation, PlaneOrientation};
+use glossy_renderer::{
+    camera_for_view, reflector_plane, Gpu, GpuScene, GpuTimer, Mode, RenderOptions, Renderer,
+    OFFSCREEN_FORMAT,
+};
+use glossy_scene::{NamedView, Scene};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use std::time::Instant;
+
+/// A benchmark mode: a name and how it sets the render options.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BenchMode {
+    /// The name on the command line and in the reports.
+    pub name: &'static str,
+    /// What the mode is, for `--help` and the markdown table.
+    pub description: &'static str,
+    mode: Mode,
+    attenuation: Option<Attenuation>,
+}
+
+/// Every mode, in report order: the paper's four columns first.
+pub const MODES: &[BenchMode] = &[
+    BenchMode {
+        name: "none",
+        description: "no reflection (paper: no mirror)",
+        mode: Mode::None,
+        attenuation: None,
+    },
+    BenchMode {
+        name: "mirror",
+        description: "perfect mirror, full resolution (paper: perfect mirror)",
+        mode: Mode::Mirror,
+        attenuation: None,
+    },
+    BenchMode {
+        name: "glossy-64",
+        description: "the paper's glossy reflection, 64 attenuation planes",
+        mode: Mode::Glossy,
+        attenuation: Some(Attenuation::Planes {
+            count: 64,
+            orientation: PlaneOrientation::Tilted,
+        }),
+    },
+    BenchMode {
+        name: "glossy-128",
+        description: "the paper's glossy reflection, 128 attenuation planes",
+        mode: Mode::Glossy,
+        attenuation: Some(Attenuation::Planes {
+            count: 128,
+            orientation: PlaneOrientation::Tilted,
+        }),
+    },
+    BenchMode {
+        name: "glossy-analytic",
+        description: "glossy reflection, exact per-pixel attenuation instead of planes",
+        mode: Mode::Glossy,
+        attenuation: Some(Attenuation::Analytic),
+    },
+];
+
+impl BenchMode {
+    /// The mode called `name`.
+    pub fn find(name: &str) -> Result<BenchMode, String> {
+        MODES
+            .iter()
+            .find(|m| m.name == name)
+            .copied()
+            .ok_or_else(|| {
+                let names: Vec<&str> = MODES.iter().map(|m| m.name).collect();
+                format!("unknown mode `{name}` (expected {})", names.join(", "))
+            })
+    }
+
+    fn options(&self, base: &RenderOptions) -> RenderOptions {
+        let mut options = *base;
+        options.mode = self.mode;
+        if let Some(attenuation) = self.attenuation {
+            options.glossy.attenuation = attenuation;
+        }
+        options
+    }
+}
+
+/// `--modes` when not given: every mode.
+pub const DEFAULT_MODES: &str = "none,mirror,glossy-64,glossy-128,glossy-analytic";
+
+/// The paper's figure 9 in frames per second, for the reference column of the markdown table.
+const PAPER_FPS: &[(&str, f64, f64)] = &[
+    ("none", 43.0, 20.0),
+    ("mirror", 31.0, 13.0),
+    ("glossy-64", 30.0, 11.0),
+    ("glossy-128", 30.0, 11.0),
+];
+
+/// Cathedral details of `--sweep triangles`: about 10k, 40k, 160k and 640k triangles.
+const SWEEP_DETAILS: [f32; 4] = [0.25, 1.0, 4.0, 16.0];
+/// Image sizes of `--sweep size`.
+const SWEEP_SIZES: [[u32; 2]; 4] = [[640, 512], [1280, 1024], [1920, 1536], [2560, 2048]];
+
+/// Median time of one pass over the measured frames.
+#[derive(Clone, Debug, Serialize)]
+pub struct PassReport {
+    /// The pass's name (`main`, `reflected`, `attenuation`, `blur`, `composite`, ...).
+    pub name: String,
+    /// Median GPU milliseconds.
+    pub ms_median: f64,
+}
+
+/// The measurements of one mode.
+#[derive(Clone, Debug, Serialize)]
+pub struct ModeReport {
+    /// Mode name.
+    pub name: String,
+    /// Scene triangles drawn per frame (main pass plus every mirrored pass).
+    pub triangles: u64,
+    /// Median frame time in milliseconds, on the run's clock.
+    pub frame_ms_median: f64,
+    /// Fastest frame.
+    pub frame_ms_min: f64,
+    /// Slowest frame.
+    pub frame_ms_max: f64,
+    /// 1000 / median.
+    pub fps: f64,
+    /// Median CPU wall time from recording to completion (always measured).
+    pub cpu_frame_ms_median: f64,
+    /// Median frame time over the mirror's, where the mirror ran in the same run.
+    pub ratio_to_mirror: Option<f64>,
+    /// Reflection buffer size in pixels (absent in mode `none`).
+    pub reflection_size: Option<[u32; 2]>,
+    /// Attenuation planes drawn.
+    pub planes: u32,
+    /// Time to fit the attenuation planes, milliseconds (CPU, once per eye height: the path
+    /// keeps it constant, so this is the one fit of the warm-up's first frame).
+    pub plane_fit_ms: Option<f64>,
+    /// Per-pass medians (empty on the CPU clock).
+    pub passes: Vec<PassReport>,
+}
+
+/// One measured configuration: a scene at a size, every mode.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunReport {
+    /// Image size.
+    pub size: [u32; 2],
+    /// Cathedral detail (absent for glTF scenes).
+    pub detail: Option<f32>,
+    /// Triangles in the scene.
+    pub triangles_scene: u64,
+    /// One entry per mode.
+    pub modes: Vec<ModeReport>,
+}
+
+/// The machine-readable result of `glossy bench`.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    /// Adapter name.
+    pub adapter: String,
+    /// Backend (`Vulkan`, `Gl`, ...).
+    pub backend: String,
+    /// Driver and its version.
+    pub driver: String,
+    /// `gpu-timestamps` or `cpu`: what `frame_ms_*` measure.
+    pub clock: String,
+    /// Scene given to `--scene`.
+    pub scene: String,
+    /// The camera path, in words.
+    pub camera_path: String,
+    /// Frames measured per mode.
+    pub frames: u32,
+    /// Frames rendered before measuring.
+    pub warmup: u32,
+    /// Image size of the plain run (the first run's).
+    pub size: [u32; 2],
+    /// Triangles of the plain run's scene.
+    pub triangles_scene: u64,
+    /// The plain run's modes (for a sweep: the first point's).
+    pub modes: Vec<ModeReport>,
+    /// `triangles` or `size` for a sweep.
+    pub sweep: Option<String>,
+    /// Every run of the sweep (one for a plain run).
+    pub runs: Vec<RunReport>,
+}
+
+/// Runs `glossy bench`.
+pub fn run(args: &BenchArgs) -> Result<()> {
+    let modes: Vec<BenchMode> = args
+        .modes
+        .iter()
+        .map(|name| BenchMode::find(name).map_err(anyhow::Error::msg))
+        .collect::<Result<_>>()?;
+    if modes.is_empty() {
+        bail!("--modes names no mode");
+    }
+    if args.frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let base_options = scene_args::options(&args.scene);
+    base_options.glossy.validate()?;
+    let is_cathedral = args.scene.scene == "cathedral";
+    if args.sweep == Some(SweepArg::Triangles) && !is_cathedral {
+        bail!("--sweep triangles regenerates the cathedral; it needs --scene cathedral");
+    }
+    // Files are claimed before any work, so an unwritable path fails in a second, not after
+    // minutes of rendering.
+    let json_file = args.json.as_deref().map(PendingFile::create).transpose()?;
+    let markdown_file = args
+        .markdown
+        .as_deref()
+        .map(PendingFile::create)
+        .transpose()?;
+    let csv_file = args.csv.as_deref().map(PendingFile::create).transpose()?;
+    if let Some(plot) = &args.plot {
+        if !plot.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+            bail!("plot `{}` must be a .png file", plot.display());
+        }
+        if args.sweep.is_none() {
+            bail!("--plot draws a sweep; give --sweep triangles or --sweep size");
+        }
+    }
+    let plot_file = args.plot.as_deref().map(PendingFile::create).transpose()?;
+
+    // The configurations to measure: (size, detail).
+    let points: Vec<([u32; 2], Option<f32>)> = match args.sweep {
+        None => vec![(args.size, is_cathedral.then_some(args.scene.detail))],
+        Some(SweepArg::Triangles) => SWEEP_DETAILS
+            .iter()
+            .map(|&d| (args.size, Some(d)))
+            .collect(),
+        Some(SweepArg::Size) => SWEEP_SIZES
+            .iter()
+            .map(|&s| (s, is_cathedral.then_some(args.scene.detail)))
+            .collect(),
+    };
+
+    let gpu = Gpu::new(scene_args::backend(&args.scene))?;
+    let max = gpu.max_texture_side();
+    for (size, _) in &points {
+        if size[0] > max || size[1] > max {
+            bail!(
+                "size {}x{} is above this adapter's limit of {max} pixels per side",
+                size[0],
+                size[1]
+            );
+        }
+    }
+    let timer = match args.clock {
+        ClockArg::Cpu => None,
+        ClockArg::Auto | ClockArg::Gpu => GpuTimer::new(&gpu.device, &gpu.queue, 64),
+    };
+    if args.clock == ClockArg::Gpu && timer.is_none() {
+        bail!(
+            "--clock gpu: adapter `{}` has no timestamp queries",
+            gpu.info.name
+        );
+    }
+    let clock = if timer.is_some() {
+        "gpu-timestamps"
+    } else {
+        "cpu"
+    };
+    eprintln!(
+        "adapter: {} ({}, {}), clock: {clock}",
+        gpu.info.name,
+        gpu.backend_name(),
+        gpu.info.driver_info
+    );
+
+    let frames_per_mode = u64::from(args.warmup + args.frames);
+    let progress = ProgressBar::new(points.len() as u64 * modes.len() as u64 * frames_per_mode);
+    progress.set_style(
+        ProgressStyle::with_template("{prefix:>24} [{bar:32}] {pos}/{len} frames, {eta} left")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+
+    let mut renderer = Renderer::new(&gpu.device, OFFSCREEN_FORMAT, base_options.clip_method)?;
+    let mut runs = Vec::new();
+    let mut camera_path = String::new();
+    let mut cached: Option<(Option<f32>, Scene, GpuScene)> = None;
+    for (size, detail) in points {
+        let reuse = matches!(&cached, Some((d, _, _)) if *d == detail);
+        if !reuse {
+            let mut scene_args = args.scene.clone();
+            if let Some(detail) = detail {
+                scene_args.detail = detail;
+            }
+            let scene = scene_args::load_scene(&scene_args)?;
+            let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), &scene)?;
+            cached = Some((detail, scene, gpu_scene));
+        }
+        let Some((_, scene, gpu_scene)) = &cached else {
+            unreachable!("the scene was just loaded")
+        };
+        let start_view = scene_args::view(&args.scene, scene)?;
+        let path = CameraPath::new(&start_view);
+        camera_path = path.describe();
+        let target = Target::new(&gpu.device, size);
+        let mut reports = Vec::new();
+        for mode in &modes {
+            progress.set_prefix(format!(
+                "{} {}x{} {}k",
+                mode.name,
+                size[0],
+                size[1],
+                scene.triangle_count() / 1000
+            ));
+            let options = mode.options(&base_options);
+            let report = measure(
+                &gpu,
+                &mut renderer,
+                gpu_scene,
+                scene,
+                &path,
+                &target,
+                &options,
+                mode,
+                args,
+                timer.as_ref(),
+                &progress,
+            )
+            .with_context(|| format!("mode {}", mode.name))?;
+            reports.push(report);
+        }
+        let mirror_ms = reports
+            .iter()
+            .find(|r| r.name == "mirror")
+            .map(|r| r.frame_ms_median);
+        for r in &mut reports {
+            r.ratio_to_mirror = mirror_ms.map(|m| r.frame_ms_median / m);
+        }
+        runs.push(RunReport {
+            size,
+            detail,
+            triangles_scene: scene.triangle_count() as u64,
+            modes: reports,
+        });
+    }
+    progress.finish_and_clear();
+
+    let first = &runs[0];
+    let report = BenchReport {
+        adapter: gpu.info.name.clone(),
+        backend: gpu.backend_name(),
+        driver: gpu.info.driver_info.clone(),
+        clock: clock.into(),
+        scene: args.scene.scene.clone(),
+        camera_path,
+        frames: args.frames,
+        warmup: args.warmup,
+        size: first.size,
+        triangles_scene: first.triangles_scene,
+        modes: first.modes.clone(),
+        sweep: args.sweep.map(|s| s.name().to_string()),
+        runs: runs.clone(),
+    };
+    println!("{}", text_table(&report));
+    if let Some(file) = json_file {
+        write_text(&file, &(serde_json::to_string_pretty(&report)? + "\n"))?;
+        file.commit()?;
+    }
+    if let Some(file) = markdown_file {
+        write_text(&file, &markdown(&report))?;
+        file.commit()?;
+    }
+    if let Some(file) = csv_file {
+        write_text(&file, &csv(&report))?;
+        file.commit()?;
+    }
+    if let Some(file) = plot_file {
+        plot(&report, file.path())?;
+        file.commit()?;
+    }
+    Ok(())
+}
+
+fn write_text(file: &PendingFile, text: &str) -> Result<()> {
+    std::fs::write(file.path(), text)
+        .with_context(|| format!("cannot write `{}`", file.target().display()))
+}
+
+/// The output texture every mode renders into.
+struct Target {
+    size: [u32; 2],
+    view: wgpu::TextureView,
+}
+
+impl Target {
+    fn new(device: &wgpu::Device, size: [u32; 2]) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("bench colour"),
+            size: wgpu::Extent3d {
+                width: size[0],
+                height: size[1],
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: OFFSCREEN_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        Self {
+            size,
+            view: texture.create_view(&wgpu::TextureViewDescriptor::default()),
+        }
+    }
+}
+
+/// The benchmark's camera path: a walk forward along the start view's horizontal direction,
+/// swaying sideways, at constant eye height (so the attenuation planes are fitted once, as
+/// they would be for a walking viewer).
+struct CameraPath {
+    start: NamedView,
+    forward: Vec3,
+    side: Vec3,
+    walk_m: f32,
+    sway_m: f32,
+}
+
+impl CameraPath {
+    fn new(start: &NamedView) -> Self {
+        let direction = start.target - start.eye;
+        let horizontal = Vec3::new(direction.x, 0.0, direction.z);
+        let forward = horizontal.try_normalize().unwrap_or(Vec3::NEG_Z);
+        let side = forward.cross(Vec3::Y).normalize_or(Vec3::X);
+        // A quarter of the way to the target, at most 10 m; sway a tenth of that.
+        let walk_m = (horizontal.length() * 0.25).min(10.0);
+        Self {
+            start: start.clone(),
+            forward,
+            side,
+            walk_m,
+            sway_m: walk_m * 0.1,
+        }
+    }
+
+    /// The view at `t` in [0, 1].
+    fn at(&self, t: f32) -> NamedView {
+        let offset = self.forward * (self.walk_m * t)
+            + self.side * (self.sway_m * (std::f32::consts::TAU * t).sin());
+        NamedView {
+            eye: self.start.eye + offset,
+            target: self.start.target + offset,
+            ..self.start.clone()
+        }
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "view `{}`: eye {:?} walking {:.1} m towards {:?} with {:.2} m of sideways sway, eye height constant",
+            self.start.name,
+            self.start.eye.to_array(),
+            self.walk_m,
+            self.start.target.to_array(),
+            self.sway_m
+        )
+    }
+}
+
+/// Renders `args.warmup` then `args.frames` frames of one mode and summarises them.
+#[allow(clippy::too_many_arguments)]
+fn measure(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    gpu_scene: &GpuScene,
+    scene: &Scene,
+    path: &CameraPath,
+    target: &Target,
+    options: &RenderOptions,
+    mode: &BenchMode,
+    args: &BenchArgs,
+    timer: Option<&GpuTimer>,
+    progress: &ProgressBar,
+) -> Result<ModeReport> {
+    let plane = reflector_plane(scene);
+    let mut gpu_ms = Vec::new();
+    let mut cpu_ms = Vec::new();
+    let mut passes: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut last_report = None;
+    let mut plane_fit_ms = None;
+    let total = args.warmup + args.frames;
+    for frame in 0..total {
+        // The warm-up frames walk the same path, so caches see what the measured frames see.
+        let t = if args.frames > 1 {
+            (frame.saturating_sub(args.warmup)) as f32 / (args.frames - 1) as f32
+        } else {
+            0.0
+        };
+        let camera = camera_for_view(&path.at(t), target.size);
+        let start = Instant::now();
+        if let Some(timer) = timer {
+            timer.begin_frame();
+        }
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("bench frame"),
+            });
+        let report = renderer.render(
+            &gpu.device,
+            &gpu.queue,
+            &mut encoder,
+            gpu_scene,
+            plane,
+            &camera,
+            &target.view,
+            target.size,
+            options,
+            timer,
+        )?;
+        if let Some(timer) = timer {
+            timer.resolve(&mut encoder);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        let timings = match timer {
+            Some(timer) => Some(timer.read(&gpu.device)?),
+            None => {
+                gpu.device
+                    .poll(wgpu::PollType::wait_indefinitely())
+                    .map_err(|e| anyhow::anyhow!("GPU: {e}"))?;
+                None
+            }
+        };
+        let elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
+        progress.inc(1);
+        plane_fit_ms = plane_fit_ms.or(report.reflection.and_then(|r| r.plane_fit_ms));
+        if frame < args.warmup {
+            continue;
+        }
+        cpu_ms.push(elapsed_ms);
+        if let Some(timings) = timings {
+            gpu_ms.push(timings.span_ms);
+            for pass in timings.passes {
+                match passes.iter_mut().find(|(name, _)| name == pass.name) {
+                    Some((_, times)) => times.push(pass.ms),
+                    None => passes.push((pass.name.to_string(), vec![pass.ms])),
+                }
+            }
+        }
+        last_report = Some(report);
+    }
+    let Some(report) = last_report else {
+        bail!("no frame was measured");
+    };
+    let frame_ms = if gpu_ms.is_empty() { &cpu_ms } else { &gpu_ms };
+    let median_ms = median(frame_ms);
+    let reflection = report.reflection;
+    Ok(ModeReport {
+        name: mode.name.to_string(),
+        triangles: report.triangles_drawn,
+        frame_ms_median: median_ms,
+        frame_ms_min: frame_ms.iter().copied().fold(f64::INFINITY, f64::min),
+        frame_ms_max: frame_ms.iter().copied().fold(0.0, f64::max),
+        fps: 1e3 / median_ms.max(1e-9),
+        cpu_frame_ms_median: median(&cpu_ms),
+        ratio_to_mirror: None,
+        reflection_size: reflection.map(|r| r.reflection_size),
+        planes: reflection.map_or(0, |r| r.planes),
+        plane_fit_ms,
+        passes: passes
+            .into_iter()
+            .map(|(name, times)| PassReport {
+                name,
+                ms_median: median(&times),
+            })
+            .collect(),
+    })
+}
+
+/// Median of `values` (the mean of the middle two for an even count); 0 when empty.
+pub fn median(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let mid = sorted.len() / 2;
+    if sorted.len() % 2 == 0 {
+        (sorted[mid - 1] + sorted[mid]) / 2.0
+    } else {
+        sorted[mid]
+    }
+}
+
+fn passes_text(mode: &ModeReport) -> String {
+    mode.passes
+        .iter()
+        .map(|p| format!("{} {:.2}", p.name, p.ms_median))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn ratio_text(mode: &ModeReport) -> String {
+    mode.ratio_to_mirror
+        .map_or_else(|| "-".into(), |r| format!("{r:.3}"))
+}
+
+/// The run as a plain-text table for the terminal.
+fn text_table(report: &BenchReport) -> String {
+    let mut out = format!(
+        "{} ({}), clock {}, {} frames after {} warm-up\n",
+        report.adapter, report.backend, report.clock, report.frames, report.warmup
+    );
+    for run in &report.runs {
+        out += &format!(
+            "\n{}x{}, {} scene triangles\n{:<16} {:>8} {:>9} {:>9} {:>9} {:>8} {:>10}  passes (ms)\n",
+            run.size[0],
+            run.size[1],
+            run.triangles_scene,
+            "mode",
+            "fps",
+            "median ms",
+            "min ms",
+            "max ms",
+            "x mirror",
+            "triangles"
+        );
+        for m in &run.modes {
+            out += &format!(
+                "{:<16} {:>8.1} {:>9.2} {:>9.2} {:>9.2} {:>8} {:>10}  {}\n",
+                m.name,
+                m.fps,
+                m.frame_ms_median,
+                m.frame_ms_min,
+                m.frame_ms_max,
+                ratio_text(m),
+                m.triangles,
+                passes_text(m)
+            );
+        }
+    }
+    out
+}
+
+/// The run as markdown, the paper's four columns next to its figure 9.
+fn markdown(report: &BenchReport) -> String {
+    let mut out = format!(
+        "Adapter: **{}** ({}, {}); clock: {}; scene `{}`; {} frames after {} warm-up; camera path: {}.\n",
+        report.adapter,
+        report.backend,
+        report.driver,
+        report.clock,
+        report.scene,
+        report.frames,
+        report.warmup,
+        report.camera_path
+    );
+    for run in &report.runs {
+        out += &format!(
+            "\n**{}x{}, {} scene triangles**\n\n| mode | fps | frame ms (median) | min | max | × mirror | triangles drawn | paper GeForce 4 Ti fps | paper GeForce 2 Go fps | per-pass ms (median) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+            run.size[0], run.size[1], run.triangles_scene
+        );
+        for m in &run.modes {
+            let paper = PAPER_FPS.iter().find(|(name, _, _)| *name == m.name);
+            let (gf4, gf2) = paper.map_or(("".to_string(), "".to_string()), |(_, a, b)| {
+                (format!("{a}"), format!("{b}"))
+            });
+            out += &format!(
+                "| `{}` | {:.1} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} |\n",
+                m.name,
+                m.fps,
+                m.frame_ms_median,
+                m.frame_ms_min,
+                m.frame_ms_max,
+                ratio_text(m),
+                m.triangles,
+                gf4,
+                gf2,
+                passes_text(m)
+            );
+        }
+    }
+    out
+}
+
+/// One CSV row per run and mode.
+fn csv(report: &BenchReport) -> String {
+    let mut out = String::from(
+        "width,height,detail,triangles_scene,mode,triangles,frame_ms_median,frame_ms_min,frame_ms_max,fps,cpu_frame_ms_median,ratio_to_mirror\n",
+    );
+    for run in &report.runs {
+        for m in &run.modes {
+            out += &format!(
+                "{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.3},{:.4},{}\n",
+                run.size[0],
+                run.size[1],
+                run.detail.map_or_else(String::new, |d| d.to_string()),
+                run.triangles_scene,
+                m.name,
+                m.triangles,
+                m.frame_ms_median,
+                m.frame_ms_min,
+                m.frame_ms_max,
+                m.fps,
+                m.cpu_frame_ms_median,
+                m.ratio_to_mirror.map_or_else(String::new, |r| format!("{r:.4}"))
+            );
+        }
+    }
+    out
+}
+
+/// Frame time per mode against the sweep's variable.
+fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
+    let by_size = report.sweep.as_deref() == Some("size");
+    let mut names: Vec<&str> = Vec::new();
+    for run in &report.runs {
+        for m in &run.modes {
+            if !names.contains(&m.name.as_str()) {
+                names.push(&m.name);
+            }
+        }
+    }
+    let series: Vec<glossy_plot::Series> = names
+        .iter()
+        .map(|name| {
+            glossy_plot::Series::new(
+                *name,
+                report
+                .runs
+                .iter()
+                .filter_map(|run| {
+                    let m = run.modes.iter().find(|m| m.name == *name)?;
+                    let x = if by_size {
+                        f64::from(run.size[0]) * f64::from(run.size[1]) / 1e6
+                    } else {
+                        run.triangles_scene as f64 / 1e3
+                    };
+                    Some((x, m.frame_ms_median))
+                }),
+            )
+        })
+        .collect();
+    let chart = glossy_plot::Chart::new(
+        format!(
+            "glossy bench on {} ({}): frame time against {}",
+            report.adapter,
+            report.clock,
+            if by_size { "image size" } else { "scene triangles" }
+        ),
+        glossy_plot::Axis::log(if by_size {
+            "megapixels"
+        } else {
+            "scene triangles (thousands)"
+        }),
+        glossy_plot::Axis::log("median frame time (ms)"),
+    );
+    glossy_plot::line_chart_png(path, &chart, &series).context("drawing the plot")
+}
