@@ -4,13 +4,16 @@
 //! [`Texture`]s, at most one planar [`Reflector`] (the glossy floor of the paper) and a set of
 //! [`NamedView`]s. Nothing here knows about the GPU beyond the [`Vertex`] layout, so the same data
 //! can come from the procedural [`cathedral`] (the test scene of Fuhrmann, Tobler and Maierhofer
-//! 2004) or, later, from a file importer.
+//! 2004) or from a glTF 2.0 file ([`gltf`]), which [`floor`] then gives a reflector.
 //!
 //! Conventions: metres, right-handed, +y up, counter-clockwise front faces, vertex normals of unit
 //! length pointing out of the front face.
 
 pub mod cathedral;
 mod error;
+pub mod floor;
+pub mod gltf;
+mod limits;
 mod mesh;
 mod noise;
 pub mod primitives;
@@ -19,6 +22,7 @@ mod texture;
 
 pub use error::SceneError;
 pub use glam::{Mat4, Vec3};
+pub use limits::{fit_to_limits, gpu_bytes, LimitError, SceneLimits};
 pub use mesh::{Mesh, Vertex};
 pub use scene::{Aabb, Material, NamedView, Plane, Reflector, Scene};
 pub use texture::{

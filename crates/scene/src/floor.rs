@@ -1,0 +1,424 @@
+//! The reflector of a loaded scene, and a default camera for it.
+//!
+//! [`prepare`] chooses the glossy plane: with [`PlaneChoice::Auto`] the scene's floor, i.e. the
+//! largest horizontal, upward-facing planar region at the bottom of the bounds; where there is
+//! none (a product without a floor), a ground quad exactly at the bottom of the bounds, so
+//! objects resting on it touch their reflections. An explicit plane uses the scene's triangles
+//! that lie in it, or a quad in it. The reflector's triangles move into their own mesh, which
+//! the renderer draws into the stencil mask and leaves out of the mirrored pass.
+//!
+//! It also adds the view `default`, which frames the scene's bounds from eye height (1.6 m
+//! above the floor, lower for small objects) and comes after the file's own cameras.
+
+use crate::{srgb_to_linear, Aabb, Material, Mesh, NamedView, Plane, Reflector, Scene, Vec3};
+
+/// Where the reflector goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PlaneChoice {
+    /// The scene's floor, or a ground plane under its bounds.
+    Auto,
+    /// The horizontal plane y = height, in metres, facing +y.
+    Height(f32),
+    /// Any plane; its normal is the side that reflects.
+    Plane(Plane),
+}
+
+/// How to place the reflector.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloorOptions {
+    /// The plane.
+    pub plane: PlaneChoice,
+    /// sRGB colour in [0, 1] of an added ground plane (a file's own floor keeps its material).
+    pub color_srgb: [f32; 3],
+}
+
+impl Default for FloorOptions {
+    fn default() -> Self {
+        Self {
+            plane: PlaneChoice::Auto,
+            color_srgb: DEFAULT_FLOOR_SRGB,
+        }
+    }
+}
+
+/// Dark polished stone: dark enough that the reflection reads clearly.
+pub const DEFAULT_FLOOR_SRGB: [f32; 3] = [0.12, 0.12, 0.13];
+
+/// Human eye height above the floor, in metres, for the default view.
+pub const EYE_HEIGHT_M: f32 = 1.6;
+
+/// Vertical field of view of the default view in degrees.
+pub const DEFAULT_FOV_DEG: f32 = 45.0;
+
+/// A face counts as facing the plane's normal when the angle between them is below this
+/// (cos 2 degrees).
+const FACING_COS: f32 = 0.999_4;
+
+/// Largest distance of a triangle's vertices from the plane, in metres, for it to count as in
+/// the plane (half the scene validation's planarity tolerance).
+const IN_PLANE_M: f32 = 0.5e-3;
+
+/// Fraction of the bounds' footprint a region must cover to count as the floor.
+const FLOOR_MIN_COVERAGE: f32 = 0.1;
+
+/// Gives `scene` a reflector per `options` (unless it already has one) and appends the
+/// `default` view. Returns notes on what was chosen, for the user.
+pub fn prepare(scene: &mut Scene, options: &FloorOptions) -> Vec<String> {
+    let mut notes = Vec::new();
+    let bounds = scene.bounds();
+    if bounds.is_empty() {
+        notes.push("the scene is empty; it has no floor and no reflector".into());
+        return notes;
+    }
+    if scene.reflector.is_none() {
+        let placed = match options.plane {
+            PlaneChoice::Auto => find_floor(scene, &bounds).map(|(plane, triangles)| {
+                let mesh = extract(scene, &triangles, "floor");
+                notes.push(format!(
+                    "reflector: the scene's floor at y = {:.4} m ({} triangles)",
+                    -plane.offset,
+                    triangles.len()
+                ));
+                (plane, mesh)
+            }),
+            PlaneChoice::Height(height_m) => Some(explicit(
+                scene,
+                &bounds,
+                Plane::y(height_m),
+                options,
+                &mut notes,
+            )),
+            PlaneChoice::Plane(plane) => Some(explicit(scene, &bounds, plane, options, &mut notes)),
+        };
+        let (plane, mesh) = placed.unwrap_or_else(|| {
+            let plane = Plane::y(bounds.min.y);
+            notes.push(format!(
+                "reflector: no floor in the scene; added a ground plane at y = {:.4} m under its bounds",
+                bounds.min.y
+            ));
+            (plane, add_quad(scene, &bounds, plane, options))
+        });
+        scene.reflector = Some(Reflector { plane, mesh });
+    }
+    if !scene.views.iter().any(|v| v.name == "default") {
+        let floor_y = scene
+            .reflector
+            .filter(|r| r.plane.normal.y > FACING_COS)
+            .map_or(bounds.min.y, |r| -r.plane.offset);
+        if let Some(view) = frame_bounds(&bounds, floor_y) {
+            scene.views.push(view);
+        }
+    }
+    notes
+}
+
+/// An explicit plane: the scene's triangles in it, else a quad in it.
+fn explicit(
+    scene: &mut Scene,
+    bounds: &Aabb,
+    plane: Plane,
+    options: &FloorOptions,
+    notes: &mut Vec<String>,
+) -> (Plane, usize) {
+    let triangles = triangles_in_plane(scene, plane);
+    if triangles.is_empty() {
+        notes.push("reflector: no scene triangles lie in the plane; added a quad in it".into());
+        (plane, add_quad(scene, bounds, plane, options))
+    } else {
+        notes.push(format!(
+            "reflector: {} scene triangles lie in the plane",
+            triangles.len()
+        ));
+        (plane, extract(scene, &triangles, "reflector"))
+    }
+}
+
+/// (mesh, triangle) pairs.
+type TriangleRefs = Vec<(usize, usize)>;
+
+fn triangle(scene: &Scene, mesh: usize, t: usize) -> [Vec3; 3] {
+    let m = &scene.meshes[mesh];
+    [0, 1, 2].map(|k| m.vertices[m.indices[t * 3 + k] as usize].position())
+}
+
+/// Triangles facing along `plane.normal` with all vertices within [`IN_PLANE_M`] of it.
+fn triangles_in_plane(scene: &Scene, plane: Plane) -> TriangleRefs {
+    let mut found = Vec::new();
+    for (m, mesh) in scene.meshes.iter().enumerate() {
+        for t in 0..mesh.triangle_count() {
+            let [a, b, c] = triangle(scene, m, t);
+            let facing = (b - a)
+                .cross(c - a)
+                .try_normalize()
+                .is_some_and(|n| n.dot(plane.normal) > FACING_COS);
+            if facing
+                && [a, b, c]
+                    .iter()
+                    .all(|&p| plane.height_of(p).abs() <= IN_PLANE_M)
+            {
+                found.push((m, t));
+            }
+        }
+    }
+    found
+}
+
+/// The floor: among upward-facing horizontal triangles near the bottom of the bounds, the
+/// height with the largest area, if it covers enough of the footprint.
+fn find_floor(scene: &Scene, bounds: &Aabb) -> Option<(Plane, TriangleRefs)> {
+    let size = bounds.size();
+    let footprint = size.x * size.z;
+    // "At the bottom": within 2% of the height (and at least the in-plane tolerance).
+    let bottom_band = (0.02 * size.y).max(2.0 * IN_PLANE_M);
+    let mut candidates: Vec<(f32, f32, usize, usize)> = Vec::new(); // (height, area, mesh, tri)
+    for (m, mesh) in scene.meshes.iter().enumerate() {
+        for t in 0..mesh.triangle_count() {
+            let [a, b, c] = triangle(scene, m, t);
+            let cross = (b - a).cross(c - a);
+            let area = 0.5 * cross.length();
+            let Some(normal) = cross.try_normalize() else {
+                continue;
+            };
+            let (low, high) = (a.y.min(b.y).min(c.y), a.y.max(b.y).max(c.y));
+            if normal.y > FACING_COS
+                && high - low <= IN_PLANE_M
+                && low - bounds.min.y <= bottom_band
+            {
+                candidates.push(((a.y + b.y + c.y) / 3.0, area, m, t));
+            }
+        }
+    }
+    candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // Group runs of heights no more than IN_PLANE_M apart; keep the run with the most area.
+    let mut best: Option<(f32, std::ops::Range<usize>)> = None;
+    let mut start = 0;
+    while start < candidates.len() {
+        let mut end = start + 1;
+        while end < candidates.len() && candidates[end].0 - candidates[start].0 <= IN_PLANE_M {
+            end += 1;
+        }
+        let area: f32 = candidates[start..end].iter().map(|c| c.1).sum();
+        if best.as_ref().is_none_or(|(a, _)| area > *a) {
+            best = Some((area, start..end));
+        }
+        start = end;
+    }
+    let (area, range) = best?;
+    if area < FLOOR_MIN_COVERAGE * footprint {
+        return None;
+    }
+    let run = &candidates[range];
+    let height = run.iter().map(|c| c.0 * c.1).sum::<f32>() / area.max(f32::MIN_POSITIVE);
+    Some((Plane::y(height), run.iter().map(|c| (c.2, c.3)).collect()))
+}
+
+/// Moves `triangles` out of their meshes into a new mesh (with the material of the mesh that
+/// gave the most of them) and returns its index.
+fn extract(scene: &mut Scene, triangles: &TriangleRefs, name: &str) -> usize {
+    let mut per_mesh = vec![0usize; scene.meshes.len()];
+    for &(m, _) in triangles {
+        per_mesh[m] += 1;
+    }
+    let material = per_mesh
+        .iter()
+        .enumerate()
+        .max_by_key(|&(_, n)| *n)
+        .map_or(0, |(m, _)| scene.meshes[m].material);
+    let mut floor = Mesh::new(name, material);
+    let mut removed = vec![Vec::new(); scene.meshes.len()];
+    for &(m, t) in triangles {
+        removed[m].push(t);
+        let mesh = &scene.meshes[m];
+        for k in 0..3 {
+            floor
+                .vertices
+                .push(mesh.vertices[mesh.indices[t * 3 + k] as usize]);
+            floor.indices.push(floor.vertices.len() as u32 - 1);
+        }
+    }
+    for (mesh, mut gone) in scene.meshes.iter_mut().zip(removed) {
+        if gone.is_empty() {
+            continue;
+        }
+        gone.sort_unstable();
+        let mut next = gone.iter().peekable();
+        let mut kept = Vec::with_capacity(mesh.indices.len());
+        for (t, tri) in mesh.indices.chunks_exact(3).enumerate() {
+            if next.peek() == Some(&&t) {
+                next.next();
+            } else {
+                kept.extend_from_slice(tri);
+            }
+        }
+        mesh.indices = kept;
+    }
+    scene.meshes.push(floor);
+    scene.meshes.len() - 1
+}
+
+/// Adds a square in `plane`, centred under the bounds and three times their largest extent
+/// on each side, with the floor colour; returns its mesh index.
+fn add_quad(scene: &mut Scene, bounds: &Aabb, plane: Plane, options: &FloorOptions) -> usize {
+    let material = scene.materials.len();
+    scene.materials.push(Material {
+        name: "ground".into(),
+        base_color_factor: [
+            srgb_to_linear(options.color_srgb[0]),
+            srgb_to_linear(options.color_srgb[1]),
+            srgb_to_linear(options.color_srgb[2]),
+            1.0,
+        ],
+        base_color_texture: None,
+        unlit: false,
+    });
+    let n = plane.normal;
+    let center = bounds.center();
+    let center = center - plane.height_of(center) * n;
+    let half = 3.0 * bounds.size().max_element().max(0.1);
+    // Tangents u, v with u x v = n, so the quad is counter-clockwise seen from the normal side.
+    let helper = if n.y.abs() < 0.9 { Vec3::Y } else { Vec3::Z };
+    let u = helper.cross(n).normalize();
+    let v = n.cross(u);
+    let mut mesh = Mesh::new("ground", material);
+    let corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
+    for (s, t) in corners {
+        let p = center + (u * s + v * t) * half;
+        mesh.push_vertex(p, n, [s * half, t * half]);
+    }
+    mesh.push_triangle(0, 1, 2);
+    mesh.push_triangle(0, 2, 3);
+    scene.meshes.push(mesh);
+    scene.meshes.len() - 1
+}
+
+/// The `default` view: looks at the centre of `bounds` from the front right (+z, +x), far enough
+/// for the bounding sphere to fit the vertical field of view, from eye height above the floor
+/// (or from 25 degrees above for objects too small for a standing viewer).
+pub fn frame_bounds(bounds: &Aabb, floor_y: f32) -> Option<NamedView> {
+    if bounds.is_empty() || !bounds.min.is_finite() || !bounds.max.is_finite() {
+        return None;
+    }
+    let center = bounds.center();
+    let radius = (0.5 * bounds.size().length()).max(1e-3);
+    let half_fov = (0.5 * DEFAULT_FOV_DEG).to_radians();
+    let distance = 1.1 * radius / half_fov.sin();
+    let rise = (distance * 25f32.to_radians().sin()).min(floor_y + EYE_HEIGHT_M - center.y);
+    let rise = rise.clamp(-0.8 * distance, 0.8 * distance);
+    let horizontal = (distance * distance - rise * rise).sqrt();
+    let direction = Vec3::new(30f32.to_radians().sin(), 0.0, 30f32.to_radians().cos());
+    let view = NamedView {
+        name: "default".into(),
+        eye: center + direction * horizontal + Vec3::Y * rise,
+        target: center,
+        fov_y_deg: DEFAULT_FOV_DEG,
+    };
+    view.validate().ok().map(|()| view)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::primitives;
+
+    fn cube_scene(bottom: f32) -> Scene {
+        let mesh = primitives::cuboid(
+            Vec3::new(-0.5, bottom, -0.5),
+            Vec3::new(0.5, bottom + 1.0, 0.5),
+            0,
+        );
+        Scene {
+            name: "cube".into(),
+            meshes: vec![mesh],
+            materials: vec![Material::textured("m", 0)],
+            textures: vec![crate::solid_color_texture("white", [255; 4])],
+            ..Scene::default()
+        }
+    }
+
+    #[test]
+    fn object_without_floor_gets_a_ground_plane_touching_its_bottom() {
+        let mut scene = cube_scene(0.25);
+        let notes = prepare(&mut scene, &FloorOptions::default());
+        let reflector = scene.reflector.expect("reflector");
+        assert_eq!(reflector.plane, Plane::y(0.25), "{notes:?}");
+        assert_eq!(scene.meshes[reflector.mesh].name, "ground");
+        // The cube is untouched: its bottom still lies on the plane, so it touches its mirror.
+        assert_eq!(scene.meshes[0].triangle_count(), 12);
+        scene.validate().unwrap();
+        let view = scene.view("default").unwrap();
+        assert!(
+            view.eye.y > 0.25 && view.eye.y <= 0.25 + EYE_HEIGHT_M + 1e-4,
+            "{view:?}"
+        );
+    }
+
+    #[test]
+    fn a_floor_in_the_scene_becomes_the_reflector() {
+        let mut scene = cube_scene(0.0);
+        // A 4 m x 4 m floor quad at y = 0 under the cube.
+        let mut floor = Mesh::new("floor quad", 0);
+        for (x, z) in [(-2.0, 2.0), (2.0, 2.0), (2.0, -2.0), (-2.0, -2.0)] {
+            floor.push_vertex(Vec3::new(x, 0.0, z), Vec3::Y, [0.0; 2]);
+        }
+        floor.push_triangle(0, 1, 2);
+        floor.push_triangle(0, 2, 3);
+        scene.meshes.push(floor);
+        prepare(&mut scene, &FloorOptions::default());
+        let reflector = scene.reflector.expect("reflector");
+        assert_eq!(reflector.plane, Plane::y(0.0));
+        assert_eq!(scene.meshes[reflector.mesh].triangle_count(), 2);
+        assert_eq!(
+            scene.meshes[1].triangle_count(),
+            0,
+            "moved out of the source mesh"
+        );
+        assert_eq!(
+            scene.meshes[0].triangle_count(),
+            12,
+            "the cube's bottom faces down"
+        );
+        scene.validate().unwrap();
+    }
+
+    #[test]
+    fn explicit_planes_use_triangles_in_them_or_a_quad() {
+        let mut scene = cube_scene(0.0);
+        prepare(
+            &mut scene,
+            &FloorOptions {
+                plane: PlaneChoice::Height(1.0),
+                ..FloorOptions::default()
+            },
+        );
+        // The cube's top face lies in y = 1 and faces up.
+        let reflector = scene.reflector.unwrap();
+        assert_eq!(scene.meshes[reflector.mesh].triangle_count(), 2);
+        assert_eq!(scene.meshes[0].triangle_count(), 10);
+        scene.validate().unwrap();
+
+        let mut scene = cube_scene(0.0);
+        let plane = Plane::from_point_normal(Vec3::new(0.0, 0.0, -3.0), Vec3::Z).unwrap();
+        prepare(
+            &mut scene,
+            &FloorOptions {
+                plane: PlaneChoice::Plane(plane),
+                ..FloorOptions::default()
+            },
+        );
+        let reflector = scene.reflector.unwrap();
+        assert_eq!(scene.meshes[reflector.mesh].name, "ground");
+        scene.validate().unwrap();
+        for v in &scene.meshes[reflector.mesh].vertices {
+            assert!(plane.height_of(v.position()).abs() < 1e-5);
+            assert_eq!(v.normal(), Vec3::Z);
+        }
+    }
+
+    #[test]
+    fn empty_scene_gets_no_reflector() {
+        let mut scene = Scene::default();
+        let notes = prepare(&mut scene, &FloorOptions::default());
+        assert!(scene.reflector.is_none());
+        assert_eq!(notes.len(), 1);
+    }
+}

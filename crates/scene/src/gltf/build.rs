@@ -1,0 +1,737 @@
+//! From a validated glTF document to world-space meshes: the node hierarchy (cycles refused,
+//! shared nodes drawn once), triangle primitives (lists, strips, fans; indexed or not),
+//! materials with base colour textures, cameras as named views, and the documented repairs:
+//! out-of-range triangles and non-finite positions dropped, bad normals renormalised,
+//! missing normals generated flat, non-triangle primitives skipped.
+
+use super::data::Data;
+use super::{images, GltfError};
+use crate::{LimitError, Material, Mesh, NamedView, SceneLimits, Texture, Vertex};
+use ::gltf::json;
+use ::gltf::json::mesh::{Mode, Semantic};
+use ::gltf::json::validation::Checked;
+use glam::{Mat3, Mat4, Quat, Vec3};
+use std::collections::{BTreeSet, HashMap};
+use std::path::Path;
+
+/// The default material of glTF (white, lit) for primitives without one.
+const DEFAULT_MATERIAL: usize = usize::MAX;
+
+/// Accumulates the scene while walking the hierarchy.
+pub(super) struct Builder<'a> {
+    root: &'a json::Root,
+    data: Data<'a>,
+    file: &'a Path,
+    limits: &'a SceneLimits,
+    warnings: Vec<String>,
+    warned: BTreeSet<String>,
+    /// glTF material index (or [`DEFAULT_MATERIAL`]) -> index into `materials`/`meshes`.
+    material_map: HashMap<usize, usize>,
+    pub(super) materials: Vec<Material>,
+    /// One mesh per material: every primitive with that material appended to it.
+    pub(super) meshes: Vec<Mesh>,
+    texture_map: HashMap<usize, usize>,
+    pub(super) textures: Vec<Texture>,
+    pub(super) views: Vec<NamedView>,
+    triangles: u64,
+}
+
+/// State of a node in the cycle search.
+#[derive(Clone, Copy, PartialEq)]
+enum Mark {
+    New,
+    OnPath,
+    Done,
+}
+
+impl<'a> Builder<'a> {
+    pub(super) fn new(
+        root: &'a json::Root,
+        data: Data<'a>,
+        file: &'a Path,
+        limits: &'a SceneLimits,
+    ) -> Self {
+        Self {
+            root,
+            data,
+            file,
+            limits,
+            warnings: Vec::new(),
+            warned: BTreeSet::new(),
+            material_map: HashMap::new(),
+            materials: Vec::new(),
+            meshes: Vec::new(),
+            texture_map: HashMap::new(),
+            textures: Vec::new(),
+            views: Vec::new(),
+            triangles: 0,
+        }
+    }
+
+    /// Records a warning once (instanced meshes would otherwise repeat theirs).
+    pub(super) fn warn(&mut self, message: String) {
+        if self.warned.insert(message.clone()) {
+            self.warnings.push(message);
+        }
+    }
+
+    /// An error for a dangling reference at JSON path `member`.
+    fn dangling(&self, member: String, index: usize, what: &str, count: usize) -> GltfError {
+        GltfError::Invalid {
+            file: self.file.to_path_buf(),
+            problems: format!("{member} is {index}, but the file has {count} {what}"),
+        }
+    }
+
+    pub(super) fn into_warnings(self) -> Vec<String> {
+        self.warnings
+    }
+
+    /// Refuses node graphs with a cycle anywhere (iterative depth-first search, so a deep or
+    /// cyclic hierarchy cannot overflow the stack).
+    pub(super) fn check_cycles(&self) -> Result<(), GltfError> {
+        let nodes = &self.root.nodes;
+        for (n, node) in nodes.iter().enumerate() {
+            for (k, child) in node
+                .children
+                .as_deref()
+                .unwrap_or_default()
+                .iter()
+                .enumerate()
+            {
+                if child.value() >= nodes.len() {
+                    return Err(self.dangling(
+                        format!("nodes[{n}].children[{k}]"),
+                        child.value(),
+                        "nodes",
+                        nodes.len(),
+                    ));
+                }
+            }
+            if let Some(mesh) = node.mesh.filter(|m| m.value() >= self.root.meshes.len()) {
+                return Err(self.dangling(
+                    format!("nodes[{n}].mesh"),
+                    mesh.value(),
+                    "meshes",
+                    self.root.meshes.len(),
+                ));
+            }
+            if let Some(camera) = node.camera.filter(|c| c.value() >= self.root.cameras.len()) {
+                return Err(self.dangling(
+                    format!("nodes[{n}].camera"),
+                    camera.value(),
+                    "cameras",
+                    self.root.cameras.len(),
+                ));
+            }
+        }
+        let mut mark = vec![Mark::New; nodes.len()];
+        for start in 0..nodes.len() {
+            if mark[start] != Mark::New {
+                continue;
+            }
+            let mut stack = vec![(start, 0usize)];
+            mark[start] = Mark::OnPath;
+            while let Some(&mut (node, ref mut next)) = stack.last_mut() {
+                let children = nodes[node].children.as_deref().unwrap_or_default();
+                if let Some(child) = children.get(*next) {
+                    *next += 1;
+                    let child = child.value();
+                    match mark.get(child) {
+                        Some(Mark::OnPath) => {
+                            return Err(GltfError::NodeCycle {
+                                file: self.file.to_path_buf(),
+                                node: child,
+                            })
+                        }
+                        Some(Mark::New) => {
+                            mark[child] = Mark::OnPath;
+                            stack.push((child, 0));
+                        }
+                        // Done, or a dangling index (validation reports those).
+                        _ => {}
+                    }
+                } else {
+                    mark[node] = Mark::Done;
+                    stack.pop();
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Walks the hierarchy below `roots`, adding every mesh and camera in world space.
+    pub(super) fn add_nodes(&mut self, scene: usize, roots: &[usize]) -> Result<(), GltfError> {
+        let count = self.root.nodes.len();
+        if let Some((k, &node)) = roots.iter().enumerate().find(|(_, &n)| n >= count) {
+            return Err(self.dangling(format!("scenes[{scene}].nodes[{k}]"), node, "nodes", count));
+        }
+        let mut drawn = vec![false; self.root.nodes.len()];
+        let mut stack: Vec<(usize, Mat4)> =
+            roots.iter().rev().map(|&n| (n, Mat4::IDENTITY)).collect();
+        while let Some((index, parent)) = stack.pop() {
+            let Some(node) = self.root.nodes.get(index) else {
+                continue;
+            };
+            if std::mem::replace(&mut drawn[index], true) {
+                self.warn(format!(
+                    "node {index} has more than one parent; it is drawn once, under the first"
+                ));
+                continue;
+            }
+            let local = node_transform(node);
+            let world = parent * local;
+            if !world.is_finite() {
+                self.warn(format!(
+                    "node {index} has a non-finite transform; it and its children are skipped"
+                ));
+                continue;
+            }
+            if let Some(mesh) = node.mesh {
+                self.add_mesh(mesh.value(), world)?;
+            }
+            if let Some(camera) = node.camera {
+                self.add_camera(camera.value(), index, world);
+            }
+            for child in node.children.as_deref().unwrap_or_default().iter().rev() {
+                stack.push((child.value(), world));
+            }
+        }
+        Ok(())
+    }
+
+    /// Every mesh once, untransformed (for files without scenes and nodes).
+    pub(super) fn add_loose_meshes(&mut self) -> Result<(), GltfError> {
+        for mesh in 0..self.root.meshes.len() {
+            self.add_mesh(mesh, Mat4::IDENTITY)?;
+        }
+        Ok(())
+    }
+
+    fn add_camera(&mut self, camera: usize, node: usize, world: Mat4) {
+        let name = format!("gltf:{camera}");
+        if self.views.iter().any(|v| v.name == name) {
+            self.warn(format!(
+                "camera {camera} is used by more than one node; view {name} uses the first"
+            ));
+            return;
+        }
+        let Some(json) = self.root.cameras.get(camera) else {
+            return;
+        };
+        let Some(perspective) = &json.perspective else {
+            self.warn(format!(
+                "camera {camera} (node {node}) is not a perspective camera; it is not offered as a view"
+            ));
+            return;
+        };
+        let eye = world.transform_point3(Vec3::ZERO);
+        let forward = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
+        let view = NamedView {
+            name: name.clone(),
+            eye,
+            target: eye + forward,
+            fov_y_deg: perspective.yfov.to_degrees(),
+        };
+        match view.validate() {
+            Ok(()) => self.views.push(view),
+            Err(e) => self.warn(format!(
+                "camera {camera} (node {node}) cannot be a view: {e}"
+            )),
+        }
+    }
+
+    fn add_mesh(&mut self, mesh: usize, world: Mat4) -> Result<(), GltfError> {
+        let Some(json) = self.root.meshes.get(mesh) else {
+            return Ok(());
+        };
+        for (primitive, json) in json.primitives.iter().enumerate() {
+            self.add_primitive(mesh, primitive, json, world)?;
+        }
+        Ok(())
+    }
+
+    /// The material slot for glTF material `index`, created (texture included) on first use.
+    fn material(&mut self, index: Option<usize>) -> Result<usize, GltfError> {
+        let key = index.unwrap_or(DEFAULT_MATERIAL);
+        if let Some(&slot) = self.material_map.get(&key) {
+            return Ok(slot);
+        }
+        if let Some(i) = index.filter(|&i| i >= self.root.materials.len()) {
+            return Err(self.dangling(
+                "a primitive's material".to_string(),
+                i,
+                "materials",
+                self.root.materials.len(),
+            ));
+        }
+        let json = index.and_then(|i| self.root.materials.get(i));
+        let mut material = Material {
+            name: json
+                .and_then(|m| m.name.clone())
+                .unwrap_or_else(|| match index {
+                    Some(i) => format!("material {i}"),
+                    None => "default".into(),
+                }),
+            base_color_factor: [1.0; 4],
+            base_color_texture: None,
+            unlit: false,
+        };
+        if let Some(json) = json {
+            let factor = json.pbr_metallic_roughness.base_color_factor.0;
+            if factor.iter().all(|c| c.is_finite()) {
+                material.base_color_factor = factor.map(|c| c.clamp(0.0, 1.0));
+            } else {
+                self.warn(format!(
+                    "material {} has a non-finite baseColorFactor; white is used",
+                    index.unwrap_or(0)
+                ));
+            }
+            material.unlit = json.extensions.as_ref().is_some_and(|e| e.unlit.is_some());
+            if let Some(info) = &json.pbr_metallic_roughness.base_color_texture {
+                let m = index.unwrap_or_default();
+                let t = info.index.value();
+                let Some(texture) = self.root.textures.get(t) else {
+                    return Err(self.dangling(
+                        format!("materials[{m}].pbrMetallicRoughness.baseColorTexture.index"),
+                        t,
+                        "textures",
+                        self.root.textures.len(),
+                    ));
+                };
+                let image = texture.source.value();
+                if image == u32::MAX as usize {
+                    // No `source`: the image comes from an extension (KTX2, WebP, DDS).
+                    self.warn(format!(
+                        "texture {t} has no PNG or JPEG source; material {m} is untextured"
+                    ));
+                } else if image >= self.root.images.len() {
+                    return Err(self.dangling(
+                        format!("textures[{t}].source"),
+                        image,
+                        "images",
+                        self.root.images.len(),
+                    ));
+                } else {
+                    material.base_color_texture = Some(self.texture(image)?);
+                }
+            }
+        }
+        let slot = self.materials.len();
+        self.materials.push(material);
+        self.meshes
+            .push(Mesh::new(self.materials[slot].name.clone(), slot));
+        self.material_map.insert(key, slot);
+        Ok(slot)
+    }
+
+    fn texture(&mut self, image: usize) -> Result<usize, GltfError> {
+        if let Some(&slot) = self.texture_map.get(&image) {
+            return Ok(slot);
+        }
+        let texture = images::load_image(self.root, &mut self.data, self.file, image, self.limits)?;
+        self.textures.push(texture);
+        self.texture_map.insert(image, self.textures.len() - 1);
+        Ok(self.textures.len() - 1)
+    }
+
+    fn attribute(&self, primitive: &json::mesh::Primitive, semantic: Semantic) -> Option<usize> {
+        primitive
+            .attributes
+            .get(&Checked::Valid(semantic))
+            .map(|a| a.value())
+    }
+
+    fn add_primitive(
+        &mut self,
+        mesh: usize,
+        index: usize,
+        primitive: &json::mesh::Primitive,
+        world: Mat4,
+    ) -> Result<(), GltfError> {
+        let what = format!("mesh {mesh} primitive {index}");
+        let mode = match primitive.mode {
+            Checked::Valid(mode @ (Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan)) => {
+                mode
+            }
+            Checked::Valid(other) => {
+                self.warn(format!("{what}: mode {other:?} is not triangles; skipped"));
+                return Ok(());
+            }
+            Checked::Invalid => {
+                self.warn(format!("{what}: unknown mode; skipped"));
+                return Ok(());
+            }
+        };
+        if let Some(m) = primitive
+            .material
+            .filter(|m| m.value() >= self.root.materials.len())
+        {
+            return Err(self.dangling(
+                format!("meshes[{mesh}].primitives[{index}].material"),
+                m.value(),
+                "materials",
+                self.root.materials.len(),
+            ));
+        }
+        for (semantic, accessor) in &primitive.attributes {
+            if accessor.value() >= self.root.accessors.len() {
+                let name = match semantic {
+                    Checked::Valid(s) => s.to_string(),
+                    Checked::Invalid => "?".into(),
+                };
+                return Err(self.dangling(
+                    format!("meshes[{mesh}].primitives[{index}].attributes.{name}"),
+                    accessor.value(),
+                    "accessors",
+                    self.root.accessors.len(),
+                ));
+            }
+        }
+        if let Some(a) = primitive
+            .indices
+            .filter(|a| a.value() >= self.root.accessors.len())
+        {
+            return Err(self.dangling(
+                format!("meshes[{mesh}].primitives[{index}].indices"),
+                a.value(),
+                "accessors",
+                self.root.accessors.len(),
+            ));
+        }
+        let Some(position_accessor) = self.attribute(primitive, Semantic::Positions) else {
+            self.warn(format!("{what}: has no POSITION attribute; skipped"));
+            return Ok(());
+        };
+        let positions = self.data.read_f32(position_accessor, 3)?;
+        let positions: Vec<Vec3> = positions.chunks_exact(3).map(Vec3::from_slice).collect();
+        let vertex_count = positions.len();
+
+        let normals = match self.attribute(primitive, Semantic::Normals) {
+            Some(accessor) => {
+                let normals = self.data.read_f32(accessor, 3)?;
+                if normals.len() / 3 == vertex_count {
+                    Some(
+                        normals
+                            .chunks_exact(3)
+                            .map(Vec3::from_slice)
+                            .collect::<Vec<_>>(),
+                    )
+                } else {
+                    self.warn(format!(
+                        "{what}: NORMAL has {} elements but POSITION has {vertex_count}; normals are generated instead",
+                        normals.len() / 3
+                    ));
+                    None
+                }
+            }
+            None => None,
+        };
+
+        let material = self.material(primitive.material.map(|m| m.value()))?;
+        let textured = self.materials[material].base_color_texture.is_some();
+        let uv_set = primitive
+            .material
+            .and_then(|m| self.root.materials.get(m.value()))
+            .and_then(|m| m.pbr_metallic_roughness.base_color_texture.as_ref())
+            .map_or(0, |info| info.tex_coord);
+        let uvs = match self.attribute(primitive, Semantic::TexCoords(uv_set)) {
+            Some(accessor) => {
+                let uvs = self.data.read_f32(accessor, 2)?;
+                if uvs.len() / 2 == vertex_count {
+                    Some(
+                        uvs.chunks_exact(2)
+                            .map(|c| [c[0], c[1]])
+                            .collect::<Vec<_>>(),
+                    )
+                } else {
+                    self.warn(format!(
+                        "{what}: TEXCOORD_{uv_set} has {} elements but POSITION has {vertex_count}; ignored",
+                        uvs.len() / 2
+                    ));
+                    None
+                }
+            }
+            None => {
+                if textured {
+                    self.warn(format!(
+                        "{what}: textured material without TEXCOORD_{uv_set}; the texture is sampled at (0, 0)"
+                    ));
+                }
+                None
+            }
+        };
+
+        let indices = match primitive.indices {
+            Some(accessor) => self.data.read_indices(accessor.value())?,
+            None => (0..vertex_count as u32).collect(),
+        };
+        let (mut triangles, leftover) = assemble(mode, &indices);
+        if leftover > 0 {
+            self.warn(format!(
+                "{what}: {} {} is not a whole number of triangles; the last {leftover} are ignored",
+                indices.len(),
+                if primitive.indices.is_some() {
+                    "indices"
+                } else {
+                    "vertices"
+                }
+            ));
+        }
+        let total = triangles.len();
+        triangles.retain(|t| t.iter().all(|&i| (i as usize) < vertex_count));
+        let out_of_range = total - triangles.len();
+        if out_of_range > 0 && triangles.is_empty() {
+            return Err(GltfError::AllIndicesOutOfRange {
+                file: self.file.to_path_buf(),
+                mesh,
+                primitive: index,
+                triangles: total,
+                vertex_count,
+            });
+        }
+        if out_of_range > 0 {
+            self.warn(format!(
+                "{what}: dropped {out_of_range} of {total} triangles whose vertex indices are past its {vertex_count} vertices"
+            ));
+        }
+        let before = triangles.len();
+        triangles.retain(|t| t.iter().all(|&i| positions[i as usize].is_finite()));
+        let non_finite = before - triangles.len();
+        if non_finite > 0 {
+            self.warn(format!(
+                "{what}: dropped {non_finite} of {before} triangles with non-finite (NaN or infinite) positions"
+            ));
+        }
+        if triangles.is_empty() {
+            if total > 0 {
+                self.warn(format!("{what}: no triangles left; skipped"));
+            }
+            return Ok(());
+        }
+        self.triangles += triangles.len() as u64;
+        if self.triangles > self.limits.max_triangles {
+            return Err(GltfError::Limits {
+                file: self.file.to_path_buf(),
+                source: LimitError::TooManyTriangles {
+                    triangles: self.triangles,
+                    max: self.limits.max_triangles,
+                },
+            });
+        }
+
+        let linear = Mat3::from_mat4(world);
+        let determinant = linear.determinant();
+        if determinant.abs() < 1e-30 || !determinant.is_finite() {
+            self.warn(format!("{what}: its node transform is singular; skipped"));
+            return Ok(());
+        }
+        let normal_matrix = linear.inverse().transpose();
+        // A mirroring transform turns counter-clockwise into clockwise (glTF 3.7.4).
+        if determinant < 0.0 {
+            for t in &mut triangles {
+                t.swap(1, 2);
+            }
+        }
+        let world_positions: Vec<Vec3> = positions
+            .iter()
+            .map(|&p| world.transform_point3(p))
+            .collect();
+        let uv = |i: u32| {
+            uvs.as_ref().map_or([0.0; 2], |uvs| {
+                let [u, v] = uvs[i as usize];
+                if u.is_finite() && v.is_finite() {
+                    [u, v]
+                } else {
+                    [0.0; 2]
+                }
+            })
+        };
+        let out = &mut self.meshes[material];
+        match normals {
+            Some(normals) => {
+                let (vertices, indices, repaired) =
+                    smooth_vertices(&triangles, &world_positions, &normals, normal_matrix, uv);
+                if repaired.renormalised + repaired.replaced > 0 {
+                    let message = format!(
+                        "{what}: renormalised {} non-unit normals and replaced {} zero-length or non-finite normals with face normals",
+                        repaired.renormalised, repaired.replaced
+                    );
+                    let base = out.vertices.len() as u32;
+                    out.vertices.extend(vertices);
+                    out.indices.extend(indices.iter().map(|i| i + base));
+                    self.warn(message);
+                } else {
+                    let base = out.vertices.len() as u32;
+                    out.vertices.extend(vertices);
+                    out.indices.extend(indices.iter().map(|i| i + base));
+                }
+            }
+            None => {
+                // glTF 3.7.2.1: without normals, flat normals.
+                for t in &triangles {
+                    let [a, b, c] = t.map(|i| world_positions[i as usize]);
+                    let normal = (b - a).cross(c - a).try_normalize().unwrap_or(Vec3::Y);
+                    for &i in t {
+                        let n = out.push_vertex(world_positions[i as usize], normal, uv(i));
+                        out.indices.push(n);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How many normals were repaired.
+#[derive(Default)]
+struct Repairs {
+    renormalised: usize,
+    replaced: usize,
+}
+
+/// The vertices the triangles use (compacted, so dropped vertices with non-finite positions do
+/// not survive), with transformed, unit normals; zero or non-finite normals become the
+/// area-weighted average of the faces around the vertex.
+fn smooth_vertices(
+    triangles: &[[u32; 3]],
+    positions: &[Vec3],
+    normals: &[Vec3],
+    normal_matrix: Mat3,
+    uv: impl Fn(u32) -> [f32; 2],
+) -> (Vec<Vertex>, Vec<u32>, Repairs) {
+    let mut remap = vec![u32::MAX; positions.len()];
+    let mut used = Vec::new();
+    let mut indices = Vec::with_capacity(triangles.len() * 3);
+    for t in triangles {
+        for &i in t {
+            let slot = &mut remap[i as usize];
+            if *slot == u32::MAX {
+                *slot = used.len() as u32;
+                used.push(i);
+            }
+            indices.push(*slot);
+        }
+    }
+    let mut repairs = Repairs::default();
+    let mut bad = vec![false; used.len()];
+    let mut vertices: Vec<Vertex> = used
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| {
+            let local = normals[i as usize];
+            let length = local.length();
+            let normal = if !local.is_finite() || length < 1e-6 {
+                repairs.replaced += 1;
+                bad[k] = true;
+                Vec3::ZERO
+            } else {
+                if (length - 1.0).abs() > 1e-3 {
+                    repairs.renormalised += 1;
+                }
+                (normal_matrix * local).try_normalize().unwrap_or(Vec3::Y)
+            };
+            Vertex::new(positions[i as usize], normal, uv(i))
+        })
+        .collect();
+    if repairs.replaced > 0 {
+        let mut sums = vec![Vec3::ZERO; used.len()];
+        for t in indices.chunks_exact(3) {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| vertices[i as usize].position());
+            // Not normalised: the cross product's length weights by area.
+            let face = (b - a).cross(c - a);
+            for &i in t {
+                sums[i as usize] += face;
+            }
+        }
+        for (k, vertex) in vertices.iter_mut().enumerate() {
+            if bad[k] {
+                vertex.normal = sums[k].try_normalize().unwrap_or(Vec3::Y).to_array();
+            }
+        }
+    }
+    (vertices, indices, repairs)
+}
+
+/// Triangles of a list, strip or fan (glTF 3.7.2.1), and how many trailing indices are left
+/// over in a list.
+fn assemble(mode: Mode, indices: &[u32]) -> (Vec<[u32; 3]>, usize) {
+    match mode {
+        Mode::TriangleStrip => {
+            let triangles = (0..indices.len().saturating_sub(2))
+                .map(|i| {
+                    if i % 2 == 0 {
+                        [indices[i], indices[i + 1], indices[i + 2]]
+                    } else {
+                        [indices[i + 1], indices[i], indices[i + 2]]
+                    }
+                })
+                .collect();
+            (triangles, 0)
+        }
+        Mode::TriangleFan => {
+            let triangles = (1..indices.len().saturating_sub(1))
+                .map(|i| [indices[0], indices[i], indices[i + 1]])
+                .collect();
+            (triangles, 0)
+        }
+        _ => {
+            let chunks = indices.chunks_exact(3);
+            let leftover = chunks.remainder().len();
+            (chunks.map(|c| [c[0], c[1], c[2]]).collect(), leftover)
+        }
+    }
+}
+
+/// A node's local transform: its matrix, or translation * rotation * scale.
+fn node_transform(node: &json::Node) -> Mat4 {
+    if let Some(matrix) = node.matrix {
+        return Mat4::from_cols_array(&matrix);
+    }
+    let translation = node.translation.map_or(Vec3::ZERO, Vec3::from_array);
+    let rotation = node
+        .rotation
+        .map(|r| Quat::from_array(r.0))
+        .and_then(|q| {
+            let length = q.length();
+            (length.is_finite() && length > 1e-6).then(|| q / length)
+        })
+        .unwrap_or(Quat::IDENTITY);
+    let scale = node.scale.map_or(Vec3::ONE, Vec3::from_array);
+    Mat4::from_scale_rotation_translation(scale, rotation, translation)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strips_and_fans_keep_counter_clockwise_winding() {
+        let (strip, _) = assemble(Mode::TriangleStrip, &[0, 1, 2, 3]);
+        assert_eq!(strip, vec![[0, 1, 2], [2, 1, 3]]);
+        let (fan, _) = assemble(Mode::TriangleFan, &[0, 1, 2, 3]);
+        assert_eq!(fan, vec![[0, 1, 2], [0, 2, 3]]);
+        let (list, leftover) = assemble(Mode::Triangles, &[0, 1, 2, 3, 4]);
+        assert_eq!((list, leftover), (vec![[0, 1, 2]], 2));
+        assert_eq!(
+            assemble(Mode::TriangleStrip, &[0]).0,
+            Vec::<[u32; 3]>::new()
+        );
+    }
+
+    #[test]
+    fn zero_and_long_normals_are_repaired() {
+        let positions = [Vec3::ZERO, Vec3::X, Vec3::Z];
+        let normals = [Vec3::ZERO, Vec3::Y * 3.0, Vec3::new(f32::NAN, 0.0, 0.0)];
+        // Counter-clockwise seen from +y: 0, 2, 1.
+        let (vertices, indices, repairs) =
+            smooth_vertices(&[[0, 2, 1]], &positions, &normals, Mat3::IDENTITY, |_| {
+                [0.0; 2]
+            });
+        assert_eq!(indices, vec![0, 1, 2]);
+        assert_eq!((repairs.renormalised, repairs.replaced), (1, 2));
+        for v in &vertices {
+            assert!((v.normal() - Vec3::Y).length() < 1e-6, "{:?}", v.normal);
+        }
+    }
+}
