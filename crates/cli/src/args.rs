@@ -21,6 +21,11 @@ pub enum Command {
     /// Example, the paper's figure 14 at a quarter of its size:
     ///   glossy render --view paper --size 320x256 --floor-texture off --out fig14.png
     Render(RenderArgs),
+    /// Plot the paper's figures 5 (blur radius) and 6 (Fresnel), a figure-7 diagram of the fitted
+    /// attenuation planes for a view, and the plane-fit error against the plane count, as PNG + CSV.
+    ///
+    /// Example: glossy figures --out-dir figures --view paper --planes 32
+    Figures(FiguresArgs),
     /// Open an interactive viewer window: orbit, fly, and change every parameter live.
     ///
     /// Scripted (for tests and demos): render N frames, write a screenshot, exit:
@@ -196,6 +201,19 @@ pub struct RenderArgs {
     /// Also write statistics (adapter, backend, triangles, timings) to this JSON file.
     #[arg(long)]
     pub stats: Option<std::path::PathBuf>,
+}
+
+/// `glossy figures`.
+#[derive(Debug, Args)]
+pub struct FiguresArgs {
+    /// Folder for the PNG charts and CSV tables (created if missing; files in it are replaced).
+    #[arg(long)]
+    pub out_dir: std::path::PathBuf,
+    /// Scene and view (for figure 7 and the fit error: the view's eye height above the floor) and
+    /// the model: --alpha-deg, --ior (figures 5 and 6 too), --fade-rate, --fresnel, --planes,
+    /// --orientation. Rendering flags (--mode, --shading, --backend, ...) are ignored.
+    #[command(flatten)]
+    pub scene: SceneArgs,
 }
 
 fn parse_f32(s: &str, what: &str) -> Result<f32, String> {

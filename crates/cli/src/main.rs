@@ -1,6 +1,7 @@
 //! `glossy`: render, and more, for real-time glossy reflections on planar surfaces.
 
 mod args;
+mod figures;
 mod render;
 mod scene_args;
 mod view;
@@ -11,6 +12,7 @@ fn main() -> std::process::ExitCode {
     let cli = args::Cli::parse();
     let result = match cli.command {
         args::Command::Render(args) => render::run(&args),
+        args::Command::Figures(args) => figures::run(&args),
         args::Command::View(args) => view::run(&args),
     };
     match result {

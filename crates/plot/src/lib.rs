@@ -109,7 +109,8 @@ pub enum PlotError {
 /// One line of a chart: a legend name and its points in drawing order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Series {
-    /// Legend entry; an empty name draws the line without a legend entry (for many similar lines).
+    /// Legend entry. An empty name draws the line without a legend entry, in the colour of the
+    /// named series before it (for many lines of one kind under one entry).
     pub name: String,
     /// `(x, y)` points, joined by straight segments in this order.
     pub points: Vec<(f64, f64)>,
@@ -240,7 +241,9 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
-/// The colour series `index` is drawn in (cycles through ten colours), as `[r, g, b]`.
+/// The colour of the `index`-th colour slot (cycling through ten), as `[r, g, b]`. The first
+/// series takes slot 0 and every further *named* series the next slot; an unnamed series keeps
+/// the slot of the series before it.
 pub fn series_color(index: usize) -> [u8; 3] {
     let c = PALETTE[index % PALETTE.len()];
     [c.0, c.1, c.2]
@@ -427,8 +430,13 @@ where
         .map_err(|e| err(&e))?;
     let stroke = (height / 250).clamp(2, 5);
     let mut any_named = false;
+    // Colour index: advances with each named series; unnamed ones share the previous colour.
+    let mut color_index = 0usize;
     for (i, s) in series.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
+        if i > 0 && !s.name.is_empty() {
+            color_index += 1;
+        }
+        let color = PALETTE[color_index % PALETTE.len()];
         let style = ShapeStyle::from(&color).stroke_width(stroke);
         // A lone point is invisible as a line: mark it.
         if s.points.len() == 1 {
@@ -460,6 +468,8 @@ where
         };
         ctx.configure_series_labels()
             .position(position)
+            // Room for the swatch drawn by each series' legend closure, plus a gap before the text.
+            .legend_area_size((text_px * 2.0) as u32)
             .label_font((FONT_FAMILY, text_px * 0.85))
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(160, 160, 160))
@@ -703,6 +713,20 @@ mod tests {
         let flat = [Series::new("", [(0.0, 3.0), (1.0, 3.0)])];
         let img = line_chart_rgb(&chart, &flat).unwrap();
         assert!(coloured(&img, series_color(0)) > 100);
+    }
+
+    #[test]
+    fn unnamed_series_share_the_colour_of_the_named_one_before() {
+        let chart = Chart::new("t", Axis::linear("x"), Axis::linear("y")).with_size(400, 300);
+        let s = [
+            Series::new("a", [(0.0, 0.0), (1.0, 1.0)]),
+            Series::new("", [(0.0, 1.0), (1.0, 0.0)]),
+            Series::new("b", [(0.0, 0.5), (1.0, 0.5)]),
+        ];
+        let img = line_chart_rgb(&chart, &s).unwrap();
+        assert!(coloured(&img, series_color(0)) > 200);
+        assert!(coloured(&img, series_color(1)) > 100);
+        assert_eq!(coloured(&img, series_color(2)), 0);
     }
 
     #[test]

@@ -1,6 +1,8 @@
 //! One frame of the reference renderer, in the paper's order: main pass with the floor writing
-//! the stencil mask, then (for `mirror` and `glossy`) the reflection from glossy-reflect.
+//! the stencil mask, then (for `mirror` and `glossy`) the reflection from glossy-reflect, or
+//! (for `gauss-fullres`, `kawase-depth`, `accum-16`) a peer technique of [`crate::peers`].
 
+use crate::peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
 use crate::scene_gpu::{GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
 use crate::RenderError;
 use glossy_reflect::{
@@ -18,6 +20,12 @@ pub enum Mode {
     Mirror,
     /// The paper's glossy reflection (figure 14), or the analytic variant.
     Glossy,
+    /// Peer: full-resolution mirror and a separable Gaussian (Babylon.js; docs/peers.md).
+    GaussFullres,
+    /// Peer: half-resolution mirror, Kawase blur, depth-driven mix (drei; docs/peers.md).
+    KawaseDepth,
+    /// Peer: 16 jittered mirrors accumulated (Diefenbach 1996; docs/peers.md).
+    Accum16,
 }
 
 impl Mode {
@@ -27,6 +35,19 @@ impl Mode {
             Mode::None => "none",
             Mode::Mirror => "mirror",
             Mode::Glossy => "glossy",
+            Mode::GaussFullres => "gauss-fullres",
+            Mode::KawaseDepth => "kawase-depth",
+            Mode::Accum16 => "accum-16",
+        }
+    }
+
+    /// The peer technique of this mode, if it is one.
+    pub fn peer(self) -> Option<PeerTechnique> {
+        match self {
+            Mode::GaussFullres => Some(PeerTechnique::GaussFullres),
+            Mode::KawaseDepth => Some(PeerTechnique::KawaseDepth),
+            Mode::Accum16 => Some(PeerTechnique::Accum16),
+            Mode::None | Mode::Mirror | Mode::Glossy => None,
         }
     }
 }
@@ -38,8 +59,11 @@ impl std::str::FromStr for Mode {
             "none" => Ok(Mode::None),
             "mirror" => Ok(Mode::Mirror),
             "glossy" => Ok(Mode::Glossy),
+            "gauss-fullres" => Ok(Mode::GaussFullres),
+            "kawase-depth" => Ok(Mode::KawaseDepth),
+            "accum-16" => Ok(Mode::Accum16),
             other => Err(format!(
-                "unknown mode `{other}` (expected none, mirror or glossy)"
+                "unknown mode `{other}` (expected none, mirror, glossy, gauss-fullres, kawase-depth or accum-16)"
             )),
         }
     }
@@ -97,6 +121,9 @@ pub struct FrameReport {
     pub reflection: Option<FrameStats>,
     /// How the mirrored pass clipped below the floor.
     pub clip_method: ClipMethod,
+    /// The peer technique's statistics (peer modes only; `reflection` then carries its
+    /// reflection size and own triangles too).
+    pub peer: Option<PeerStats>,
 }
 
 /// Direction towards the light of the `lit` shading.
@@ -119,6 +146,10 @@ pub struct Renderer {
     reflected_view: (wgpu::Buffer, wgpu::BindGroup),
     depth_stencil: Option<([u32; 2], wgpu::TextureView)>,
     mask_pipeline: wgpu::RenderPipeline,
+    peer_reflector: PeerReflector,
+    peer_frame: PeerFrame,
+    /// One view uniform per mirrored render of a peer (accum-16 draws 16 in one encoder).
+    peer_views: Vec<(wgpu::Buffer, wgpu::BindGroup)>,
 }
 
 impl Renderer {
@@ -139,7 +170,15 @@ impl Renderer {
         // The default transparent background: scenes are closed or their sky is not reflected.
         let reflection = reflector.create_frame(device);
         let mask_pipeline = mask_pipeline(device, output_format);
+        let peer_reflector = PeerReflector::new(device, output_format, MAIN_DEPTH_FORMAT)?;
+        let peer_frame = peer_reflector.create_frame(device);
+        let peer_views = (0..crate::peers::ACCUM_SAMPLES)
+            .map(|i| pipelines.create_view(device, &format!("peer reflected view {i}")))
+            .collect();
         Ok(Self {
+            peer_reflector,
+            peer_frame,
+            peer_views,
             mask_pipeline,
             main_view: pipelines.create_view(device, "main view"),
             reflected_view: pipelines.create_view(device, "reflected view"),
@@ -218,6 +257,23 @@ impl Renderer {
             Mode::None => None,
             Mode::Mirror => Some(GlossySettings::perfect_mirror()),
             Mode::Glossy => Some(options.glossy),
+            Mode::GaussFullres | Mode::KawaseDepth | Mode::Accum16 => None,
+        };
+        let peer = match (options.mode.peer(), plane) {
+            (Some(technique), Some(plane)) if options.debug != DebugView::StencilMask => {
+                let inputs = PeerInputs {
+                    technique,
+                    camera: *camera,
+                    plane,
+                    output_size: size,
+                    settings: &options.glossy,
+                    clip_method: self.pipelines.clip_method(),
+                };
+                // Validate before recording anything, like the glossy path.
+                PeerFrame::validate(device, &inputs)?;
+                Some(inputs)
+            }
+            _ => None,
         };
         // Prepare (and so validate) the reflection before recording anything.
         let reflected = match (settings, plane) {
@@ -282,7 +338,7 @@ impl Renderer {
                 &self.pipelines,
                 &self.main_view.1,
                 options.floor_texture,
-                reflected.is_some() || options.debug == DebugView::StencilMask,
+                reflected.is_some() || peer.is_some() || options.debug == DebugView::StencilMask,
             );
         }
         encoder.pop_debug_group();
@@ -295,7 +351,50 @@ impl Renderer {
             triangles_drawn: scene.triangles(),
             reflection: None,
             clip_method: self.pipelines.clip_method(),
+            peer: None,
         };
+        if let Some(inputs) = peer {
+            let pipelines = &self.pipelines;
+            let peer_views = &self.peer_views;
+            let mut next = 0usize;
+            let stats = self.peer_frame.record(
+                device,
+                queue,
+                &self.peer_reflector,
+                encoder,
+                &inputs,
+                output,
+                &depth_stencil,
+                timer,
+                |pass, view| {
+                    // Each mirrored render gets its own uniform buffer: all of them execute
+                    // after every write of this frame (see PeerFrame::record).
+                    let Some((buffer, bind_group)) = peer_views.get(next) else {
+                        return;
+                    };
+                    next += 1;
+                    queue.write_buffer(
+                        buffer,
+                        0,
+                        bytemuck::bytes_of(&ViewUniforms {
+                            clip_from_world: view.clip_from_world.to_cols_array_2d(),
+                            clip_plane: view.clip_plane_world.to_array(),
+                            light_dir,
+                        }),
+                    );
+                    scene.draw_reflected(pass, pipelines, bind_group, view);
+                },
+            )?;
+            report.triangles_drawn +=
+                u64::from(stats.reflected_renders) * scene.reflected_triangles();
+            report.reflection = Some(FrameStats {
+                reflection_size: stats.reflection_size,
+                triangles: stats.triangles,
+                gain: 1.0,
+                ..FrameStats::default()
+            });
+            report.peer = Some(stats);
+        }
         if let Some(view) = reflected {
             queue.write_buffer(
                 &self.reflected_view.0,

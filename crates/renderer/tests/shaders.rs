@@ -1,5 +1,5 @@
-//! The renderer's WGSL (scene, with and without clip distances, and the mask view) validates
-//! with naga, without a GPU.
+//! The renderer's WGSL (scene, with and without clip distances, the mask view and the peer
+//! techniques) validates with naga, without a GPU.
 
 fn validate(name: &str, source: &str) {
     let module = naga::front::wgsl::parse_str(source)
@@ -20,6 +20,9 @@ fn every_shader_validates() {
         &glossy_renderer::scene_shader_with_clip_distances(),
     );
     validate("mask.wgsl", glossy_renderer::MASK_SHADER);
+    for (name, source) in glossy_renderer::peers::PEER_SHADERS {
+        validate(name, source);
+    }
 }
 
 #[test]
