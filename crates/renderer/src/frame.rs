@@ -4,12 +4,12 @@
 
 use crate::peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
 use crate::scene_gpu::{GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
+use crate::timing::GpuTimer;
 use crate::RenderError;
 use glossy_reflect::{
-    Attenuation, CameraView, ClipMethod, FrameInputs, FrameStats, GlossyReflector,
-    GlossySettings, ReflectionFrame, ReflectionPass, ReflectorDescriptor, ReflectorPlane,
+    Attenuation, CameraView, ClipMethod, FrameInputs, FrameStats, GlossyReflector, GlossySettings,
+    ReflectionFrame, ReflectionPass, ReflectorDescriptor, ReflectorPlane,
 };
-use crate::timing::GpuTimer;
 
 /// Which reflection the floor shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

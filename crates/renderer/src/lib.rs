@@ -16,13 +16,13 @@ pub mod timing;
 
 pub use frame::{DebugView, FrameReport, Mode, RenderOptions, Renderer, BACKGROUND, MASK_SHADER};
 pub use gpu::{BackendChoice, Gpu};
-pub use timing::{FrameTimings, GpuTimer, PassTime};
 pub use offscreen::{read_texture, render_to_image, OFFSCREEN_FORMAT};
 pub use peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
 pub use scene_gpu::{
     scene_shader_with_clip_distances, GpuScene, ScenePipelines, MAIN_DEPTH_FORMAT,
     SCENE_CLIP_SHADER, SCENE_SHADER,
 };
+pub use timing::{FrameTimings, GpuTimer, PassTime};
 
 use glossy_reflect::{CameraView, ReflectorPlane};
 use glossy_scene::{NamedView, Scene};
