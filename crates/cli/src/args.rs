@@ -121,13 +121,31 @@ pub enum DebugViewArg {
 /// Scene, camera and material flags shared by the commands that render.
 #[derive(Clone, Debug, Args)]
 pub struct SceneArgs {
-    /// Scene: `cathedral` (the paper's procedural hall) or a path to a glTF file.
+    /// Scene: `cathedral` (the paper's procedural hall) or a path to a glTF 2.0 file (`.gltf`
+    /// with separate or embedded buffers, or `.glb`).
     #[arg(long, default_value = "cathedral")]
     pub scene: String,
+    /// glTF files: which of the file's scenes to load, by index (default: the file's default
+    /// scene, else scene 0).
+    #[arg(long)]
+    pub gltf_scene: Option<usize>,
+    /// glTF files: the glossy plane. `auto`: the scene's floor (its largest upward-facing flat
+    /// region at the bottom), or where it has none a ground plane touching the bottom of its
+    /// bounds; `y=H`: the horizontal plane at height H metres; `a,b,c,d`: the plane
+    /// ax + by + cz + d = 0, reflecting on the side (a, b, c) points to. Scene triangles lying
+    /// in the plane become the reflector, else a square is added in it.
+    #[arg(long, default_value = "auto", value_parser = parse_plane, allow_hyphen_values = true)]
+    pub plane: glossy_scene::floor::PlaneChoice,
+    /// glTF files: sRGB colour `r,g,b` (each in [0, 1]) of a ground plane that --plane adds.
+    #[arg(long, default_value = "0.12,0.12,0.13", value_parser = parse_color)]
+    pub floor_color: [f32; 3],
     /// Tessellation of the cathedral: 1 is the paper's 40,250 triangles, roughly proportional.
     #[arg(long, default_value_t = 1.0, value_parser = parse_detail)]
     pub detail: f32,
-    /// Named view of the scene (cathedral: paper, overview, ...). Ignored with --eye/--target.
+    /// Named view of the scene (cathedral: paper, overview, ...; glTF files: `gltf:N` for the
+    /// file's camera N, `default` framing the scene from eye height, which is also what the
+    /// default `paper` means there unless the file has cameras: then it is its first camera).
+    /// Ignored with --eye/--target.
     #[arg(long, default_value = "paper")]
     pub view: String,
     /// Eye position in metres, `x,y,z` (with --target instead of --view).
@@ -312,6 +330,51 @@ fn parse_fov(s: &str) -> Result<f32, String> {
     Ok(v)
 }
 
+/// `auto`, `y=H` or `a,b,c,d` (see `--plane`).
+pub fn parse_plane(s: &str) -> Result<glossy_scene::floor::PlaneChoice, String> {
+    use glossy_scene::floor::PlaneChoice;
+    let s = s.trim();
+    if s == "auto" {
+        return Ok(PlaneChoice::Auto);
+    }
+    if let Some(height) = s.strip_prefix("y=") {
+        return Ok(PlaneChoice::Height(parse_f32(height, "plane height")?));
+    }
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 4 {
+        return Err(format!("plane `{s}` is not `auto`, `y=H` or `a,b,c,d`"));
+    }
+    let mut v = [0.0f32; 4];
+    for (slot, part) in v.iter_mut().zip(parts) {
+        *slot = parse_f32(part, "plane coefficient")?;
+    }
+    let normal = Vec3::new(v[0], v[1], v[2]);
+    let length = normal.length();
+    if !(length > 1e-6 && length.is_finite()) {
+        return Err(format!("plane `{s}`: (a, b, c) must not be zero"));
+    }
+    Ok(PlaneChoice::Plane(glossy_scene::Plane {
+        normal: normal / length,
+        offset: v[3] / length,
+    }))
+}
+
+/// `r,g,b`, each in [0, 1].
+fn parse_color(s: &str) -> Result<[f32; 3], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("colour `{s}` is not r,g,b"));
+    }
+    let mut v = [0.0f32; 3];
+    for (slot, part) in v.iter_mut().zip(parts) {
+        *slot = parse_f32(part, "colour component")?;
+        if !(0.0..=1.0).contains(slot) {
+            return Err(format!("colour `{s}`: components must lie in [0, 1]"));
+        }
+    }
+    Ok(v)
+}
+
 fn parse_detail(s: &str) -> Result<f32, String> {
     let v = parse_f32(s, "detail")?;
     if !(0.1..=32.0).contains(&v) {
@@ -343,5 +406,18 @@ mod tests {
         assert!(parse_scale("0").is_err());
         assert!(parse_scale("1.5").is_err());
         assert!(parse_fov("180").is_err());
+        use glossy_scene::floor::PlaneChoice;
+        assert_eq!(parse_plane("auto"), Ok(PlaneChoice::Auto));
+        assert_eq!(parse_plane("y=-0.5"), Ok(PlaneChoice::Height(-0.5)));
+        assert_eq!(
+            parse_plane("0,2,0,-1"),
+            Ok(PlaneChoice::Plane(glossy_scene::Plane::y(0.5)))
+        );
+        assert!(parse_plane("0,0,0,1").is_err());
+        assert!(parse_plane("y=up").is_err());
+        assert!(parse_plane("1,2,3").is_err());
+        assert_eq!(parse_color("0,0.5,1"), Ok([0.0, 0.5, 1.0]));
+        assert!(parse_color("0,2,1").is_err());
+        assert!(parse_color("0,1").is_err());
     }
 }

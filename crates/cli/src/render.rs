@@ -86,7 +86,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     let options = scene_args::options(&args.scene);
     options.glossy.validate()?;
-    let scene = scene_args::load_scene(&args.scene)?;
+    let mut scene = scene_args::load_scene(&args.scene)?;
     let view = scene_args::view(&args.scene, &scene)?;
     let image_file = PendingFile::create(&args.out)?;
     let stats_file = args.stats.as_deref().map(PendingFile::create).transpose()?;
@@ -98,6 +98,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         gpu.backend_name(),
         gpu.info.driver_info
     );
+    scene_args::fit_to_adapter(&mut scene, &gpu.device.limits())?;
     let max = gpu.max_texture_side();
     let [width, height] = args.size;
     if width > max || height > max {

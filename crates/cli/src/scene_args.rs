@@ -1,4 +1,5 @@
-//! Turning the shared scene and camera flags into a scene, a camera and render options.
+//! Turning the shared scene and camera flags into a scene (the cathedral, or a glTF file with
+//! its reflector), a camera and render options.
 
 use crate::args::{
     AttenuationArg, BackendArg, ClipArg, DebugViewArg, ModeArg, OrientationArg, SceneArgs,
@@ -7,30 +8,90 @@ use crate::args::{
 use anyhow::{bail, Context, Result};
 use glossy_reflect::{Attenuation, ClipMethod, GlossySettings, PlaneOrientation};
 use glossy_renderer::{BackendChoice, DebugView, Mode, RenderOptions};
-use glossy_scene::{NamedView, Scene};
+use glossy_scene::floor::{self, FloorOptions, PlaneChoice};
+use glossy_scene::gltf::GltfOptions;
+use glossy_scene::{NamedView, Scene, SceneLimits, Vec3};
+use std::path::Path;
 
 /// Field of view of `--eye/--target` cameras when `--fov-deg` is not given.
 const DEFAULT_FOV_DEG: f32 = 60.0;
 
-/// Builds or loads the scene named by `--scene`.
+/// Builds or loads the scene named by `--scene`: the cathedral, or a glTF file with its
+/// reflector placed per `--plane` and a `default` view. Warnings about the file (repairs,
+/// ignored extensions) go to stderr as `warning: FILE: ...` lines, the reflector choice as a
+/// `note:` line. Textures are kept within [`SceneLimits::default`] (8192 pixels per side, what
+/// every desktop adapter takes); [`fit_to_adapter`] then checks the scene against the adapter.
 pub fn load_scene(args: &SceneArgs) -> Result<Scene> {
     if args.scene == "cathedral" {
+        if args.plane != PlaneChoice::Auto || args.gltf_scene.is_some() {
+            bail!("--plane and --gltf-scene apply to glTF scenes; the cathedral has its own floor");
+        }
         let options = glossy_scene::cathedral::CathedralOptions {
             detail: args.detail,
         };
         return glossy_scene::cathedral::cathedral(&options).context("building the cathedral");
     }
-    let path = std::path::Path::new(&args.scene);
+    let path = Path::new(&args.scene);
     if !path.exists() {
         bail!(
             "scene `{}` is neither `cathedral` nor an existing file",
             args.scene
         );
     }
-    bail!(
-        "scene file `{}`: glTF scenes are not supported yet; use --scene cathedral",
-        path.display()
+    let is_gltf = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+    if !is_gltf {
+        bail!(
+            "scene file `{}`: only glTF 2.0 files (.gltf, .glb) are supported",
+            path.display()
+        );
+    }
+    let options = GltfOptions {
+        scene: args.gltf_scene,
+        limits: SceneLimits::default(),
+    };
+    // The error names the file and the problem.
+    let loaded = glossy_scene::gltf::load(path, &options)?;
+    for warning in &loaded.warnings {
+        eprintln!("warning: {}: {warning}", path.display());
+    }
+    let mut scene = loaded.scene;
+    let floor = FloorOptions {
+        plane: args.plane,
+        color_srgb: args.floor_color,
+    };
+    if let Some(note) = floor::normalize_units(&mut scene) {
+        eprintln!("warning: {}: {note}", path.display());
+    }
+    for note in floor::prepare(&mut scene, &floor) {
+        eprintln!("note: {}: {note}", path.display());
+    }
+    fit(&mut scene, &SceneLimits::default())?;
+    Ok(scene)
+}
+
+/// Checks `scene` against the adapter's limits (texture side, buffer size) before upload:
+/// textures above `max_texture_dimension_2d` are downscaled with a warning, a scene with too
+/// many triangles or too much data is an error.
+pub fn fit_to_adapter(scene: &mut Scene, limits: &wgpu::Limits) -> Result<()> {
+    fit(
+        scene,
+        &SceneLimits {
+            max_texture_side: limits.max_texture_dimension_2d,
+            max_buffer_bytes: limits.max_buffer_size,
+            ..SceneLimits::default()
+        },
     )
+}
+
+fn fit(scene: &mut Scene, limits: &SceneLimits) -> Result<()> {
+    let warnings = glossy_scene::fit_to_limits(scene, limits)
+        .with_context(|| format!("scene `{}` does not fit", scene.name))?;
+    for warning in warnings {
+        eprintln!("warning: scene `{}`: {warning}", scene.name);
+    }
+    Ok(())
 }
 
 /// The camera given by `--view` or `--eye/--target [--fov-deg]`.
@@ -41,6 +102,17 @@ pub fn view(args: &SceneArgs, scene: &Scene) -> Result<NamedView> {
             eye,
             target,
             fov_y_deg: DEFAULT_FOV_DEG,
+        },
+        // A file's scene has no `paper` view: the flag's default then means the scene's first
+        // view (its first camera, else `default`).
+        _ if args.view == "paper" && scene.view("paper").is_err() => match scene.views.first() {
+            Some(view) => view.clone(),
+            None => NamedView {
+                name: "empty".into(),
+                eye: Vec3::new(0.0, 1.6, 4.0),
+                target: Vec3::ZERO,
+                fov_y_deg: DEFAULT_FOV_DEG,
+            },
         },
         _ => scene.view(&args.view)?.clone(),
     };

@@ -112,6 +112,45 @@ pub fn prepare(scene: &mut Scene, options: &FloorOptions) -> Vec<String> {
     notes
 }
 
+/// Largest scene extent in metres the renderer frames well (its far plane is at 500 m).
+pub const MAX_EXTENT_M: f32 = 50.0;
+/// Smallest scene extent in metres the renderer frames well (its near plane is at 5 cm).
+pub const MIN_EXTENT_M: f32 = 0.1;
+
+/// glTF's unit is the metre, but many files are modelled in centimetres or millimetres (or
+/// are tiny). A scene whose largest extent lies outside [[`MIN_EXTENT_M`], [`MAX_EXTENT_M`]]
+/// is scaled about the origin by a power of ten that brings it inside, so the renderer's fixed
+/// near and far planes and the eye-height camera suit it. Returns a note saying so.
+pub fn normalize_units(scene: &mut Scene) -> Option<String> {
+    let extent = scene.bounds().size().max_element();
+    if !(extent.is_finite() && extent > 0.0) {
+        return None;
+    }
+    let mut factor = 1.0f32;
+    while extent * factor > MAX_EXTENT_M {
+        factor /= 10.0;
+    }
+    while extent * factor < MIN_EXTENT_M {
+        factor *= 10.0;
+    }
+    if factor == 1.0 {
+        return None;
+    }
+    for vertex in scene.meshes.iter_mut().flat_map(|m| m.vertices.iter_mut()) {
+        vertex.position = (vertex.position() * factor).to_array();
+    }
+    for view in &mut scene.views {
+        view.eye *= factor;
+        view.target *= factor;
+    }
+    if let Some(reflector) = &mut scene.reflector {
+        reflector.plane.offset *= factor;
+    }
+    Some(format!(
+        "the scene is {extent} units across, outside {MIN_EXTENT_M}..{MAX_EXTENT_M} m; scaled by {factor} (positions in flags are in the scaled units)"
+    ))
+}
+
 /// An explicit plane: the scene's triangles in it, else a quad in it.
 fn explicit(
     scene: &mut Scene,
@@ -291,7 +330,7 @@ fn add_quad(scene: &mut Scene, bounds: &Aabb, plane: Plane, options: &FloorOptio
     scene.meshes.len() - 1
 }
 
-/// The `default` view: looks at the centre of `bounds` from the front right (+z, +x), far enough
+/// The `default` view: looks at the centre of `bounds` from the front, 20 degrees to the right (+z, +x), far enough
 /// for the bounding sphere to fit the vertical field of view, from eye height above the floor
 /// (or from 25 degrees above for objects too small for a standing viewer).
 pub fn frame_bounds(bounds: &Aabb, floor_y: f32) -> Option<NamedView> {
@@ -305,7 +344,7 @@ pub fn frame_bounds(bounds: &Aabb, floor_y: f32) -> Option<NamedView> {
     let rise = (distance * 25f32.to_radians().sin()).min(floor_y + EYE_HEIGHT_M - center.y);
     let rise = rise.clamp(-0.8 * distance, 0.8 * distance);
     let horizontal = (distance * distance - rise * rise).sqrt();
-    let direction = Vec3::new(30f32.to_radians().sin(), 0.0, 30f32.to_radians().cos());
+    let direction = Vec3::new(20f32.to_radians().sin(), 0.0, 20f32.to_radians().cos());
     let view = NamedView {
         name: "default".into(),
         eye: center + direction * horizontal + Vec3::Y * rise,
@@ -412,6 +451,25 @@ mod tests {
             assert!(plane.height_of(v.position()).abs() < 1e-5);
             assert_eq!(v.normal(), Vec3::Z);
         }
+    }
+
+    #[test]
+    fn millimetre_and_tiny_scenes_are_scaled_by_powers_of_ten() {
+        let mut scene = cube_scene(0.0);
+        for v in &mut scene.meshes[0].vertices {
+            v.position = (v.position() * 550.0).to_array();
+        }
+        let note = normalize_units(&mut scene).expect("scaled");
+        assert!(note.contains("0.01"), "{note}");
+        assert!((scene.bounds().size().y - 5.5).abs() < 1e-4);
+        let mut scene = cube_scene(0.0);
+        for v in &mut scene.meshes[0].vertices {
+            v.position = (v.position() * 0.06).to_array();
+        }
+        normalize_units(&mut scene).expect("scaled");
+        assert!((scene.bounds().size().y - 0.6).abs() < 1e-5);
+        let mut scene = cube_scene(0.0);
+        assert_eq!(normalize_units(&mut scene), None);
     }
 
     #[test]
