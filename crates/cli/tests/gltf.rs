@@ -1,0 +1,244 @@
+//! `glossy render --scene FILE.gltf|.glb` end to end on the shared sample files (skipped with a
+//! message where `../shared/assets/gltf` is absent): textured and room scenes render, a file
+//! camera is a view, repairs are reported as warnings, bad files fail with one `error:` line
+//! naming the file, and an object resting on the added ground plane touches its mirror image.
+
+use glam::{Mat4, Vec3};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn shared() -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/gltf");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        println!("skipped: {} is absent", dir.display());
+        None
+    }
+}
+
+fn glossy(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_glossy"))
+        .args(args)
+        .output()
+        .expect("run glossy")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr_lines(output: &Output) -> Vec<String> {
+    String::from_utf8_lossy(&output.stderr)
+        .lines()
+        .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
+        .map(str::to_owned)
+        .collect()
+}
+
+/// Renders `scene` into `dir/NAME.png` (128x96 unless `extra` gives `--size`), returning the
+/// output and the PNG path.
+fn render(dir: &Path, name: &str, scene: &Path, extra: &[&str]) -> (Output, PathBuf) {
+    let out = dir.join(format!("{name}.png"));
+    let mut args = vec![
+        "render",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    if !extra.contains(&"--size") {
+        args.extend_from_slice(&["--size", "128x96"]);
+    }
+    args.extend_from_slice(extra);
+    (glossy(&args), out)
+}
+
+#[test]
+fn duck_and_cornell_box_render_with_a_reflector() {
+    let Some(shared) = shared() else { return };
+    let dir = temp_dir("gltf_render");
+    for (file, floor_note) in [
+        ("objects/Duck/glTF-Binary/Duck.glb", "added a ground plane"),
+        ("objects/Duck/glTF/Duck.gltf", "added a ground plane"),
+        (
+            "objects/BoxTextured/glTF/BoxTextured.gltf",
+            "added a ground plane",
+        ),
+        ("objects/Box/glTF-Embedded/Box.gltf", "added a ground plane"),
+        ("scenes/CornellBox/CornellBox.glb", "the scene's floor"),
+    ] {
+        let stats = dir.join("stats.json");
+        let (output, out) = render(
+            &dir,
+            "ok",
+            &shared.join(file),
+            &["--stats", stats.to_str().unwrap()],
+        );
+        let lines = stderr_lines(&output);
+        assert!(output.status.success(), "{file}: {lines:?}");
+        assert!(
+            lines
+                .iter()
+                .any(|l| l.starts_with("note: ") && l.contains(floor_note)),
+            "{file}: no reflector note {floor_note:?}: {lines:?}"
+        );
+        let image = image::open(&out).unwrap().to_rgb8();
+        assert_eq!(image.dimensions(), (128, 96));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        assert!(json["triangles_scene"].as_u64().unwrap() >= 12, "{json}");
+        // Something besides the background was drawn.
+        let background = image.get_pixel(0, 0);
+        let drawn = image.pixels().filter(|p| *p != background).count();
+        assert!(drawn > 128 * 96 / 10, "{file}: only {drawn} pixels drawn");
+    }
+}
+
+#[test]
+fn file_cameras_and_scenes_are_selectable() {
+    let Some(shared) = shared() else { return };
+    let dir = temp_dir("gltf_views");
+    let duck = shared.join("objects/Duck/glTF-Binary/Duck.glb");
+    for view in ["gltf:0", "default"] {
+        let (output, _) = render(&dir, "view", &duck, &["--view", view]);
+        assert!(
+            output.status.success(),
+            "{view}: {:?}",
+            stderr_lines(&output)
+        );
+    }
+    let (output, out) = render(&dir, "no_such_view", &duck, &["--view", "gltf:7"]);
+    assert!(!output.status.success());
+    let lines = stderr_lines(&output);
+    let errors: Vec<_> = lines.iter().filter(|l| l.starts_with("error: ")).collect();
+    assert_eq!(errors.len(), 1, "{lines:?}");
+    assert!(
+        errors[0].contains("gltf:0"),
+        "lists the views: {}",
+        errors[0]
+    );
+    assert!(!out.exists());
+    let (output, _) = render(&dir, "no_such_scene", &duck, &["--gltf-scene", "3"]);
+    let lines = stderr_lines(&output);
+    assert!(!output.status.success());
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.starts_with("error: ") && l.contains("Duck.glb") && l.contains("scene 3")),
+        "{lines:?}"
+    );
+}
+
+#[test]
+fn repairs_are_warnings_and_bad_files_one_error_line_naming_the_file() {
+    let Some(shared) = shared() else { return };
+    let dir = temp_dir("gltf_bad");
+    let assimp = shared.join("invalid/assimp");
+    let repaired = temp_dir("gltf_repaired");
+    let (output, _) = render(
+        &repaired,
+        "repaired",
+        &assimp.join("IndexOutOfRange/IndexOutOfRange.gltf"),
+        &[],
+    );
+    let lines = stderr_lines(&output);
+    assert!(output.status.success(), "{lines:?}");
+    assert!(
+        lines.iter().any(|l| l.starts_with("warning: ")
+            && l.contains("IndexOutOfRange.gltf")
+            && l.contains("dropped 1 of 12")),
+        "{lines:?}"
+    );
+    for (file, problem) in [
+        ("MissingBin/BoxTextured.gltf", "BoxTextured0.bin"),
+        ("RecursiveNodes/RecursiveNodes.gltf", "cycle"),
+        (
+            "wrongTypes/badNumber.gltf",
+            "materials[0].normalTexture.scale",
+        ),
+        ("IndexOutOfRange/AllIndicesOutOfRange.gltf", "past its"),
+        ("TestNoRootNode/NoScene.gltf", "scene 0"),
+    ] {
+        let path = assimp.join(file);
+        let (output, out) = render(&dir, "bad", &path, &[]);
+        let lines = stderr_lines(&output);
+        assert!(!output.status.success(), "{file}: {lines:?}");
+        let errors: Vec<_> = lines.iter().filter(|l| l.starts_with("error: ")).collect();
+        assert_eq!(errors.len(), 1, "{file}: {lines:?}");
+        let name = path.file_name().unwrap().to_str().unwrap();
+        assert!(
+            errors[0].contains(name) && errors[0].contains(problem),
+            "{file}: {}",
+            errors[0]
+        );
+        assert!(!out.exists(), "{file}: a PNG was left behind");
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert!(leftovers.is_empty(), "files left behind: {leftovers:?}");
+}
+
+/// The red Box on the ground plane that `--plane auto` adds at the bottom of its bounds, in
+/// mirror mode, seen from low in front: down the middle column, the box and its reflection
+/// are one run of red pixels (no floor-coloured gap where they meet), reaching below the
+/// contact line.
+#[test]
+fn an_object_on_the_ground_plane_touches_its_reflection() {
+    let Some(shared) = shared() else { return };
+    let dir = temp_dir("gltf_contact");
+    let (width, height) = (128u32, 128u32);
+    let (eye, target, fov_deg) = (Vec3::new(0.0, 0.1, 3.0), Vec3::new(0.0, -0.4, 0.0), 40.0f32);
+    let (output, out) = render(
+        &dir,
+        "contact",
+        &shared.join("objects/Box/glTF-Binary/Box.glb"),
+        &[
+            "--size",
+            "128x128",
+            "--mode",
+            "mirror",
+            "--eye",
+            "0,0.1,3",
+            "--target",
+            "0,-0.4,0",
+            "--fov-deg",
+            "40",
+        ],
+    );
+    assert!(output.status.success(), "{:?}", stderr_lines(&output));
+    let image = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(image.dimensions(), (width, height));
+    // The Box is 1 m wide, centred at the origin, resting on y = -0.5: the middle of its
+    // front bottom edge is (0, -0.5, 0.5).
+    let clip_from_world = Mat4::perspective_rh(fov_deg.to_radians(), 1.0, 0.05, 500.0)
+        * Mat4::look_at_rh(eye, target, Vec3::Y);
+    let contact = clip_from_world.project_point3(Vec3::new(0.0, -0.5, 0.5));
+    let contact_row = ((1.0 - contact.y) * 0.5 * height as f32) as u32;
+    let red = |y: u32| {
+        let p = image.get_pixel(width / 2, y);
+        i32::from(p[0]) > i32::from(p[1]) + 25 && i32::from(p[0]) > i32::from(p[2]) + 25
+    };
+    let rows: Vec<u32> = (0..height).filter(|&y| red(y)).collect();
+    assert!(!rows.is_empty(), "no red in the middle column");
+    let (first, last) = (rows[0], *rows.last().unwrap());
+    let gaps: Vec<u32> = (first..=last).filter(|&y| !red(y)).collect();
+    assert!(
+        gaps.is_empty(),
+        "rows {gaps:?} between box and reflection are not red (contact at {contact_row})"
+    );
+    assert!(
+        first + 3 < contact_row,
+        "the box starts at row {first}, contact {contact_row}"
+    );
+    assert!(
+        last > contact_row + 3,
+        "the red run ends at row {last}, the contact is at {contact_row}: no reflection below it"
+    );
+}
