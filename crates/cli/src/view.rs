@@ -4,7 +4,7 @@
 use crate::args::{parse_size, SceneArgs, Switch};
 use crate::scene_args;
 use anyhow::{bail, Result};
-use clap::Args;
+use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
 
 /// `glossy view`.
@@ -37,6 +37,26 @@ pub struct ViewArgs {
     /// Folder that F12 screenshots are written to.
     #[arg(long, default_value = ".")]
     pub screenshot_dir: PathBuf,
+    /// What the frame shows at the start (also switchable in the panel).
+    #[arg(long, value_enum, default_value_t = ShowArg::Image)]
+    pub show: ShowArg,
+    /// Draw the attenuation planes as lines at the start (part of the panel's drawing, so not
+    /// with --no-ui).
+    #[arg(long)]
+    pub plane_lines: bool,
+}
+
+/// What the viewer's frame shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ShowArg {
+    /// The final image.
+    Image,
+    /// The floor's stencil mask, white on black (as --debug-view stencil-mask).
+    StencilMask,
+    /// The reflection buffer after the attenuation pass, before the blur, at its resolution.
+    ReflectionBuffer,
+    /// The reflection buffer after the blur.
+    BlurredReflection,
 }
 
 fn parse_frames(s: &str) -> Result<u32, String> {
@@ -121,6 +141,13 @@ pub fn run(args: &ViewArgs) -> Result<()> {
         script,
         loader: Some(loader),
         screenshot_dir: args.screenshot_dir.clone(),
+        display: match args.show {
+            ShowArg::Image => glossy_viewer::Display::Image,
+            ShowArg::StencilMask => glossy_viewer::Display::StencilMask,
+            ShowArg::ReflectionBuffer => glossy_viewer::Display::ReflectionBuffer,
+            ShowArg::BlurredReflection => glossy_viewer::Display::BlurredReflection,
+        },
+        show_planes: args.plane_lines,
     })?;
     eprintln!(
         "adapter: {} ({}); {} frames",

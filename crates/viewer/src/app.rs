@@ -7,8 +7,8 @@ use crate::screenshot;
 use crate::ui::{self, Display, Settings, FRAME_HISTORY};
 use crate::{Outcome, Script, ViewerConfig, ViewerError};
 use glossy_renderer::{
-    camera_for_view, read_texture, reflector_plane, FrameReport, Gpu, GpuScene, Mode, RenderError,
-    Renderer, OFFSCREEN_FORMAT,
+    camera_for_view, read_texture, reflector_plane, FrameReport, Gpu, GpuScene, GpuTimer, Mode,
+    RenderError, Renderer, OFFSCREEN_FORMAT,
 };
 use glossy_scene::Scene;
 use std::collections::{HashSet, VecDeque};
@@ -25,6 +25,11 @@ use winit::window::{Window, WindowId};
 const RESIZE_TIMEOUT: Duration = Duration::from_secs(20);
 /// How long a scripted run may go without presenting a frame before it gives up.
 const STALL_TIMEOUT: Duration = Duration::from_secs(120);
+/// Every this many frames the renderer's passes are timed on the GPU: reading the timestamps
+/// waits for the frame, so timing every frame would stall the pipeline.
+const TIMING_INTERVAL: u64 = 4;
+/// Passes the timer has room for: `main` and the reflector's four.
+const TIMED_PASSES: u32 = 5;
 /// Orbit and look speed, radians per pixel of mouse movement.
 const TURN_RAD_PER_PX: f32 = 0.005;
 
@@ -84,6 +89,9 @@ struct Gfx {
     to_surface: Blit,
     to_frame: Blit,
     egui: Option<EguiGfx>,
+    /// GPU timestamp timer of the renderer's passes (the one `glossy bench` uses), where the
+    /// adapter has timestamp queries.
+    timer: Option<GpuTimer>,
 }
 
 struct EguiGfx {
@@ -118,6 +126,9 @@ struct App {
     last_frame: Option<Instant>,
     frame_ms: VecDeque<f32>,
     report: Option<FrameReport>,
+    /// GPU milliseconds of each pass of the last timed frame, and their span.
+    gpu_pass_ms: Vec<(String, f64)>,
+    gpu_note: Option<String>,
     message: String,
     screenshot_requested: bool,
     screenshot_counter: u32,
@@ -140,7 +151,12 @@ impl App {
             view_names: scene.view_names(),
             scene_name: config.scene_name.clone(),
             camera: Camera::from_view(&config.view),
-            settings: Settings::new(config.options, config.vsync),
+            settings: Settings::new(
+                config.options,
+                config.vsync,
+                config.display,
+                config.show_planes,
+            ),
             show_ui: config.show_ui,
             scene,
             config,
@@ -152,6 +168,8 @@ impl App {
             last_frame: None,
             frame_ms: VecDeque::with_capacity(FRAME_HISTORY),
             report: None,
+            gpu_pass_ms: Vec::new(),
+            gpu_note: None,
             message: String::new(),
             screenshot_requested: false,
             screenshot_counter: 0,
@@ -251,6 +269,10 @@ impl App {
                 renderer,
             }
         });
+        let timer = GpuTimer::new(&gpu.device, &gpu.queue, TIMED_PASSES);
+        if timer.is_none() {
+            self.gpu_note = Some("no GPU pass times: the adapter lacks timestamp queries".into());
+        }
         let mut gfx = Gfx {
             window,
             gpu,
@@ -262,6 +284,7 @@ impl App {
             to_surface,
             to_frame,
             egui,
+            timer,
         };
         if size.width > 0 && size.height > 0 {
             gfx.configure();
@@ -458,6 +481,14 @@ impl App {
         let camera = camera_for_view(&self.camera.to_view(), size);
         let plane = reflector_plane(&self.scene);
         let options = self.settings.render_options();
+        // Time this frame's passes when the panel can show them.
+        let timer = gfx
+            .timer
+            .as_ref()
+            .filter(|_| self.show_ui && self.frames.is_multiple_of(TIMING_INTERVAL));
+        if let Some(t) = timer {
+            t.begin_frame();
+        }
         let result = gfx.renderer.render(
             device,
             queue,
@@ -468,7 +499,7 @@ impl App {
             &frame_view,
             size,
             &options,
-            None,
+            timer,
         );
         let report = match result {
             Ok(report) => {
@@ -477,14 +508,18 @@ impl App {
                 }
                 report
             }
-            // The eye under the floor, or a setting out of range: the frame without
-            // reflection, and the reason in the panel.
-            Err(RenderError::Reflect(e)) => {
+            // The eye under the floor, or a setting out of range: interactively, the frame
+            // without reflection and the reason in the panel; a scripted run fails instead,
+            // since its screenshot must be the image asked for.
+            Err(RenderError::Reflect(e)) if self.script.is_none() => {
                 self.message = format!("no reflection: {e}");
                 let fallback = glossy_renderer::RenderOptions {
                     mode: Mode::None,
                     ..options
                 };
+                if let Some(t) = timer {
+                    t.begin_frame();
+                }
                 gfx.renderer.render(
                     device,
                     queue,
@@ -495,11 +530,14 @@ impl App {
                     &frame_view,
                     size,
                     &fallback,
-                    None,
+                    timer,
                 )?
             }
             Err(e) => return Err(e.into()),
         };
+        if let Some(t) = timer {
+            t.resolve(&mut encoder);
+        }
         let reflecting = report.reflection.is_some();
         self.report = Some(report);
 
@@ -563,8 +601,8 @@ impl App {
                 eye_height_m,
                 size,
                 frame_ms: &self.frame_ms,
-                gpu_pass_ms: &[],
-                gpu_note: Some("per-pass GPU times: not yet measured by the viewer"),
+                gpu_pass_ms: &self.gpu_pass_ms,
+                gpu_note: self.gpu_note.as_deref(),
                 report: self.report.as_ref(),
                 message: &self.message,
                 plane_segments: &segments,
@@ -677,6 +715,19 @@ impl App {
             }
         } else {
             queue.submit([encoder.finish()]);
+        }
+        if let Some(t) = timer {
+            match t.read(&gfx.gpu.device) {
+                Ok(timings) => {
+                    self.gpu_pass_ms = timings
+                        .passes
+                        .iter()
+                        .map(|p| (p.name.to_string(), p.ms))
+                        .collect();
+                    self.gpu_pass_ms.push(("span".into(), timings.span_ms));
+                }
+                Err(e) => self.gpu_note = Some(format!("no GPU pass times: {e}")),
+            }
         }
         gfx.window.pre_present_notify();
         queue.present(surface_texture);

@@ -67,6 +67,10 @@ pub struct ViewerConfig {
     pub loader: Option<SceneLoader>,
     /// Folder that F12 screenshots go to.
     pub screenshot_dir: PathBuf,
+    /// What the frame shows at the start (a stencil-mask `options.debug` also selects it).
+    pub display: Display,
+    /// Draw the attenuation planes as lines at the start (with the panel).
+    pub show_planes: bool,
 }
 
 impl std::fmt::Debug for ViewerConfig {
@@ -82,6 +86,8 @@ impl std::fmt::Debug for ViewerConfig {
             .field("script", &self.script)
             .field("loader", &self.loader.is_some())
             .field("screenshot_dir", &self.screenshot_dir)
+            .field("display", &self.display)
+            .field("show_planes", &self.show_planes)
             .finish_non_exhaustive()
     }
 }
@@ -103,7 +109,7 @@ pub struct Outcome {
 #[derive(Debug, thiserror::Error)]
 pub enum ViewerError {
     /// No windowing system could be reached (no X server, no `DISPLAY`).
-    #[error("cannot open a window: {0} (is DISPLAY set? on a machine without a screen run it under xvfb-run)")]
+    #[error("cannot open a window: {0} (on a machine without a screen, run it under xvfb-run)")]
     NoDisplay(String),
     /// The window could not be created.
     #[error("cannot create the window: {0}")]

@@ -69,8 +69,9 @@ pub struct Settings {
 }
 
 impl Settings {
-    /// The panel's state for `options`.
-    pub fn new(options: RenderOptions, vsync: bool) -> Self {
+    /// The panel's state for `options`; `display` applies unless `options.debug` asks for
+    /// the stencil mask.
+    pub fn new(options: RenderOptions, vsync: bool, display: Display, show_planes: bool) -> Self {
         let (attenuation, plane_count, orientation) = match options.glossy.attenuation {
             Attenuation::Planes { count, orientation } => {
                 (AttenuationKind::Planes, count, orientation)
@@ -79,7 +80,7 @@ impl Settings {
             Attenuation::Off => (AttenuationKind::Off, 64, PlaneOrientation::Tilted),
         };
         let display = match options.debug {
-            DebugView::Off => Display::Image,
+            DebugView::Off => display,
             DebugView::StencilMask => Display::StencilMask,
         };
         Self {
@@ -88,7 +89,7 @@ impl Settings {
             plane_count,
             orientation,
             display,
-            show_planes: false,
+            show_planes,
             vsync,
         }
     }
@@ -163,9 +164,6 @@ pub fn panel(
     pixels_per_point: f32,
 ) -> Actions {
     let mut actions = Actions::default();
-    if settings.show_planes {
-        draw_plane_segments(ui.ctx(), info.plane_segments, pixels_per_point);
-    }
     egui::Panel::left("glossy panel")
         .resizable(true)
         .default_size(270.0)
@@ -200,6 +198,11 @@ pub fn panel(
                 );
             });
         });
+    if settings.show_planes {
+        // What the panel leaves of the window, so the lines never cross the panel.
+        let painter = ui.painter_at(ui.available_rect_before_wrap());
+        draw_plane_segments(&painter, info.plane_segments, pixels_per_point);
+    }
     actions
 }
 
@@ -367,13 +370,9 @@ fn frame_graph(ui: &mut egui::Ui, frame_ms: &VecDeque<f32>) {
     );
 }
 
-/// The attenuation planes as lines on a layer behind the panel, near planes yellow, far
-/// magenta, more opaque planes brighter.
-fn draw_plane_segments(ctx: &egui::Context, segments: &[Segment], pixels_per_point: f32) {
-    let painter = ctx.layer_painter(egui::LayerId::new(
-        egui::Order::Background,
-        egui::Id::unique("attenuation planes"),
-    ));
+/// The attenuation planes as lines, near planes yellow, far magenta, more opaque planes
+/// brighter.
+fn draw_plane_segments(painter: &egui::Painter, segments: &[Segment], pixels_per_point: f32) {
     let ppp = pixels_per_point.max(1e-3);
     for s in segments {
         let t = s.depth_rank;

@@ -1,0 +1,408 @@
+//! `glossy view` end to end in a real X window (Xvfb) on whatever adapter exists (lavapipe in
+//! CI): its scripted `--no-ui` screenshot against `glossy render` of the same view and size,
+//! a resize during the run, the panel, and bad inputs. Without Xvfb the window tests skip with
+//! a message (CI installs it); the bad-input tests need no display.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::Mutex;
+
+/// Mean FLIP (0 identical, 1 maximally different) allowed between the viewer's screenshot and
+/// `glossy render`. Both draw with the same `Renderer` into the same `Rgba8UnormSrgb` format
+/// from the same eye, target and field of view, and the screenshot reads back the frame that
+/// is copied 1:1 onto the surface, so the images should be identical (measured: 0 on
+/// lavapipe, byte-identical PNGs). The bound leaves room only for last-bit rounding on another
+/// driver; a one-pixel shift of the camera or a lost sRGB conversion is orders of magnitude
+/// above it (checked below against a neighbouring view).
+const MAX_MEAN_FLIP: f32 = 1e-3;
+
+/// xvfb-run's `-a` picks a free display by probing, which races between parallel tests: one
+/// window test at a time.
+static DISPLAY: Mutex<()> = Mutex::new(());
+
+fn glossy() -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_glossy"));
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        command.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
+    command
+}
+
+fn run(mut command: Command) -> Output {
+    command.output().expect("run glossy")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("view_{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// stderr without the loader's XDG_RUNTIME_DIR noise of headless machines.
+fn errors(output: &Output) -> Vec<String> {
+    String::from_utf8_lossy(&output.stderr)
+        .lines()
+        .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
+        .map(str::to_owned)
+        .collect()
+}
+
+fn have(program: &str) -> bool {
+    Command::new("sh")
+        .args(["-c", &format!("command -v {program}")])
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// `glossy view ARGS` in a fresh X server, or `None` (with a message) where there is none.
+fn view_in_xvfb(args: &[&str]) -> Option<Output> {
+    if !(have("xvfb-run") && have("Xvfb") && have("xauth")) {
+        eprintln!("skipped: xvfb-run, Xvfb or xauth is not installed (apt-get install xvfb xauth)");
+        return None;
+    }
+    let _one_at_a_time = DISPLAY.lock().unwrap_or_else(|e| e.into_inner());
+    let mut command = Command::new("xvfb-run");
+    command
+        .args(["-a", "-s", "-screen 0 800x600x24 -nolisten tcp"])
+        .arg(env!("CARGO_BIN_EXE_glossy"))
+        .arg("view")
+        .args(args);
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        command.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
+    // The window must not fall back to a Wayland compositor of the machine running the tests.
+    command.env_remove("WAYLAND_DISPLAY");
+    Some(run(command))
+}
+
+fn render(view: &str, size: &str, out: &Path) -> image::RgbaImage {
+    let mut command = glossy();
+    command.args([
+        "render",
+        "--view",
+        view,
+        "--size",
+        size,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let output = run(command);
+    assert!(output.status.success(), "render: {:?}", errors(&output));
+    image::open(out).unwrap().to_rgba8()
+}
+
+fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f32 {
+    let rgb = |im: &image::RgbaImage| {
+        let data: Vec<u8> = im.pixels().flat_map(|p| [p.0[0], p.0[1], p.0[2]]).collect();
+        nv_flip::FlipImageRgb8::with_data(im.width(), im.height(), &data)
+    };
+    let map = nv_flip::flip(
+        rgb(reference),
+        rgb(test),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    nv_flip::FlipPool::from_image(&map).mean()
+}
+
+/// Leaves both images in target/golden-failures for a failing comparison.
+fn keep_failure(name: &str, reference: &image::RgbaImage, test: &image::RgbaImage) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/golden-failures");
+    if std::fs::create_dir_all(&dir).is_ok() {
+        let _ = reference.save(dir.join(format!("{name}-render.png")));
+        let _ = test.save(dir.join(format!("{name}-view.png")));
+    }
+}
+
+#[test]
+fn no_ui_screenshot_matches_render() {
+    let dir = temp_dir("match");
+    let shot = dir.join("view.png");
+    let Some(output) = view_in_xvfb(&[
+        "--view",
+        "paper",
+        "--size",
+        "256x192",
+        "--frames",
+        "3",
+        "--no-ui",
+        "--screenshot",
+        shot.to_str().unwrap(),
+    ]) else {
+        return;
+    };
+    assert!(output.status.success(), "view: {:?}", errors(&output));
+    let lines = errors(&output);
+    assert!(
+        lines.iter().any(|l| l.starts_with("adapter: ")),
+        "{lines:?}"
+    );
+    let view = image::open(&shot).unwrap().to_rgba8();
+    assert_eq!(view.dimensions(), (256, 192));
+    let reference = render("paper", "256x192", &dir.join("render.png"));
+    let mean = flip_mean(&reference, &view);
+    let identical = reference
+        .pixels()
+        .zip(view.pixels())
+        .filter(|(a, b)| a == b)
+        .count();
+    eprintln!(
+        "view vs render: mean FLIP {mean:.6}, {identical} of {} pixels identical",
+        256 * 192
+    );
+    if mean > MAX_MEAN_FLIP {
+        keep_failure("view-match", &reference, &view);
+    }
+    assert!(mean <= MAX_MEAN_FLIP, "mean FLIP {mean} > {MAX_MEAN_FLIP}");
+    // The bound tells views apart: another camera is far above it.
+    let other = render("low", "256x192", &dir.join("other.png"));
+    let other_mean = flip_mean(&other, &view);
+    assert!(
+        other_mean > 10.0 * MAX_MEAN_FLIP,
+        "another view is within {other_mean}"
+    );
+    // Only the two renders and the screenshot: no temporary files.
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 3);
+}
+
+#[test]
+fn resize_during_the_run_gives_the_new_size() {
+    let dir = temp_dir("resize");
+    let shot = dir.join("view.png");
+    let Some(output) = view_in_xvfb(&[
+        "--size",
+        "256x192",
+        "--resize-to",
+        "200x150",
+        "--frames",
+        "4",
+        "--no-ui",
+        "--screenshot",
+        shot.to_str().unwrap(),
+    ]) else {
+        return;
+    };
+    assert!(output.status.success(), "view: {:?}", errors(&output));
+    let view = image::open(&shot).unwrap().to_rgba8();
+    assert_eq!(view.dimensions(), (200, 150));
+    // Not stretched: the frame after the resize is the render at the new size.
+    let reference = render("paper", "200x150", &dir.join("render.png"));
+    let mean = flip_mean(&reference, &view);
+    eprintln!("resized view vs render: mean FLIP {mean:.6}");
+    if mean > MAX_MEAN_FLIP {
+        keep_failure("view-resize", &reference, &view);
+    }
+    assert!(mean <= MAX_MEAN_FLIP, "mean FLIP {mean} > {MAX_MEAN_FLIP}");
+}
+
+#[test]
+fn panel_is_drawn_over_the_left_of_the_frame() {
+    let dir = temp_dir("panel");
+    let shot = dir.join("view.png");
+    let Some(output) = view_in_xvfb(&[
+        "--size",
+        "480x320",
+        "--frames",
+        "2",
+        "--screenshot",
+        shot.to_str().unwrap(),
+    ]) else {
+        return;
+    };
+    assert!(output.status.success(), "view: {:?}", errors(&output));
+    let view = image::open(&shot).unwrap().to_rgba8();
+    assert_eq!(view.dimensions(), (480, 320));
+    let reference = render("paper", "480x320", &dir.join("render.png"));
+    let differs = |x0: u32, x1: u32| {
+        let mut n = 0u32;
+        for y in 0..320 {
+            for x in x0..x1 {
+                n += u32::from(view.get_pixel(x, y) != reference.get_pixel(x, y));
+            }
+        }
+        n as f32 / ((x1 - x0) * 320) as f32
+    };
+    // The panel covers the left edge; the scene shows unchanged at the right edge.
+    let (left, right) = (differs(0, 60), differs(420, 480));
+    assert!(left > 0.5, "panel: only {left} of the left edge differs");
+    assert!(
+        right < 0.01,
+        "{right} of the right edge differs from the render"
+    );
+}
+
+#[test]
+fn reflection_buffer_view_shows_the_quarter_resolution_buffer() {
+    let dir = temp_dir("buffer");
+    let shot = dir.join("view.png");
+    let Some(output) = view_in_xvfb(&[
+        "--size",
+        "256x192",
+        "--reflection-scale",
+        "0.25",
+        "--show",
+        "reflection-buffer",
+        "--frames",
+        "2",
+        "--no-ui",
+        "--screenshot",
+        shot.to_str().unwrap(),
+    ]) else {
+        return;
+    };
+    assert!(output.status.success(), "view: {:?}", errors(&output));
+    let view = image::open(&shot).unwrap().to_rgba8();
+    assert_eq!(view.dimensions(), (256, 192));
+    // 64x48 texels shown with nearest lookup: every 4x4 block is one colour.
+    for by in 0..48 {
+        for bx in 0..64 {
+            let first = view.get_pixel(4 * bx, 4 * by);
+            for (dx, dy) in (0..4).flat_map(|dy| (0..4).map(move |dx| (dx, dy))) {
+                assert_eq!(
+                    view.get_pixel(4 * bx + dx, 4 * by + dy),
+                    first,
+                    "block ({bx}, {by}) is not uniform"
+                );
+            }
+        }
+    }
+    // The mirrored hall fills most of the buffer.
+    let lit = view
+        .pixels()
+        .filter(|p| p.0[0] as u32 + p.0[1] as u32 + p.0[2] as u32 > 30)
+        .count();
+    assert!(lit > 256 * 192 / 4, "only {lit} pixels show anything");
+}
+
+#[test]
+fn plane_lines_are_drawn_over_the_scene() {
+    let dir = temp_dir("plane_lines");
+    let mut shots = Vec::new();
+    for (name, extra) in [("plain", None), ("lines", Some("--plane-lines"))] {
+        let shot = dir.join(format!("{name}.png"));
+        let shot_arg = shot.to_str().unwrap().to_owned();
+        let mut args = vec![
+            "--size",
+            "480x320",
+            "--frames",
+            "2",
+            "--screenshot",
+            &shot_arg,
+        ];
+        args.extend(extra);
+        let Some(output) = view_in_xvfb(&args) else {
+            return;
+        };
+        assert!(output.status.success(), "view: {:?}", errors(&output));
+        shots.push(image::open(&shot).unwrap().to_rgba8());
+    }
+    // Right of the panel, only the lines differ; the scene is the same.
+    let mut differing = 0u32;
+    for y in 0..320 {
+        for x in 300..480 {
+            differing += u32::from(shots[0].get_pixel(x, y) != shots[1].get_pixel(x, y));
+        }
+    }
+    let fraction = differing as f32 / (180.0 * 320.0);
+    assert!(
+        (0.002..0.5).contains(&fraction),
+        "{fraction} of the scene differs with the plane lines"
+    );
+}
+
+fn assert_view_rejected(name: &str, args: &[&str], expect: &str, no_display: bool) {
+    let dir = temp_dir(&format!("bad_{name}"));
+    let shot = dir.join("shot.png");
+    let shot_arg = shot.to_str().unwrap().to_owned();
+    let mut all = vec!["view", "--size", "64x48"];
+    all.extend_from_slice(args);
+    if !args.contains(&"--screenshot") {
+        all.extend_from_slice(&["--screenshot", &shot_arg]);
+    }
+    let mut command = glossy();
+    command.args(&all);
+    if no_display {
+        command.env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY");
+    }
+    let output = run(command);
+    let lines = errors(&output);
+    assert!(!output.status.success(), "{name}: succeeded");
+    assert!(output.status.code().is_some(), "{name}: killed: {lines:?}");
+    let error_lines: Vec<&String> = lines.iter().filter(|l| l.starts_with("error")).collect();
+    assert_eq!(error_lines.len(), 1, "{name}: {lines:?}");
+    assert!(
+        !lines.iter().any(|l| l.contains("panicked")),
+        "{name}: panicked: {lines:?}"
+    );
+    assert!(
+        error_lines[0]
+            .to_lowercase()
+            .contains(&expect.to_lowercase()),
+        "{name}: `{}` does not mention `{expect}`",
+        error_lines[0]
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert!(left.is_empty(), "{name}: left files behind: {left:?}");
+}
+
+#[test]
+fn bad_inputs_fail_with_one_line() {
+    assert_view_rejected(
+        "no_display",
+        &["--frames", "2"],
+        "cannot open a window",
+        true,
+    );
+    assert_view_rejected("frames0", &["--frames", "0"], "frame count", true);
+    assert_view_rejected(
+        "not_png",
+        &["--frames", "1", "--screenshot", "shot.jpg"],
+        ".png",
+        true,
+    );
+    assert_view_rejected(
+        "folder",
+        &["--frames", "1", "--screenshot", "/nonexistent-folder/s.png"],
+        "does not exist",
+        true,
+    );
+    assert_view_rejected("no_frames", &[], "required", true);
+    assert_view_rejected(
+        "resize0",
+        &["--frames", "2", "--resize-to", "0x5"],
+        "at least 1 pixel",
+        true,
+    );
+    assert_view_rejected(
+        "view",
+        &["--frames", "1", "--view", "nowhere"],
+        "paper",
+        true,
+    );
+}
+
+#[test]
+fn eye_below_the_floor_fails_a_scripted_run() {
+    let dir = temp_dir("below");
+    let shot = dir.join("view.png");
+    let Some(output) = view_in_xvfb(&[
+        "--size",
+        "64x48",
+        "--eye",
+        "0,-1,0",
+        "--target",
+        "0,0,-5",
+        "--frames",
+        "2",
+        "--screenshot",
+        shot.to_str().unwrap(),
+    ]) else {
+        return;
+    };
+    let lines = errors(&output);
+    assert!(!output.status.success(), "succeeded: {lines:?}");
+    let error_lines: Vec<&String> = lines.iter().filter(|l| l.starts_with("error")).collect();
+    assert_eq!(error_lines.len(), 1, "{lines:?}");
+    assert!(error_lines[0].contains("above"), "{}", error_lines[0]);
+    assert!(!shot.exists());
+}
