@@ -70,6 +70,11 @@ pub fn prepare(scene: &mut Scene, options: &FloorOptions) -> Vec<String> {
         notes.push("the scene is empty; it has no floor and no reflector".into());
         return notes;
     }
+    // The ground quad spans three times the bounds; coordinates near f32::MAX would overflow.
+    if !(bounds.size() * 8.0).is_finite() {
+        notes.push("the scene's bounds are too large to place a floor; no reflector".into());
+        return notes;
+    }
     if scene.reflector.is_none() {
         let placed = match options.plane {
             PlaneChoice::Auto => find_floor(scene, &bounds).map(|(plane, triangles)| {
@@ -81,24 +86,29 @@ pub fn prepare(scene: &mut Scene, options: &FloorOptions) -> Vec<String> {
                 ));
                 (plane, mesh)
             }),
-            PlaneChoice::Height(height_m) => Some(explicit(
-                scene,
-                &bounds,
-                Plane::y(height_m),
-                options,
-                &mut notes,
-            )),
-            PlaneChoice::Plane(plane) => Some(explicit(scene, &bounds, plane, options, &mut notes)),
+            PlaneChoice::Height(height_m) => {
+                explicit(scene, &bounds, Plane::y(height_m), options, &mut notes)
+            }
+            PlaneChoice::Plane(plane) => explicit(scene, &bounds, plane, options, &mut notes),
         };
-        let (plane, mesh) = placed.unwrap_or_else(|| {
+        let auto = options.plane == PlaneChoice::Auto;
+        let placed = placed.or_else(|| {
+            if !auto {
+                return None;
+            }
             let plane = Plane::y(bounds.min.y);
             notes.push(format!(
                 "reflector: no floor in the scene; added a ground plane at y = {:.4} m under its bounds",
                 bounds.min.y
             ));
-            (plane, add_quad(scene, &bounds, plane, options))
+            add_quad(scene, &bounds, plane, options).map(|mesh| (plane, mesh))
         });
-        scene.reflector = Some(Reflector { plane, mesh });
+        match placed {
+            Some((plane, mesh)) => scene.reflector = Some(Reflector { plane, mesh }),
+            None => notes.push(
+                "reflector: the scene lies too far from the origin to hold a plane to a millimetre; no reflector".into(),
+            ),
+        }
     }
     if !scene.views.iter().any(|v| v.name == "default") {
         let floor_y = scene
@@ -158,17 +168,17 @@ fn explicit(
     plane: Plane,
     options: &FloorOptions,
     notes: &mut Vec<String>,
-) -> (Plane, usize) {
+) -> Option<(Plane, usize)> {
     let triangles = triangles_in_plane(scene, plane);
     if triangles.is_empty() {
         notes.push("reflector: no scene triangles lie in the plane; added a quad in it".into());
-        (plane, add_quad(scene, bounds, plane, options))
+        add_quad(scene, bounds, plane, options).map(|mesh| (plane, mesh))
     } else {
         notes.push(format!(
             "reflector: {} scene triangles lie in the plane",
             triangles.len()
         ));
-        (plane, extract(scene, &triangles, "reflector"))
+        Some((plane, extract(scene, &triangles, "reflector")))
     }
 }
 
@@ -247,8 +257,17 @@ fn find_floor(scene: &Scene, bounds: &Aabb) -> Option<(Plane, TriangleRefs)> {
         return None;
     }
     let run = &candidates[range];
-    let height = run.iter().map(|c| c.0 * c.1).sum::<f32>() / area.max(f32::MIN_POSITIVE);
-    Some((Plane::y(height), run.iter().map(|c| (c.2, c.3)).collect()))
+    let triangles: TriangleRefs = run.iter().map(|c| (c.2, c.3)).collect();
+    // The middle of the run's vertex heights: every vertex lies within IN_PLANE_M of it, as
+    // triangle means lie within IN_PLANE_M of each other and vertices within IN_PLANE_M of
+    // their triangle's mean.
+    let (low, high) = triangles
+        .iter()
+        .flat_map(|&(m, t)| triangle(scene, m, t))
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.y), hi.max(p.y))
+        });
+    Some((Plane::y(0.5 * (low + high)), triangles))
 }
 
 /// Moves `triangles` out of their meshes into a new mesh (with the material of the mesh that
@@ -297,7 +316,32 @@ fn extract(scene: &mut Scene, triangles: &TriangleRefs, name: &str) -> usize {
 
 /// Adds a square in `plane`, centred under the bounds and three times their largest extent
 /// on each side, with the floor colour; returns its mesh index.
-fn add_quad(scene: &mut Scene, bounds: &Aabb, plane: Plane, options: &FloorOptions) -> usize {
+fn add_quad(
+    scene: &mut Scene,
+    bounds: &Aabb,
+    plane: Plane,
+    options: &FloorOptions,
+) -> Option<usize> {
+    let n = plane.normal;
+    let center = bounds.center();
+    let center = center - plane.height_of(center) * n;
+    let half = 3.0 * bounds.size().max_element().max(0.1);
+    // Tangents u, v with u x v = n, so the quad is counter-clockwise seen from the normal side.
+    let helper = if n.y.abs() < 0.9 { Vec3::Y } else { Vec3::Z };
+    let u = helper.cross(n).normalize();
+    let v = n.cross(u);
+    let corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(s, t)| {
+        let p = center + (u * s + v * t) * half;
+        // One more projection step removes most of the rounding of the first.
+        (p - plane.height_of(p) * n, [s * half, t * half])
+    });
+    // Far from the origin f32 cannot hold a plane to a millimetre: no quad then.
+    if corners
+        .iter()
+        .any(|(p, _)| !p.is_finite() || plane.height_of(*p).abs() > IN_PLANE_M)
+    {
+        return None;
+    }
     let material = scene.materials.len();
     scene.materials.push(Material {
         name: "ground".into(),
@@ -310,24 +354,14 @@ fn add_quad(scene: &mut Scene, bounds: &Aabb, plane: Plane, options: &FloorOptio
         base_color_texture: None,
         unlit: false,
     });
-    let n = plane.normal;
-    let center = bounds.center();
-    let center = center - plane.height_of(center) * n;
-    let half = 3.0 * bounds.size().max_element().max(0.1);
-    // Tangents u, v with u x v = n, so the quad is counter-clockwise seen from the normal side.
-    let helper = if n.y.abs() < 0.9 { Vec3::Y } else { Vec3::Z };
-    let u = helper.cross(n).normalize();
-    let v = n.cross(u);
     let mut mesh = Mesh::new("ground", material);
-    let corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
-    for (s, t) in corners {
-        let p = center + (u * s + v * t) * half;
-        mesh.push_vertex(p, n, [s * half, t * half]);
+    for (p, uv) in corners {
+        mesh.push_vertex(p, n, uv);
     }
     mesh.push_triangle(0, 1, 2);
     mesh.push_triangle(0, 2, 3);
     scene.meshes.push(mesh);
-    scene.meshes.len() - 1
+    Some(scene.meshes.len() - 1)
 }
 
 /// The `default` view: looks at the centre of `bounds` from the front, 20 degrees to the right (+z, +x), far enough
