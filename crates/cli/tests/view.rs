@@ -166,6 +166,58 @@ fn no_ui_screenshot_matches_render() {
 }
 
 #[test]
+fn gltf_scene_matches_render() {
+    let duck = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/assets/gltf/objects/Duck/glTF-Binary/Duck.glb");
+    if !duck.exists() {
+        eprintln!("skipped: {} is absent", duck.display());
+        return;
+    }
+    let dir = temp_dir("gltf");
+    let shot = dir.join("view.png");
+    let duck_arg = duck.to_str().unwrap();
+    let Some(output) = view_in_xvfb(&[
+        "--scene",
+        duck_arg,
+        "--view",
+        "default",
+        "--size",
+        "160x120",
+        "--frames",
+        "2",
+        "--no-ui",
+        "--screenshot",
+        shot.to_str().unwrap(),
+    ]) else {
+        return;
+    };
+    assert!(output.status.success(), "view: {:?}", errors(&output));
+    let view = image::open(&shot).unwrap().to_rgba8();
+    let reference_path = dir.join("render.png");
+    let mut command = glossy();
+    command.args([
+        "render",
+        "--scene",
+        duck_arg,
+        "--view",
+        "default",
+        "--size",
+        "160x120",
+        "--out",
+        reference_path.to_str().unwrap(),
+    ]);
+    let rendered = run(command);
+    assert!(rendered.status.success(), "render: {:?}", errors(&rendered));
+    let reference = image::open(&reference_path).unwrap().to_rgba8();
+    let mean = flip_mean(&reference, &view);
+    eprintln!("glTF view vs render: mean FLIP {mean:.6}");
+    if mean > MAX_MEAN_FLIP {
+        keep_failure("view-gltf", &reference, &view);
+    }
+    assert!(mean <= MAX_MEAN_FLIP, "mean FLIP {mean} > {MAX_MEAN_FLIP}");
+}
+
+#[test]
 fn resize_during_the_run_gives_the_new_size() {
     let dir = temp_dir("resize");
     let shot = dir.join("view.png");

@@ -341,7 +341,8 @@ fn timing_section(ui: &mut egui::Ui, info: &Info<'_>) {
     }
 }
 
-/// Frame times as a polyline, 0 at the bottom, the history's maximum at the top.
+/// Frame times as a polyline, oldest at the left, 0 at the bottom, the history's maximum at
+/// the top.
 fn frame_graph(ui: &mut egui::Ui, frame_ms: &VecDeque<f32>) {
     let width = ui.available_width().max(50.0);
     let (response, painter) = ui.allocate_painter(egui::vec2(width, 48.0), egui::Sense::hover());
@@ -354,7 +355,8 @@ fn frame_graph(ui: &mut egui::Ui, frame_ms: &VecDeque<f32>) {
             .iter()
             .enumerate()
             .map(|(i, &ms)| {
-                let x = rect.left() + rect.width() * i as f32 / (FRAME_HISTORY - 1) as f32;
+                // Until the history is full, its frames span the whole width.
+                let x = rect.left() + rect.width() * i as f32 / (n - 1) as f32;
                 let y = rect.bottom() - rect.height() * (ms / max).clamp(0.0, 1.0);
                 egui::pos2(x, y)
             })
