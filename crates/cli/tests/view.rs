@@ -57,6 +57,11 @@ fn have(program: &str) -> bool {
 
 /// `glossy view ARGS` in a fresh X server, or `None` (with a message) where there is none.
 fn view_in_xvfb(args: &[&str]) -> Option<Output> {
+    view_in_xvfb_with(args, &[])
+}
+
+/// As [`view_in_xvfb`], with extra environment variables.
+fn view_in_xvfb_with(args: &[&str], env: &[(&str, &str)]) -> Option<Output> {
     if !(have("xvfb-run") && have("Xvfb") && have("xauth")) {
         eprintln!("skipped: xvfb-run, Xvfb or xauth is not installed (apt-get install xvfb xauth)");
         return None;
@@ -73,6 +78,7 @@ fn view_in_xvfb(args: &[&str]) -> Option<Output> {
     }
     // The window must not fall back to a Wayland compositor of the machine running the tests.
     command.env_remove("WAYLAND_DISPLAY");
+    command.envs(env.iter().copied());
     Some(run(command))
 }
 
@@ -359,6 +365,43 @@ fn plane_lines_are_drawn_over_the_scene() {
     assert!(
         (0.002..0.5).contains(&fraction),
         "{fraction} of the scene differs with the plane lines"
+    );
+}
+
+#[test]
+fn panel_scales_with_the_display() {
+    // winit's X11 scale factor override stands in for a high-DPI screen: the window keeps its
+    // size in pixels, the panel doubles in size, and nothing is stretched.
+    let dir = temp_dir("hidpi");
+    let shot = dir.join("view.png");
+    let Some(output) = view_in_xvfb_with(
+        &[
+            "--size",
+            "480x320",
+            "--frames",
+            "2",
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ],
+        &[("WINIT_X11_SCALE_FACTOR", "2")],
+    ) else {
+        return;
+    };
+    assert!(output.status.success(), "view: {:?}", errors(&output));
+    let view = image::open(&shot).unwrap().to_rgba8();
+    assert_eq!(view.dimensions(), (480, 320));
+    let reference = render("paper", "480x320", &dir.join("render.png"));
+    let mut differing = 0u32;
+    for y in 0..320 {
+        for x in 300..360 {
+            differing += u32::from(view.get_pixel(x, y) != reference.get_pixel(x, y));
+        }
+    }
+    // At scale 1 the panel is about 270 px wide and this band is scene (see the test above).
+    let fraction = differing as f32 / (60.0 * 320.0);
+    assert!(
+        fraction > 0.5,
+        "the doubled panel covers only {fraction} of x 300..360"
     );
 }
 
