@@ -70,7 +70,7 @@ pub fn prepare(scene: &mut Scene, options: &FloorOptions) -> Vec<String> {
         notes.push("the scene is empty; it has no floor and no reflector".into());
         return notes;
     }
-    // The ground quad spans three times the bounds; coordinates near f32::MAX would overflow.
+    // The ground quad spans eight times the bounds; coordinates near f32::MAX would overflow.
     if !(bounds.size() * 8.0).is_finite() {
         notes.push("the scene's bounds are too large to place a floor; no reflector".into());
         return notes;
@@ -314,8 +314,8 @@ fn extract(scene: &mut Scene, triangles: &TriangleRefs, name: &str) -> usize {
     scene.meshes.len() - 1
 }
 
-/// Adds a square in `plane`, centred under the bounds and three times their largest extent
-/// on each side, with the floor colour; returns its mesh index.
+/// Adds a square in `plane`, centred under the bounds and eight times their largest extent
+/// on each side (the far edge then sits near the horizon of the default view), with the floor colour; returns its mesh index.
 fn add_quad(
     scene: &mut Scene,
     bounds: &Aabb,
@@ -325,7 +325,7 @@ fn add_quad(
     let n = plane.normal;
     let center = bounds.center();
     let center = center - plane.height_of(center) * n;
-    let half = 3.0 * bounds.size().max_element().max(0.1);
+    let half = 8.0 * bounds.size().max_element().max(0.1);
     // Tangents u, v with u x v = n, so the quad is counter-clockwise seen from the normal side.
     let helper = if n.y.abs() < 0.9 { Vec3::Y } else { Vec3::Z };
     let u = helper.cross(n).normalize();
@@ -364,7 +364,7 @@ fn add_quad(
     Some(scene.meshes.len() - 1)
 }
 
-/// The `default` view: looks at the centre of `bounds` from the front, 20 degrees to the right (+z, +x), far enough
+/// The `default` view: looks at (a little below) the centre of `bounds` from the front, 20 degrees to the right (+z, +x), far enough
 /// for the bounding sphere to fit the vertical field of view, from eye height above the floor
 /// (or from 25 degrees above for objects too small for a standing viewer).
 pub fn frame_bounds(bounds: &Aabb, floor_y: f32) -> Option<NamedView> {
@@ -374,7 +374,7 @@ pub fn frame_bounds(bounds: &Aabb, floor_y: f32) -> Option<NamedView> {
     let center = bounds.center();
     let radius = (0.5 * bounds.size().length()).max(1e-3);
     let half_fov = (0.5 * DEFAULT_FOV_DEG).to_radians();
-    let distance = 1.1 * radius / half_fov.sin();
+    let distance = 1.3 * radius / half_fov.sin();
     let rise = (distance * 25f32.to_radians().sin()).min(floor_y + EYE_HEIGHT_M - center.y);
     let rise = rise.clamp(-0.8 * distance, 0.8 * distance);
     let horizontal = (distance * distance - rise * rise).sqrt();
@@ -382,7 +382,8 @@ pub fn frame_bounds(bounds: &Aabb, floor_y: f32) -> Option<NamedView> {
     let view = NamedView {
         name: "default".into(),
         eye: center + direction * horizontal + Vec3::Y * rise,
-        target: center,
+        // A little below the centre, so the reflection under the object is in the picture.
+        target: center - Vec3::Y * (0.25 * bounds.size().y),
         fov_y_deg: DEFAULT_FOV_DEG,
     };
     view.validate().ok().map(|()| view)
