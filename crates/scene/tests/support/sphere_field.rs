@@ -24,7 +24,7 @@ pub fn write_sphere_field(
     let mut push_view = |bin: &mut Vec<u8>, bytes: &[u8]| {
         let offset = bin.len();
         bin.extend_from_slice(bytes);
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         views.push(format!(
@@ -106,7 +106,7 @@ pub fn write_sphere_field(
         bin.len()
     );
     let mut json = json.into_bytes();
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let total = 12 + 8 + json.len() + 8 + bin.len();
