@@ -86,6 +86,27 @@ pub struct FrameStats {
     pub gain: f32,
 }
 
+/// Where the attenuation planes of the last prepared frame lie in the world (the placement
+/// attenuation.wgsl draws them with): plane `h = max(slope d + height, fold_height_m)` of a
+/// fit is the surface through `origin_world + forward_world d + side_world s +
+/// normal_world h` for `|d|, |s| <= extent_m`, seen through the mirrored camera. For the
+/// real camera, the same surface lies at `- normal_world h`, below the reflector.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttenuationPlacement {
+    /// The eye projected onto the reflector, world metres.
+    pub origin_world: Vec3,
+    /// Horizontal unit view direction (the slice's `d` axis).
+    pub forward_world: Vec3,
+    /// Horizontal unit direction across the view.
+    pub side_world: Vec3,
+    /// Unit reflector normal (the slice's `h` axis).
+    pub normal_world: Vec3,
+    /// Height the planes are folded onto where they would rise above the reflector, metres.
+    pub fold_height_m: f32,
+    /// Half extent of the drawn planes along `d` and across, metres.
+    pub extent_m: f32,
+}
+
 /// Textures of one reflection buffer size, and the bind groups that read them.
 #[derive(Debug)]
 pub struct ReflectionTargets {
@@ -142,6 +163,7 @@ pub struct ReflectionFrame {
     settings: GlossySettings,
     background: wgpu::Color,
     stats: FrameStats,
+    placement: Option<AttenuationPlacement>,
     prepared: bool,
 }
 
@@ -253,6 +275,7 @@ impl ReflectionFrame {
             settings: GlossySettings::default(),
             background: wgpu::Color::TRANSPARENT,
             stats: FrameStats::default(),
+            placement: None,
             prepared: false,
         }
     }
@@ -279,6 +302,15 @@ impl ReflectionFrame {
     /// follows from them: no attenuation pass when it is `Off`, no blur pass without blur).
     pub fn settings(&self) -> &GlossySettings {
         &self.settings
+    }
+
+    /// Where the planes of [`plane_fit`](Self::plane_fit) were placed in the last prepared
+    /// frame, when the attenuation is `Planes` (for drawing them, e.g. a viewer's debug view).
+    pub fn attenuation_placement(&self) -> Option<AttenuationPlacement> {
+        match self.settings.attenuation {
+            Attenuation::Planes { .. } => self.placement,
+            _ => None,
+        }
     }
 
     /// The plane fit in use, when the attenuation is `Planes`.
@@ -321,6 +353,7 @@ impl ReflectionFrame {
         let origin = view.eye_world - plane.normal * eye_height_m;
         let params = settings.optics(eye_height_m)?;
 
+        let mut placement = None;
         let mut stats = FrameStats {
             reflection_size: size,
             gain: 1.0,
@@ -361,6 +394,14 @@ impl ReflectionFrame {
                 stats.planes = count;
                 stats.triangles = 4 * u64::from(count);
                 let extent_m = (4.0 * settings.fit_domain.d_max_m as f32).max(1000.0);
+                placement = Some(AttenuationPlacement {
+                    origin_world: origin,
+                    forward_world: forward,
+                    side_world: side,
+                    normal_world: plane.normal,
+                    fold_height_m: FOLD_HEIGHT_M as f32,
+                    extent_m,
+                });
                 let uniforms = PlaneUniforms {
                     clip_from_world: mat(view.clip_from_world),
                     origin_world: origin.extend(extent_m).to_array(),
@@ -411,6 +452,7 @@ impl ReflectionFrame {
         stats.triangles += 1; // composite
         self.settings = settings;
         self.stats = stats;
+        self.placement = placement;
         self.prepared = true;
         Ok(view)
     }

@@ -54,7 +54,8 @@ mod settings;
 mod view;
 
 pub use frame::{
-    FrameInputs, FrameStats, PassTimestamps, ReflectionFrame, ReflectionPass, ReflectionTargets,
+    AttenuationPlacement, FrameInputs, FrameStats, PassTimestamps, ReflectionFrame, ReflectionPass,
+    ReflectionTargets,
 };
 pub use glossy_optics as optics;
 pub use glossy_optics::{FitDomain, PlaneOrientation};

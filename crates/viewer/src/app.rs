@@ -576,14 +576,13 @@ impl App {
         // The panel.
         let mut actions = ui::Actions::default();
         if let (Some(egui_gfx), true) = (gfx.egui.as_mut(), self.show_ui) {
-            let segments = match (self.settings.show_planes, plane) {
-                (true, Some(plane)) => gfx
-                    .renderer
-                    .reflection()
-                    .plane_fit()
-                    .filter(|_| reflecting && options.mode == Mode::Glossy)
-                    .map(|fit| planes_overlay::segments(fit, &camera, &plane, size))
-                    .unwrap_or_default(),
+            let reflection = gfx.renderer.reflection();
+            let segments = match (reflection.plane_fit(), reflection.attenuation_placement()) {
+                (Some(fit), Some(at))
+                    if self.settings.show_planes && reflecting && options.mode == Mode::Glossy =>
+                {
+                    planes_overlay::segments(fit, &at, &camera, size)
+                }
                 _ => Vec::new(),
             };
             let eye_height_m = match plane {

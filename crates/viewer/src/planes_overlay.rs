@@ -3,15 +3,16 @@
 //!
 //! glossy-reflect draws plane i as the surface `h = max(slope d + height, fold height)` in
 //! the vertical slice along the horizontal view direction, swept across it, and renders it
-//! with the mirrored camera (attenuation.wgsl). Seen from the real camera that surface lies
-//! below the floor: the point at distance `d`, across offset `s` and depth `h` is
-//! `origin + forward d + side s - normal h`, `origin` being the eye projected onto the floor.
+//! with the mirrored camera (attenuation.wgsl), placed as its
+//! [`AttenuationPlacement`](glossy_reflect::AttenuationPlacement) says. Seen from the real
+//! camera that surface lies below the floor: the point at distance `d`, across offset `s` and
+//! depth `h` is `origin + forward d + side s - normal h`.
 //! Each plane is drawn as its outline over the fit domain's distances, with the fold as a
 //! cross line, so the planes show as nested wedges in the mirror.
 
-use glam::{Vec3, Vec4};
-use glossy_optics::{PlaneFit, FOLD_HEIGHT_M};
-use glossy_reflect::{CameraView, ReflectorPlane};
+use glam::Vec4;
+use glossy_optics::PlaneFit;
+use glossy_reflect::{AttenuationPlacement, CameraView};
 
 /// Most planes drawn; with more, every k-th is drawn so the lines stay readable.
 pub const MAX_DRAWN_PLANES: usize = 32;
@@ -27,23 +28,6 @@ pub struct Segment {
     pub depth_rank: f32,
     /// Opacity of the plane, `1 - transmittance`.
     pub opacity: f32,
-}
-
-/// The view direction projected onto the plane, normalised; looking straight down, the
-/// camera's up vector stands in for it. The same rule as glossy-reflect's plane placement
-/// (`horizontal_forward` in its frame.rs), so the lines sit where the planes are drawn.
-fn horizontal_forward(camera: &CameraView, normal: Vec3) -> Vec3 {
-    let world_from_view = camera.view_from_world.inverse();
-    let project = |v: Vec3| v - normal * normal.dot(v);
-    let forward = project(world_from_view.transform_vector3(Vec3::NEG_Z));
-    if forward.length_squared() > 1e-8 {
-        return forward.normalize();
-    }
-    let up = project(world_from_view.transform_vector3(Vec3::Y));
-    if up.length_squared() > 1e-8 {
-        return up.normalize();
-    }
-    normal.any_orthonormal_vector()
 }
 
 /// Clips the clip-space segment `a`-`b` to the near half-space `z >= 0` (wgpu's depth range)
@@ -73,36 +57,33 @@ fn project_segment(a: Vec4, b: Vec4, size: [u32; 2]) -> Option<([f32; 2], [f32; 
         .then_some((pa, pb))
 }
 
-/// The segments of the planes of `fit` as seen by `camera` in an image of `size` pixels.
+/// The segments of the planes of `fit`, placed at `at`, as seen by `camera` in an image of
+/// `size` pixels.
 pub fn segments(
     fit: &PlaneFit,
+    at: &AttenuationPlacement,
     camera: &CameraView,
-    plane: &ReflectorPlane,
     size: [u32; 2],
 ) -> Vec<Segment> {
-    let normal = plane.normal.normalize_or(Vec3::Y);
-    let eye = camera.eye_world();
-    let height_m = plane.height_of(eye) / plane.normal.length().max(1e-12);
-    let origin = eye - normal * height_m;
-    let forward = horizontal_forward(camera, normal);
-    let side = normal.cross(forward);
     let clip_from_world = camera.clip_from_world();
+    let fold_m = f64::from(at.fold_height_m);
     let (d_min, d_max) = (fit.domain.d_min_m as f32, fit.domain.d_max_m as f32);
     // Wide enough to read as a plane, narrow enough that the outline stays on screen.
-    let half_width_m = 0.25 * d_max;
+    let half_width_m = (0.25 * d_max).min(at.extent_m);
     let count = fit.planes.len();
     let stride = count.div_ceil(MAX_DRAWN_PLANES).max(1);
     let mut out = Vec::new();
     for (i, p) in fit.planes.iter().enumerate().step_by(stride) {
-        let depth = |d: f32| (p.slope as f32 * d + p.height_m as f32).max(FOLD_HEIGHT_M as f32);
+        let depth = |d: f32| (p.slope as f32 * d + p.height_m as f32).max(at.fold_height_m);
         let point = |d: f32, s: f32| {
-            let w = origin + forward * d + side * s - normal * depth(d);
+            let w = at.origin_world + at.forward_world * d + at.side_world * s
+                - at.normal_world * depth(d);
             clip_from_world * w.extend(1.0)
         };
         // Distances along the outline: the domain's ends and the fold between them.
         let mut ds = vec![d_min];
         if p.slope.abs() > 1e-9 {
-            let d_fold = ((FOLD_HEIGHT_M - p.height_m) / p.slope) as f32;
+            let d_fold = ((fold_m - p.height_m) / p.slope) as f32;
             if d_fold > d_min && d_fold < d_max {
                 ds.push(d_fold);
             }
@@ -139,7 +120,8 @@ pub fn segments(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glossy_optics::{fit_planes, FitDomain, OpticsParams, PlaneOrientation};
+    use glam::Vec3;
+    use glossy_optics::{fit_planes, FitDomain, OpticsParams, PlaneOrientation, FOLD_HEIGHT_M};
 
     #[test]
     fn planes_project_below_the_horizon_into_the_image() {
@@ -155,7 +137,16 @@ mod tests {
             0.05,
             500.0,
         );
-        let segs = segments(&fit, &camera, &ReflectorPlane::horizontal(0.0), size);
+        // glossy-reflect's placement for this camera over the floor y = 0.
+        let at = AttenuationPlacement {
+            origin_world: Vec3::ZERO,
+            forward_world: Vec3::NEG_Z,
+            side_world: Vec3::Y.cross(Vec3::NEG_Z),
+            normal_world: Vec3::Y,
+            fold_height_m: FOLD_HEIGHT_M as f32,
+            extent_m: 1000.0,
+        };
+        let segs = segments(&fit, &at, &camera, size);
         // Every plane gives at least its two rails and two cross lines.
         assert!(segs.len() >= 16 * 4, "{} segments", segs.len());
         // The mirrored planes lie below the floor, so where they are on screen they are below
