@@ -58,6 +58,15 @@ pub enum ModeArg {
     Mirror,
     /// Glossy reflection (figure 14).
     Glossy,
+    /// Peer: full-resolution mirror and a separable Gaussian sized to the glossiness
+    /// (Babylon.js MirrorTexture blurKernel; docs/peers.md).
+    GaussFullres,
+    /// Peer: half-resolution mirror, five Kawase passes and a depth-driven sharp/blurred mix
+    /// (@react-three/drei MeshReflectorMaterial; docs/peers.md).
+    KawaseDepth,
+    /// Peer: 16 mirrors about jittered planes, accumulated (Diefenbach 1996; docs/peers.md).
+    #[value(name = "accum-16")]
+    Accum16,
 }
 
 /// How the glossy reflection fades.

@@ -143,6 +143,9 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
             ModeArg::None => Mode::None,
             ModeArg::Mirror => Mode::Mirror,
             ModeArg::Glossy => Mode::Glossy,
+            ModeArg::GaussFullres => Mode::GaussFullres,
+            ModeArg::KawaseDepth => Mode::KawaseDepth,
+            ModeArg::Accum16 => Mode::Accum16,
         },
         glossy: GlossySettings {
             attenuation,
