@@ -71,6 +71,24 @@ pub const MODES: &[BenchMode] = &[
         mode: Mode::Glossy,
         attenuation: Some(Attenuation::Analytic),
     },
+    BenchMode {
+        name: "gauss-fullres",
+        description: "peer: full-resolution mirror, separable Gaussian (Babylon.js MirrorTexture blurKernel)",
+        mode: Mode::GaussFullres,
+        attenuation: None,
+    },
+    BenchMode {
+        name: "kawase-depth",
+        description: "peer: half-resolution mirror, Kawase blur, depth-driven mix (drei MeshReflectorMaterial)",
+        mode: Mode::KawaseDepth,
+        attenuation: None,
+    },
+    BenchMode {
+        name: "accum-16",
+        description: "peer: 16 jittered mirrors accumulated (Diefenbach 1996)",
+        mode: Mode::Accum16,
+        attenuation: None,
+    },
 ];
 
 impl BenchMode {
@@ -97,7 +115,8 @@ impl BenchMode {
 }
 
 /// `--modes` when not given: every mode.
-pub const DEFAULT_MODES: &str = "none,mirror,glossy-64,glossy-128,glossy-analytic";
+pub const DEFAULT_MODES: &str =
+    "none,mirror,glossy-64,glossy-128,glossy-analytic,gauss-fullres,kawase-depth,accum-16";
 
 /// The paper's figure 9 in frames per second, for the reference column of the markdown table.
 const PAPER_FPS: &[(&str, f64, f64)] = &[
@@ -224,7 +243,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .transpose()?;
     let csv_file = args.csv.as_deref().map(PendingFile::create).transpose()?;
     if let Some(plot) = &args.plot {
-        if !plot.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+        if !plot
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+        {
             bail!("plot `{}` must be a .png file", plot.display());
         }
         if args.sweep.is_none() {
@@ -545,10 +567,19 @@ fn measure(
         cpu_ms.push(elapsed_ms);
         if let Some(timings) = timings {
             gpu_ms.push(timings.span_ms);
-            for pass in timings.passes {
-                match passes.iter_mut().find(|(name, _)| name == pass.name) {
-                    Some((_, times)) => times.push(pass.ms),
-                    None => passes.push((pass.name.to_string(), vec![pass.ms])),
+            // A pass recorded several times a frame (accum-16's mirrored renders) counts as
+            // their sum: the frame's cost of that step.
+            let mut frame_passes: Vec<(&str, f64)> = Vec::new();
+            for pass in &timings.passes {
+                match frame_passes.iter_mut().find(|(name, _)| *name == pass.name) {
+                    Some((_, ms)) => *ms += pass.ms,
+                    None => frame_passes.push((pass.name, pass.ms)),
+                }
+            }
+            for (name, ms) in frame_passes {
+                match passes.iter_mut().find(|(n, _)| n == name) {
+                    Some((_, times)) => times.push(ms),
+                    None => passes.push((name.to_string(), vec![ms])),
                 }
             }
         }
@@ -708,7 +739,8 @@ fn csv(report: &BenchReport) -> String {
                 m.frame_ms_max,
                 m.fps,
                 m.cpu_frame_ms_median,
-                m.ratio_to_mirror.map_or_else(String::new, |r| format!("{r:.4}"))
+                m.ratio_to_mirror
+                    .map_or_else(String::new, |r| format!("{r:.4}"))
             );
         }
     }
@@ -731,10 +763,7 @@ fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
         .map(|name| {
             glossy_plot::Series::new(
                 *name,
-                report
-                .runs
-                .iter()
-                .filter_map(|run| {
+                report.runs.iter().filter_map(|run| {
                     let m = run.modes.iter().find(|m| m.name == *name)?;
                     let x = if by_size {
                         f64::from(run.size[0]) * f64::from(run.size[1]) / 1e6
@@ -751,7 +780,11 @@ fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
             "glossy bench on {} ({}): frame time against {}",
             report.adapter,
             report.clock,
-            if by_size { "image size" } else { "scene triangles" }
+            if by_size {
+                "image size"
+            } else {
+                "scene triangles"
+            }
         ),
         glossy_plot::Axis::log(if by_size {
             "megapixels"

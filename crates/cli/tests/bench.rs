@@ -1,0 +1,212 @@
+//! `glossy bench` in its short form (as CI runs it): the JSON has every mode with sane numbers,
+//! and bad inputs fail at once with one line and no files left behind.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn glossy(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_glossy"))
+        .args(args)
+        .output()
+        .expect("run glossy")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn errors(output: &Output) -> Vec<String> {
+    String::from_utf8_lossy(&output.stderr)
+        .lines()
+        .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
+        .map(str::to_owned)
+        .collect()
+}
+
+const ALL_MODES: [&str; 8] = [
+    "none",
+    "mirror",
+    "glossy-64",
+    "glossy-128",
+    "glossy-analytic",
+    "gauss-fullres",
+    "kawase-depth",
+    "accum-16",
+];
+
+fn number(value: &serde_json::Value, key: &str) -> f64 {
+    value
+        .get(key)
+        .and_then(serde_json::Value::as_f64)
+        .unwrap_or_else(|| panic!("`{key}` is not a number in {value}"))
+}
+
+#[test]
+fn short_bench_reports_every_mode_sanely() {
+    let dir = temp_dir("bench_short");
+    let json_path = dir.join("bench.json");
+    let markdown_path = dir.join("bench.md");
+    let output = glossy(&[
+        "bench",
+        "--size",
+        "128x96",
+        "--detail",
+        "0.25",
+        "--frames",
+        "3",
+        "--warmup",
+        "1",
+        "--json",
+        json_path.to_str().unwrap(),
+        "--markdown",
+        markdown_path.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{:?}", errors(&output));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
+    for key in ["adapter", "backend", "clock", "size", "modes"] {
+        assert!(json.get(key).is_some(), "report lacks `{key}`");
+    }
+    assert_eq!(json["size"], serde_json::json!([128, 96]));
+    let scene_triangles = number(&json, "triangles_scene");
+    assert!(scene_triangles > 1000.0);
+    let modes = json["modes"].as_array().expect("modes is an array");
+    let names: Vec<&str> = modes.iter().filter_map(|m| m["name"].as_str()).collect();
+    assert_eq!(names, ALL_MODES, "modes in report order");
+    let gpu_clock = json["clock"] == "gpu-timestamps";
+    for mode in modes {
+        let name = mode["name"].as_str().unwrap();
+        let median = number(mode, "frame_ms_median");
+        let min = number(mode, "frame_ms_min");
+        let max = number(mode, "frame_ms_max");
+        assert!(
+            min > 0.0 && min <= median && median <= max,
+            "{name}: {min} {median} {max}"
+        );
+        assert!((number(mode, "fps") - 1e3 / median).abs() < 1e-6 * number(mode, "fps"));
+        let passes = mode["passes"].as_array().expect("passes is an array");
+        if gpu_clock {
+            assert!(!passes.is_empty(), "{name} has no pass times");
+            assert_eq!(passes[0]["name"], "main", "{name}: main pass first");
+            for pass in passes {
+                assert!(number(pass, "ms_median") >= 0.0, "{name}: {pass}");
+            }
+            let sum: f64 = passes.iter().map(|p| number(p, "ms_median")).sum();
+            // Medians of parts need not sum to the median of the whole, but cannot exceed
+            // it by much: the span includes every pass.
+            assert!(
+                sum <= 1.5 * max + 0.5,
+                "{name}: passes {sum} ms, frame max {max} ms"
+            );
+        }
+    }
+    let triangles = |name: &str| {
+        number(
+            modes.iter().find(|m| m["name"] == name).unwrap(),
+            "triangles",
+        )
+    };
+    assert_eq!(triangles("none"), scene_triangles);
+    // The mirror draws the scene twice, less the floor in its own reflection.
+    let mirror = triangles("mirror") / scene_triangles;
+    assert!(
+        (1.8..=2.0).contains(&mirror),
+        "mirror draws {mirror}x the scene"
+    );
+    for glossy in [
+        "glossy-64",
+        "glossy-128",
+        "glossy-analytic",
+        "gauss-fullres",
+        "kawase-depth",
+    ] {
+        assert_eq!(triangles(glossy), triangles("mirror"), "{glossy}");
+    }
+    let accum = (triangles("accum-16") - scene_triangles) / (triangles("mirror") - scene_triangles);
+    assert!(
+        (accum - 16.0).abs() < 1e-9,
+        "accum-16 draws {accum} reflections"
+    );
+    let markdown = std::fs::read_to_string(&markdown_path).unwrap();
+    assert!(markdown.contains("| `glossy-128` |"), "{markdown}");
+    assert!(markdown.contains("GeForce 4 Ti"), "{markdown}");
+}
+
+#[test]
+fn sweep_writes_csv_and_plot() {
+    let dir = temp_dir("bench_sweep");
+    let csv = dir.join("sweep.csv");
+    let plot = dir.join("sweep.png");
+    let output = glossy(&[
+        "bench",
+        "--sweep",
+        "size",
+        "--size",
+        "64x48",
+        "--detail",
+        "0.1",
+        "--modes",
+        "none,glossy-64",
+        "--frames",
+        "1",
+        "--warmup",
+        "0",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{:?}", errors(&output));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows.len(), 1 + 4 * 2, "{text}");
+    assert!(rows[1].starts_with("640,512,"), "{text}");
+    assert!(rows[8].starts_with("2560,2048,"), "{text}");
+    let image = image::open(&plot).unwrap();
+    assert!(image.width() > 100 && image.height() > 100);
+}
+
+#[test]
+fn bad_bench_inputs_fail_with_one_line_and_no_files() {
+    let dir = temp_dir("bench_bad");
+    let json = dir.join("out.json");
+    let json = json.to_str().unwrap();
+    let plot = dir.join("p.png");
+    let plot = plot.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["--modes", "glossy-65"], "unknown mode `glossy-65`"),
+        (&["--frames", "0"], "--frames"),
+        (&["--plot", plot], "--sweep"),
+        (&["--sweep", "size", "--plot", "p.svg"], ".png"),
+        (
+            &["--markdown", "/nonexistent-folder/b.md"],
+            "does not exist",
+        ),
+        (&["--size", "0x10"], "at least 1 pixel"),
+        (
+            &["--sweep", "triangles", "--scene", "Cargo.toml"],
+            "--scene cathedral",
+        ),
+    ];
+    for (extra, expected) in cases {
+        let mut args = vec!["bench", "--frames", "1", "--json", json];
+        if !extra.contains(&"--size") {
+            args.extend_from_slice(&["--size", "64x48"]);
+        }
+        args.extend_from_slice(extra);
+        let output = glossy(&args);
+        let lines = errors(&output);
+        assert!(!output.status.success(), "{extra:?} succeeded");
+        let error_lines: Vec<&String> = lines.iter().filter(|l| l.starts_with("error")).collect();
+        assert_eq!(error_lines.len(), 1, "{extra:?}: {lines:?}");
+        assert!(
+            lines.join("\n").contains(expected),
+            "{extra:?}: expected `{expected}` in {lines:?}"
+        );
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert!(left.is_empty(), "{extra:?} left {left:?}");
+    }
+}
