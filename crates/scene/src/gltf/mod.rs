@@ -332,3 +332,156 @@ fn check_version(root: &json::Root, file: &Path) -> Result<(), GltfError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A glTF JSON document with one buffer (base64 data URI) holding a unit right triangle in
+    /// the xz plane facing +y (positions only), and `extra` spliced into the root object.
+    fn triangle_gltf(extra: &str, node: &str) -> String {
+        let positions: [f32; 9] = [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0];
+        let bytes: Vec<u8> = positions.iter().flat_map(|f| f.to_le_bytes()).collect();
+        format!(
+            r#"{{"asset":{{"version":"2.0"}},{extra}"scene":0,"scenes":[{{"nodes":[0]}}],
+            "nodes":[{node}],
+            "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],
+            "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}}],
+            "bufferViews":[{{"buffer":0,"byteLength":36}}],
+            "buffers":[{{"byteLength":36,"uri":"data:application/octet-stream;base64,{}"}}]}}"#,
+            base64::encode(bytes)
+        )
+    }
+
+    fn load_str(json: &str) -> Result<Loaded, GltfError> {
+        load_bytes(
+            json.as_bytes(),
+            Path::new("test.gltf"),
+            Path::new("."),
+            &GltfOptions::default(),
+        )
+    }
+
+    #[test]
+    fn data_uri_triangle_gets_a_flat_normal_and_the_node_transform() {
+        let loaded = load_str(&triangle_gltf("", r#"{"mesh":0,"translation":[0,2,0]}"#)).unwrap();
+        assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);
+        let mesh = &loaded.scene.meshes[0];
+        assert_eq!(mesh.triangle_count(), 1);
+        for v in &mesh.vertices {
+            assert_eq!(v.position[1], 2.0);
+            assert_eq!(v.normal(), glam::Vec3::Y);
+            assert_eq!(v.uv, [0.0, 0.0]);
+        }
+    }
+
+    #[test]
+    fn mirroring_transforms_keep_front_faces_outward() {
+        let loaded = load_str(&triangle_gltf("", r#"{"mesh":0,"scale":[1,-1,1]}"#)).unwrap();
+        let mesh = &loaded.scene.meshes[0];
+        let [a, b, c] = [0, 1, 2].map(|k| mesh.vertices[mesh.indices[k] as usize].position());
+        // The triangle now faces -y, and its winding and normal agree.
+        let face = (b - a).cross(c - a).normalize();
+        assert!((face - glam::Vec3::NEG_Y).length() < 1e-6, "{face}");
+        assert!((mesh.vertices[0].normal() - face).length() < 1e-6);
+    }
+
+    #[test]
+    fn cameras_become_gltf_views() {
+        let extra = r#""cameras":[{"type":"perspective","perspective":{"yfov":0.8,"znear":0.1}}],"#;
+        let node = r#"{"mesh":0,"children":[1]},{"camera":0,"translation":[0,1,5]}"#;
+        let json = triangle_gltf(extra, node);
+        let loaded = load_str(&json).unwrap();
+        let view = loaded.scene.view("gltf:0").unwrap();
+        assert_eq!(view.eye, glam::Vec3::new(0.0, 1.0, 5.0));
+        assert!((view.forward() - glam::Vec3::NEG_Z).length() < 1e-6);
+        assert!((view.fov_y_deg - 0.8f32.to_degrees()).abs() < 1e-4);
+    }
+
+    #[test]
+    fn extensions_warn_when_used_and_fail_when_required() {
+        let used = triangle_gltf(
+            r#""extensionsUsed":["KHR_texture_transform"],"#,
+            r#"{"mesh":0}"#,
+        );
+        let loaded = load_str(&used).unwrap();
+        assert!(
+            loaded.warnings[0].contains("KHR_texture_transform"),
+            "{:?}",
+            loaded.warnings
+        );
+        let required = triangle_gltf(
+            r#""extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"#,
+            r#"{"mesh":0}"#,
+        );
+        let error = load_str(&required).unwrap_err();
+        assert!(
+            matches!(error, GltfError::RequiredExtension { .. }),
+            "{error}"
+        );
+        assert!(error.to_string().contains("test.gltf"), "{error}");
+        let unlit = triangle_gltf(
+            r#""extensionsRequired":["KHR_materials_unlit"],"#,
+            r#"{"mesh":0}"#,
+        );
+        assert!(load_str(&unlit).is_ok());
+    }
+
+    #[test]
+    fn broken_documents_name_the_problem() {
+        let cycle = triangle_gltf("", r#"{"mesh":0,"children":[0]}"#);
+        assert!(matches!(
+            load_str(&cycle),
+            Err(GltfError::NodeCycle { node: 0, .. })
+        ));
+        let dangling = triangle_gltf("", r#"{"mesh":4}"#);
+        let error = load_str(&dangling).unwrap_err().to_string();
+        assert!(error.contains("nodes[0].mesh is 4"), "{error}");
+        let wrong_type = triangle_gltf("", r#"{"mesh":"zero"}"#);
+        let error = load_str(&wrong_type).unwrap_err().to_string();
+        assert!(error.contains("`nodes[0].mesh`"), "{error}");
+        let version = triangle_gltf("", r#"{"mesh":0}"#).replace("\"2.0\"", "\"3.0\"");
+        assert!(matches!(
+            load_str(&version),
+            Err(GltfError::UnsupportedVersion { .. })
+        ));
+        let options = GltfOptions {
+            scene: Some(2),
+            ..GltfOptions::default()
+        };
+        let json = triangle_gltf("", r#"{"mesh":0}"#);
+        let error = load_bytes(
+            json.as_bytes(),
+            Path::new("t.gltf"),
+            Path::new("."),
+            &options,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            error.contains("scene 2") && error.contains("1 scenes"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn triangle_limit_is_enforced_while_loading() {
+        let options = GltfOptions {
+            scene: None,
+            limits: SceneLimits {
+                max_triangles: 1,
+                ..SceneLimits::default()
+            },
+        };
+        // Two instances of the one-triangle mesh.
+        let json = triangle_gltf("", r#"{"mesh":0,"children":[1]},{"mesh":0}"#);
+        let error = load_bytes(
+            json.as_bytes(),
+            Path::new("t.gltf"),
+            Path::new("."),
+            &options,
+        )
+        .unwrap_err();
+        assert!(matches!(error, GltfError::Limits { .. }), "{error}");
+    }
+}
