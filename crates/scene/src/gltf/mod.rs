@@ -387,6 +387,39 @@ mod tests {
     }
 
     #[test]
+    fn jpeg_base_colour_texture_from_a_data_uri_is_decoded() {
+        let mut jpeg = Vec::new();
+        let pixels = image::RgbImage::from_pixel(8, 4, image::Rgb([200, 40, 40]));
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 95)
+            .encode_image(&pixels)
+            .unwrap();
+        let extra = format!(
+            r#""materials":[{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0}},"baseColorFactor":[1,0.5,1,1]}}}}],
+            "textures":[{{"source":0}}],"images":[{{"uri":"data:image/jpeg;base64,{}"}}],"#,
+            base64::encode(&jpeg)
+        );
+        let json = triangle_gltf(&extra, r#"{"mesh":0}"#).replace(
+            r#""attributes":{"POSITION":0}"#,
+            r#""attributes":{"POSITION":0},"material":0"#,
+        );
+        let loaded = load_str(&json).unwrap();
+        let scene = &loaded.scene;
+        assert_eq!(scene.textures.len(), 1);
+        let texture = &scene.textures[0];
+        assert_eq!((texture.width, texture.height), (8, 4));
+        let [r, g, b, a] = [0, 1, 2, 3].map(|c| texture.rgba8[c]);
+        assert!(r.abs_diff(200) < 8 && g.abs_diff(40) < 8 && b.abs_diff(40) < 8 && a == 255);
+        assert_eq!(scene.materials[0].base_color_texture, Some(0));
+        assert_eq!(scene.materials[0].base_color_factor, [1.0, 0.5, 1.0, 1.0]);
+        // The primitive has no TEXCOORD_0: tolerated, with a warning.
+        assert!(
+            loaded.warnings.iter().any(|w| w.contains("TEXCOORD_0")),
+            "{:?}",
+            loaded.warnings
+        );
+    }
+
+    #[test]
     fn cameras_become_gltf_views() {
         let extra = r#""cameras":[{"type":"perspective","perspective":{"yfov":0.8,"znear":0.1}}],"#;
         let node = r#"{"mesh":0,"children":[1]},{"camera":0,"translation":[0,1,5]}"#;
