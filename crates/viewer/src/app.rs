@@ -28,8 +28,9 @@ const STALL_TIMEOUT: Duration = Duration::from_secs(120);
 /// Every this many frames the renderer's passes are timed on the GPU: reading the timestamps
 /// waits for the frame, so timing every frame would stall the pipeline.
 const TIMING_INTERVAL: u64 = 4;
-/// Passes the timer has room for: `main` and the reflector's four.
-const TIMED_PASSES: u32 = 5;
+/// Passes the timer has room for: `main` and the reflector's four, or a peer technique's
+/// (accum-16 times 33); as many as `glossy bench` allows.
+const TIMED_PASSES: u32 = 64;
 /// Orbit and look speed, radians per pixel of mouse movement.
 const TURN_RAD_PER_PX: f32 = 0.005;
 

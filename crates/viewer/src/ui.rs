@@ -238,6 +238,12 @@ fn reflection_section(ui: &mut egui::Ui, settings: &mut Settings) {
             ui.selectable_value(&mut options.mode, mode, mode.name());
         }
     });
+    ui.horizontal_wrapped(|ui| {
+        ui.label("peers");
+        for mode in [Mode::GaussFullres, Mode::KawaseDepth, Mode::Accum16] {
+            ui.selectable_value(&mut options.mode, mode, mode.name());
+        }
+    });
     ui.add_enabled_ui(options.mode == Mode::Glossy, |ui| {
         ui.horizontal(|ui| {
             ui.label("attenuation");
