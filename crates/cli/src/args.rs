@@ -26,6 +26,16 @@ pub enum Command {
     ///
     /// Example: glossy figures --out-dir figures --view paper --planes 32
     Figures(FiguresArgs),
+    /// Re-render the paper's image figures 10 to 15 (no reflection, mirror, textured floor,
+    /// parallel planes without Fresnel, tilted planes, another view) as PNGs, with a progress bar.
+    ///
+    /// Example: glossy paper-figures --out-dir paper --thumb-dir docs/images/paper
+    PaperFigures(PaperFiguresArgs),
+    /// Write the scene as it would be rendered (meshes as PLY with UVs, textures as PNG, camera,
+    /// floor plane and material as JSON) for other renderers; see docs/export-format.md.
+    ///
+    /// Example: glossy export --view paper --size 320x256 --out-dir paper-export
+    Export(ExportArgs),
     /// Open an interactive viewer window: orbit, fly, and change every parameter live.
     ///
     /// Scripted (for tests and demos): render N frames, write a screenshot, exit:
@@ -241,6 +251,44 @@ pub struct FiguresArgs {
     /// --orientation. Rendering flags (--mode, --shading, --backend, ...) are ignored.
     #[command(flatten)]
     pub scene: SceneArgs,
+}
+
+/// `glossy paper-figures`.
+#[derive(Debug, Args)]
+pub struct PaperFiguresArgs {
+    /// Folder for fig10-no-reflection.png ... fig15-another-view.png (created if missing).
+    #[arg(long)]
+    pub out_dir: std::path::PathBuf,
+    /// Image size in pixels, `WxH` (the paper: 1280x1024).
+    #[arg(long, default_value = "1280x1024", value_parser = parse_size)]
+    pub size: [u32; 2],
+    /// Also write copies reduced to --thumb-size (Lanczos) into this folder, e.g. for docs.
+    #[arg(long)]
+    pub thumb_dir: Option<std::path::PathBuf>,
+    /// Size of the reduced copies, `WxH`.
+    #[arg(long, default_value = "640x512", value_parser = parse_size)]
+    pub thumb_size: [u32; 2],
+    /// Scene, view (figures 10-14; 15 uses the scene's `overview`) and model flags. Each figure
+    /// sets --mode, --orientation, --fresnel and --floor-texture itself; the rest apply to all.
+    #[command(flatten)]
+    pub scene: SceneArgs,
+}
+
+/// `glossy export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// Scene, camera and material, exactly as for `glossy render`.
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Image size in pixels, `WxH`, recorded with the camera.
+    #[arg(long, default_value = "1280x1024", value_parser = parse_size)]
+    pub size: [u32; 2],
+    /// Folder to create (written to a temporary folder, renamed into place when complete).
+    #[arg(long)]
+    pub out_dir: std::path::PathBuf,
+    /// Replace --out-dir if it already exists.
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 fn parse_f32(s: &str, what: &str) -> Result<f32, String> {

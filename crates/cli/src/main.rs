@@ -1,7 +1,9 @@
 //! `glossy`: render, and more, for real-time glossy reflections on planar surfaces.
 
 mod args;
+mod export;
 mod figures;
+mod paper_figures;
 mod render;
 mod scene_args;
 mod view;
@@ -13,6 +15,8 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         args::Command::Render(args) => render::run(&args),
         args::Command::Figures(args) => figures::run(&args),
+        args::Command::Export(args) => export::run(&args),
+        args::Command::PaperFigures(args) => paper_figures::run(&args),
         args::Command::View(args) => view::run(&args),
     };
     match result {

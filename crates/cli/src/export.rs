@@ -1,0 +1,326 @@
+//! `glossy export`: the scene exactly as `glossy render` would draw it, for other renderers
+//! (the Mitsuba 3 validation in `validation/`). Format: `docs/export-format.md`.
+//!
+//! The folder holds `scene.json` (camera, image size, floor plane and material, background,
+//! shading, the render options, and the list of meshes and materials), one binary PLY per mesh
+//! (positions, normals, UVs, triangles) under `meshes/`, and every texture as an sRGB PNG under
+//! `textures/`. It is written into a temporary sibling folder and renamed into place at the
+//! end, so a failure never leaves a partial export.
+
+use crate::args::ExportArgs;
+use crate::scene_args;
+use anyhow::{bail, Context, Result};
+use glossy_reflect::{Attenuation, PlaneOrientation};
+use glossy_renderer::{Mode, RenderOptions, BACKGROUND};
+use glossy_scene::{Mesh, NamedView, Scene, Texture};
+use serde_json::json;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Version of the layout in `docs/export-format.md`; bumped on any incompatible change.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Runs `glossy export`.
+pub fn run(args: &ExportArgs) -> Result<()> {
+    let options = scene_args::options(&args.scene);
+    options.glossy.validate()?;
+    let scene = scene_args::load_scene(&args.scene)?;
+    scene.validate().context("the scene is not valid")?;
+    let view = scene_args::view(&args.scene, &scene)?;
+    let out = &args.out_dir;
+    if out.exists() && !args.overwrite {
+        bail!(
+            "`{}` already exists; pass --overwrite to replace it",
+            out.display()
+        );
+    }
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !parent.is_dir() {
+        bail!(
+            "cannot write `{}`: folder `{}` does not exist",
+            out.display(),
+            parent.display()
+        );
+    }
+    let name = out
+        .file_name()
+        .with_context(|| format!("`{}` is not a folder name", out.display()))?
+        .to_string_lossy()
+        .into_owned();
+    let temp = TempDir(parent.join(format!(".{name}.{}.partial", std::process::id())));
+    let _ = std::fs::remove_dir_all(&temp.0);
+    std::fs::create_dir(&temp.0).with_context(|| format!("cannot write `{}`", out.display()))?;
+    write_export(
+        &temp.0,
+        &scene,
+        &view,
+        args.size,
+        &options,
+        &args.scene.scene,
+    )?;
+
+    // Swap into place: the old export (with --overwrite) is moved aside first, removed last.
+    let old = parent.join(format!(".{name}.{}.old", std::process::id()));
+    let had_old = out.exists();
+    if had_old {
+        std::fs::rename(out, &old)
+            .with_context(|| format!("cannot replace `{}`", out.display()))?;
+    }
+    if let Err(e) = std::fs::rename(&temp.0, out) {
+        if had_old {
+            let _ = std::fs::rename(&old, out);
+        }
+        return Err(e).with_context(|| format!("cannot write `{}`", out.display()));
+    }
+    if had_old {
+        let _ = std::fs::remove_dir_all(&old);
+    }
+    eprintln!(
+        "exported {} meshes, {} textures, {} triangles, view `{}` at {}x{} to {}",
+        scene.meshes.len(),
+        scene.textures.len(),
+        scene.triangle_count(),
+        view.name,
+        args.size[0],
+        args.size[1],
+        out.display()
+    );
+    Ok(())
+}
+
+/// Removes the folder on drop unless it was renamed away.
+struct TempDir(PathBuf);
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if self.0.exists() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// A file name fragment from a mesh/texture name: ASCII letters, digits, `-` and `_` only.
+fn slug(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(40)
+        .collect();
+    if s.is_empty() {
+        "unnamed".into()
+    } else {
+        s
+    }
+}
+
+fn mode_name(mode: Mode) -> &'static str {
+    mode.name()
+}
+
+fn options_json(o: &RenderOptions) -> serde_json::Value {
+    let (attenuation, planes, orientation) = match o.glossy.attenuation {
+        Attenuation::Off => ("off", 0, None),
+        Attenuation::Analytic => ("analytic", 0, None),
+        Attenuation::Planes { count, orientation } => (
+            "planes",
+            count,
+            Some(match orientation {
+                PlaneOrientation::Tilted => "tilted",
+                PlaneOrientation::Parallel => "parallel",
+            }),
+        ),
+    };
+    json!({
+        "mode": mode_name(o.mode),
+        "attenuation": attenuation,
+        "planes": planes,
+        "orientation": orientation,
+        "alpha_deg": o.glossy.alpha_deg,
+        "ior": o.glossy.ior,
+        "fade_rate": o.glossy.fade_rate,
+        "fresnel": o.glossy.fresnel,
+        "blur": o.glossy.blur,
+        "reflection_scale": o.glossy.reflection_scale,
+        "floor_texture": o.floor_texture,
+        "shading": if o.lit { "lit" } else { "unlit" },
+    })
+}
+
+/// Writes the whole export into `dir` (which exists and is empty).
+pub fn write_export(
+    dir: &Path,
+    scene: &Scene,
+    view: &NamedView,
+    size: [u32; 2],
+    options: &RenderOptions,
+    source: &str,
+) -> Result<()> {
+    std::fs::create_dir(dir.join("meshes"))?;
+    std::fs::create_dir(dir.join("textures"))?;
+    let mut texture_files = Vec::new();
+    for (i, t) in scene.textures.iter().enumerate() {
+        let file = format!("textures/{i:03}-{}.png", slug(&t.name));
+        write_texture(&dir.join(&file), t)
+            .with_context(|| format!("writing texture `{}`", t.name))?;
+        texture_files.push(file);
+    }
+    let floor_mesh = scene.reflector.as_ref().map(|r| r.mesh);
+    let mut meshes = Vec::new();
+    for (i, m) in scene.meshes.iter().enumerate() {
+        let file = format!("meshes/{i:03}-{}.ply", slug(&m.name));
+        write_ply(&dir.join(&file), m).with_context(|| format!("writing mesh `{}`", m.name))?;
+        meshes.push(json!({
+            "name": m.name,
+            "file": file,
+            "material": m.material,
+            "vertices": m.vertices.len(),
+            "triangles": m.triangle_count(),
+            "is_floor": Some(i) == floor_mesh,
+        }));
+    }
+    let materials: Vec<_> = scene
+        .materials
+        .iter()
+        .map(|m| {
+            json!({
+                "name": m.name,
+                "base_color_factor": m.base_color_factor,
+                "texture": m.base_color_texture.and_then(|t| texture_files.get(t)),
+                "unlit": m.unlit,
+            })
+        })
+        .collect();
+    let floor = scene.reflector.as_ref().map(|r| {
+        json!({
+            "mesh": r.mesh,
+            "plane": { "normal": r.plane.normal.to_array(), "offset": r.plane.offset },
+            "eye_height_m": r.plane.height_of(view.eye),
+            "material": {
+                "model": "smooth or rough dielectric coating over a perfect absorber",
+                "ior": options.glossy.ior,
+                "alpha_deg": options.glossy.alpha_deg,
+                "fade_rate": options.glossy.fade_rate,
+                "fresnel": options.glossy.fresnel,
+            },
+            "texture_shown": options.floor_texture,
+        })
+    });
+    let aspect = size[0] as f32 / size[1].max(1) as f32;
+    let doc = json!({
+        "format": "glossy-export",
+        "version": FORMAT_VERSION,
+        "scene": { "name": scene.name, "source": source, "content_hash": format!("{:016x}", scene.content_hash()),
+                   "triangles": scene.triangle_count() },
+        "units": "metres, right-handed, +y up, counter-clockwise front faces",
+        "camera": {
+            "view": view.name,
+            "eye": view.eye.to_array(),
+            "target": view.target.to_array(),
+            "up": [0.0, 1.0, 0.0],
+            "fov_y_deg": view.fov_y_deg,
+            "width": size[0],
+            "height": size[1],
+            "aspect": aspect,
+            "near_m": glossy_renderer::NEAR_M,
+            "far_m": glossy_renderer::FAR_M,
+        },
+        "background_linear_rgb": [BACKGROUND.r, BACKGROUND.g, BACKGROUND.b],
+        "floor": floor,
+        "render": options_json(options),
+        "materials": materials,
+        "meshes": meshes,
+    });
+    let text = serde_json::to_string_pretty(&doc)? + "\n";
+    std::fs::write(dir.join("scene.json"), text)?;
+    Ok(())
+}
+
+/// A texture as an sRGB RGBA8 PNG, bytes unchanged.
+fn write_texture(path: &Path, t: &Texture) -> Result<()> {
+    let img = image::RgbaImage::from_raw(t.width, t.height, t.rgba8.clone())
+        .context("pixel buffer does not match width x height x 4")?;
+    img.save_with_format(path, image::ImageFormat::Png)?;
+    Ok(())
+}
+
+/// A mesh as binary little-endian PLY: `x y z nx ny nz u v` floats per vertex, `uchar int` index
+/// lists of 3 per face.
+pub fn write_ply(path: &Path, m: &Mesh) -> Result<()> {
+    let header = format!(
+        "ply\nformat binary_little_endian 1.0\ncomment glossy export: {}\nelement vertex {}\n\
+         property float x\nproperty float y\nproperty float z\n\
+         property float nx\nproperty float ny\nproperty float nz\n\
+         property float u\nproperty float v\n\
+         element face {}\nproperty list uchar int vertex_indices\nend_header\n",
+        m.name.replace(['\n', '\r'], " "),
+        m.vertices.len(),
+        m.triangle_count()
+    );
+    let mut bytes = Vec::with_capacity(header.len() + m.vertices.len() * 32 + m.indices.len() * 5);
+    bytes.extend_from_slice(header.as_bytes());
+    for v in &m.vertices {
+        for x in v.position.iter().chain(&v.normal).chain(&v.uv) {
+            bytes.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    for tri in m.indices.chunks_exact(3) {
+        bytes.push(3);
+        for &i in tri {
+            let i = i32::try_from(i).context("vertex index above 2^31")?;
+            bytes.extend_from_slice(&i.to_le_bytes());
+        }
+    }
+    let mut f = std::fs::File::create(path)?;
+    f.write_all(&bytes)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn ply_has_header_and_exact_binary_payload() {
+        let mut m = Mesh::new("tri \"a\"", 0);
+        let a = m.push_vertex(Vec3::ZERO, Vec3::Y, [0.0, 0.0]);
+        let b = m.push_vertex(Vec3::X, Vec3::Y, [1.0, 0.0]);
+        let c = m.push_vertex(Vec3::Z, Vec3::Y, [0.0, 1.0]);
+        m.push_triangle(a, b, c);
+        let dir = std::env::temp_dir().join(format!("glossy-ply-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("t.ply");
+        write_ply(&p, &m).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        let end = text.find("end_header\n").unwrap() + "end_header\n".len();
+        assert!(text.starts_with("ply\nformat binary_little_endian 1.0\n"));
+        assert!(text[..end].contains("element vertex 3\n"));
+        assert!(text[..end].contains("element face 1\n"));
+        assert_eq!(bytes.len() - end, 3 * 32 + 13);
+        // Second vertex: position (1, 0, 0), normal (0, 1, 0), uv (1, 0).
+        let f =
+            |k: usize| f32::from_le_bytes(bytes[end + 4 * k..end + 4 * k + 4].try_into().unwrap());
+        assert_eq!((f(8), f(9), f(10), f(12), f(14)), (1.0, 0.0, 0.0, 1.0, 1.0));
+        let face = &bytes[end + 96..];
+        assert_eq!(face[0], 3);
+        assert_eq!(i32::from_le_bytes(face[9..13].try_into().unwrap()), 2);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn slugs_are_safe_file_names() {
+        assert_eq!(slug("nave/floor 1"), "nave_floor_1");
+        assert_eq!(slug(""), "unnamed");
+        assert_eq!(slug("../x"), "___x");
+    }
+}

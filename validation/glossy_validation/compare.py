@@ -1,0 +1,66 @@
+"""FLIP between a reference and one of our renders, over the floor mask and the whole image.
+
+Both images are 8-bit sRGB (ours as written by `glossy render`, the reference encoded from
+Mitsuba's linear output, clipped to [0, 1]), so FLIP runs in LDR mode, which has no exposure to
+choose: the settings are fixed (default 67 pixels per degree, no tone mapping). Arrays are passed,
+not file paths.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def flip_map(reference: np.ndarray, test: np.ndarray) -> np.ndarray:
+    """Per-pixel LDR FLIP error in [0, 1], HxW."""
+    import flip_evaluator
+
+    ref = np.ascontiguousarray(reference.astype(np.float32))
+    tst = np.ascontiguousarray(test.astype(np.float32))
+    if ref.shape != tst.shape:
+        raise ValueError(f"image sizes differ: reference {ref.shape}, test {tst.shape}")
+    err, _, _ = flip_evaluator.evaluate(ref, tst, "LDR", inputsRGB=True, applyMagma=False)
+    err = np.asarray(err, dtype=np.float32)
+    return err[..., 0] if err.ndim == 3 else err
+
+
+def magma(err: np.ndarray) -> np.ndarray:
+    """The error map in magma colours (sRGB in [0, 1], FLIP's convention) for pictures."""
+    return _magma_lut(err)
+
+
+# 16 control points of matplotlib's magma, interpolated linearly (sRGB, 0..1).
+_MAGMA = np.array(
+    [
+        [0.001, 0.000, 0.014], [0.042, 0.028, 0.141], [0.123, 0.064, 0.308],
+        [0.232, 0.059, 0.437], [0.331, 0.083, 0.479], [0.429, 0.117, 0.503],
+        [0.529, 0.150, 0.507], [0.630, 0.180, 0.498], [0.733, 0.212, 0.474],
+        [0.830, 0.255, 0.434], [0.910, 0.321, 0.383], [0.964, 0.416, 0.355],
+        [0.989, 0.528, 0.379], [0.997, 0.645, 0.446], [0.993, 0.765, 0.540],
+        [0.987, 0.991, 0.750],
+    ],
+    dtype=np.float32,
+)
+
+
+def _magma_lut(err: np.ndarray) -> np.ndarray:
+    x = np.clip(err, 0.0, 1.0) * (len(_MAGMA) - 1)
+    i = np.minimum(x.astype(np.int32), len(_MAGMA) - 2)
+    t = (x - i)[..., None]
+    return _MAGMA[i] * (1 - t) + _MAGMA[i + 1] * t
+
+
+def mean_flip(err: np.ndarray, mask: np.ndarray | None = None) -> float:
+    """Mean error over the pixels where `mask` is true (all pixels without a mask)."""
+    if mask is None:
+        return float(err.mean())
+    if mask.shape != err.shape:
+        raise ValueError(f"mask {mask.shape} and error map {err.shape} differ in size")
+    if not mask.any():
+        raise ValueError("the floor mask is empty: the floor is not in view")
+    return float(err[mask].mean())
+
+
+def floor_mask(mask_srgb: np.ndarray) -> np.ndarray:
+    """Boolean floor mask from glossy's `--debug-view stencil-mask` render (white on black)."""
+    return mask_srgb.mean(axis=-1) > 0.5

@@ -1,0 +1,73 @@
+"""Reading a `glossy export` folder (docs/export-format.md) and hashing it for the reference cache."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+FORMAT = "glossy-export"
+VERSION = 1
+
+
+class ExportError(Exception):
+    """The folder is not a readable glossy export of a supported version."""
+
+
+@dataclass(frozen=True)
+class Export:
+    """A loaded export: its folder and the parsed scene.json."""
+
+    root: Path
+    doc: dict
+
+    @property
+    def camera(self) -> dict:
+        return self.doc["camera"]
+
+    @property
+    def floor(self) -> dict | None:
+        return self.doc.get("floor")
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return int(self.camera["width"]), int(self.camera["height"])
+
+
+def load(root: Path) -> Export:
+    """Loads and checks `root/scene.json`; every referenced file must exist."""
+    root = Path(root)
+    path = root / "scene.json"
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, ValueError) as e:
+        raise ExportError(f"cannot read {path}: {e}") from e
+    if doc.get("format") != FORMAT or doc.get("version") != VERSION:
+        raise ExportError(
+            f"{path}: format {doc.get('format')!r} version {doc.get('version')!r}, "
+            f"expected {FORMAT!r} version {VERSION}"
+        )
+    for key in ("camera", "meshes", "materials", "render", "background_linear_rgb"):
+        if key not in doc:
+            raise ExportError(f"{path}: missing `{key}`")
+    for m in doc["meshes"]:
+        if not (root / m["file"]).is_file():
+            raise ExportError(f"{path}: mesh file {m['file']} is missing")
+        if not 0 <= m["material"] < len(doc["materials"]):
+            raise ExportError(f"{path}: mesh {m['name']} has no material {m['material']}")
+    for mat in doc["materials"]:
+        if mat.get("texture") and not (root / mat["texture"]).is_file():
+            raise ExportError(f"{path}: texture file {mat['texture']} is missing")
+    return Export(root, doc)
+
+
+def content_hash(root: Path) -> str:
+    """SHA-256 over every file of the export (relative path and bytes, in sorted order)."""
+    root = Path(root)
+    h = hashlib.sha256()
+    for p in sorted(q for q in root.rglob("*") if q.is_file()):
+        rel = p.relative_to(root).as_posix()
+        h.update(rel.encode() + b"\0")
+        h.update(hashlib.sha256(p.read_bytes()).digest())
+    return h.hexdigest()

@@ -1,0 +1,234 @@
+"""Path-traced references with Mitsuba 3, built from a glossy export and cached.
+
+The comparison isolates the reflection (issue 4): every scene surface is an area emitter whose
+radiance is its texture times its base colour (glossy's `--shading unlit`), with a black BSDF so
+light does not bounce between surfaces; the floor emits nothing and is a GGX dielectric interface
+(int_ior = the export's ior, 1.5) over a perfect absorber: Mitsuba's `roughplastic` (`plastic` for
+GGX alpha 0) with a black substrate. That is the issue's "roughdielectric over an absorber": the
+same Fresnel-weighted GGX reflection lobe, all refracted light absorbed, but sampled without
+wasting the refracted fraction of the samples. What remains is exactly the reflection, the
+quantity glossy's `--floor-texture off` renders. The background is a constant environment of
+the export's background colour, as glossy clears to it.
+
+The path integrator runs with max_depth 2: camera -> floor -> emitter is the longest path that
+carries light here, because every other surface is black.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .export import Export, content_hash
+
+_LLVM_CANDIDATES = (
+    "/usr/lib/x86_64-linux-gnu/libLLVM-19.so",
+    "/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1",
+    "/usr/lib/aarch64-linux-gnu/libLLVM-19.so",
+)
+
+_variant: str | None = None
+
+
+def init_mitsuba(prefer: str = "llvm_ad_rgb") -> str:
+    """Selects Mitsuba's variant once: `llvm_ad_rgb` (needs LLVM >= 16, Debian's libllvm19), else
+    `scalar_rgb`. Returns the variant in use."""
+    global _variant
+    if _variant is not None:
+        return _variant
+    if "DRJIT_LIBLLVM_PATH" not in os.environ:
+        for c in _LLVM_CANDIDATES:
+            if Path(c).exists():
+                os.environ["DRJIT_LIBLLVM_PATH"] = c
+                break
+    import mitsuba as mi
+
+    variants = [prefer, "scalar_rgb"] if prefer != "scalar_rgb" else ["scalar_rgb"]
+    last = None
+    for v in variants:
+        try:
+            mi.set_variant(v)
+            # Touch the JIT: a missing or too old LLVM fails here, not at set_variant.
+            import drjit as dr
+
+            _ = dr.sum(mi.Float([1.0, 2.0]))
+            _variant = v
+            return v
+        except Exception as e:  # noqa: BLE001 - any failure means: try the next variant
+            last = e
+    raise RuntimeError(f"no usable Mitsuba variant ({last})")
+
+
+def mitsuba_version() -> str:
+    import mitsuba as mi
+
+    return mi.__version__
+
+
+def _srgb_to_linear(x: np.ndarray) -> np.ndarray:
+    return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4)
+
+
+def linear_to_srgb(x: np.ndarray) -> np.ndarray:
+    """IEC 61966-2-1 encoding of linear RGB, clipped to [0, 1]."""
+    x = np.clip(x, 0.0, 1.0)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+
+
+def read_png_srgb(path: Path) -> np.ndarray:
+    """A PNG as float32 HxWx3 sRGB values in [0, 1] (alpha dropped)."""
+    import mitsuba as mi
+
+    bmp = mi.Bitmap(str(path))
+    arr = np.array(bmp, copy=False)
+    scale = 255.0 if arr.dtype == np.uint8 else 65535.0 if arr.dtype == np.uint16 else 1.0
+    arr = arr.astype(np.float32) / scale
+    if arr.ndim == 2:
+        arr = np.stack([arr] * 3, axis=-1)
+    return np.ascontiguousarray(arr[..., :3])
+
+
+def write_png_srgb(path: Path, srgb: np.ndarray) -> None:
+    """Writes float sRGB values in [0, 1] as an 8-bit PNG, atomically."""
+    import mitsuba as mi
+
+    data = (np.clip(srgb, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+    tmp = Path(str(path) + f".{os.getpid()}.partial.png")
+    mi.Bitmap(np.ascontiguousarray(data), mi.Bitmap.PixelFormat.RGB).write(str(tmp))
+    os.replace(tmp, path)
+
+
+def _radiance(export: Export, material: dict):
+    """Area-emitter radiance of a material: linear texture x base colour, or a constant."""
+    import mitsuba as mi
+
+    factor = np.array(material["base_color_factor"][:3], dtype=np.float32)
+    tex = material.get("texture")
+    if not tex:
+        return {"type": "rgb", "value": factor.tolist()}
+    srgb = read_png_srgb(export.root / tex)
+    linear = (_srgb_to_linear(srgb) * factor).astype(np.float32)
+    return {
+        "type": "bitmap",
+        "bitmap": mi.Bitmap(np.ascontiguousarray(linear)),
+        "raw": True,
+        "filter_type": "bilinear",
+        "wrap_mode": "repeat",
+    }
+
+
+def scene_dict(export: Export, ggx_alpha: float, spp: int, seed: int) -> dict:
+    """The Mitsuba scene for `export` with a floor of GGX roughness `ggx_alpha` (0: smooth)."""
+    import mitsuba as mi
+
+    cam = export.camera
+    w, h = export.size
+    d: dict = {
+        "type": "scene",
+        "integrator": {"type": "path", "max_depth": 2},
+        "sensor": {
+            "type": "perspective",
+            "fov_axis": "y",
+            "fov": float(cam["fov_y_deg"]),
+            "near_clip": float(cam["near_m"]),
+            "far_clip": float(cam["far_m"]),
+            "to_world": mi.ScalarTransform4f().look_at(
+                origin=cam["eye"], target=cam["target"], up=cam["up"]
+            ),
+            "film": {
+                "type": "hdrfilm",
+                "width": w,
+                "height": h,
+                "rfilter": {"type": "box"},
+                "pixel_format": "rgb",
+            },
+            "sampler": {"type": "independent", "sample_count": int(spp), "seed": int(seed)},
+        },
+        "background": {
+            "type": "constant",
+            "radiance": {"type": "rgb", "value": list(export.doc["background_linear_rgb"])},
+        },
+    }
+    floor = export.floor
+    ior = float(floor["material"]["ior"]) if floor else 1.5
+    black = {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.0, 0.0, 0.0]}}
+    radiance_cache: dict[int, dict] = {}
+    for i, m in enumerate(export.doc["meshes"]):
+        shape = {"type": "ply", "filename": str(export.root / m["file"]), "face_normals": False}
+        if m.get("is_floor"):
+            # A GGX dielectric interface over a perfect absorber. `roughplastic` with a black
+            # substrate is exactly that: its specular lobe is the dielectric Fresnel term times
+            # GGX, and with zero diffuse reflectance Mitsuba samples that lobe with probability 1,
+            # where `roughdielectric` with nothing below would waste the 1 - F refracted samples.
+            black_substrate = {"type": "rgb", "value": [0.0, 0.0, 0.0]}
+            if ggx_alpha > 0:
+                shape["bsdf"] = {
+                    "type": "roughplastic",
+                    "distribution": "ggx",
+                    "alpha": float(ggx_alpha),
+                    "int_ior": ior,
+                    "ext_ior": 1.0,
+                    "diffuse_reflectance": black_substrate,
+                }
+            else:
+                shape["bsdf"] = {
+                    "type": "plastic",
+                    "int_ior": ior,
+                    "ext_ior": 1.0,
+                    "diffuse_reflectance": black_substrate,
+                }
+        else:
+            mat = m["material"]
+            if mat not in radiance_cache:
+                radiance_cache[mat] = _radiance(export, export.doc["materials"][mat])
+            shape["bsdf"] = black
+            shape["emitter"] = {"type": "area", "radiance": radiance_cache[mat]}
+        d[f"mesh{i:03d}"] = shape
+    return d
+
+
+def render_linear(export: Export, ggx_alpha: float, spp: int, seed: int) -> np.ndarray:
+    """Renders the reference; float32 HxWx3 linear RGB."""
+    import mitsuba as mi
+
+    init_mitsuba()
+    scene = mi.load_dict(scene_dict(export, ggx_alpha, spp, seed))
+    img = mi.render(scene, spp=int(spp), seed=int(seed))
+    return np.array(img, dtype=np.float32)[..., :3]
+
+
+def cache_key(export: Export, ggx_alpha: float, spp: int, seed: int) -> str:
+    """Key of a reference: export content, Mitsuba version and variant, and the render settings."""
+    parts = {
+        "export": content_hash(export.root),
+        "mitsuba": mitsuba_version(),
+        "variant": init_mitsuba(),
+        "ggx_alpha": round(float(ggx_alpha), 6),
+        "spp": int(spp),
+        "seed": int(seed),
+        "integrator": "path/max_depth=2/box/plastic-floor",
+    }
+    return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:24]
+
+
+def reference(
+    export: Export, ggx_alpha: float, spp: int, seed: int, cache_dir: Path
+) -> tuple[np.ndarray, bool]:
+    """The reference as sRGB in [0, 1], from the cache when present. Returns (image, cached)."""
+    cache_dir = Path(cache_dir)
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    path = cache_dir / f"ref-{cache_key(export, ggx_alpha, spp, seed)}.npy"
+    if path.exists():
+        try:
+            return np.load(path), True
+        except (OSError, ValueError):
+            path.unlink(missing_ok=True)
+    srgb = linear_to_srgb(render_linear(export, ggx_alpha, spp, seed)).astype(np.float32)
+    tmp = path.with_suffix(f".{os.getpid()}.partial.npy")
+    np.save(tmp, srgb)
+    os.replace(tmp, path)
+    return srgb, False

@@ -1,0 +1,136 @@
+"""Unit tests of the validation package that need no glossy binary (Mitsuba and FLIP are used
+where installed, as scripts/validate installs them; otherwise those tests are skipped)."""
+
+import json
+import math
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from glossy_validation import compare, export, mapping
+
+
+def test_mapping_recovers_a_power_law_and_handles_smooth_floors():
+    truth = mapping.Mapping(k0=30.0, p=-0.5)
+    best = {a: truth.params(a)[1] for a in (0.02, 0.05, 0.1)}
+    fitted = mapping.fit(best)
+    assert math.isclose(fitted.k0, 30.0, rel_tol=1e-9)
+    assert math.isclose(fitted.p, -0.5, abs_tol=1e-9)
+    assert fitted.params(0.0) == (0.0, 0.0)
+    alpha_deg, _ = fitted.params(0.05)
+    assert math.isclose(alpha_deg, math.degrees(math.atan(0.05)))
+    assert mapping.fit({0.05: 12.0}) == mapping.Mapping(12.0, 0.0)
+    with pytest.raises(ValueError):
+        mapping.fit({0.0: 5.0})
+
+
+def test_mean_flip_uses_the_mask_and_rejects_an_empty_one():
+    err = np.zeros((4, 4), dtype=np.float32)
+    err[2:, :] = 1.0
+    mask = np.zeros((4, 4), dtype=bool)
+    mask[2:, :2] = True
+    assert compare.mean_flip(err) == 0.5
+    assert compare.mean_flip(err, mask) == 1.0
+    with pytest.raises(ValueError):
+        compare.mean_flip(err, np.zeros((4, 4), dtype=bool))
+    m = compare.floor_mask(np.stack([np.eye(3)] * 3, axis=-1))
+    assert m.sum() == 3 and m[1, 1]
+
+
+def test_magma_runs_dark_to_bright():
+    c = compare.magma(np.array([[0.0, 0.5, 1.0]]))
+    assert c.shape == (1, 3, 3)
+    assert c[0, 0].sum() < c[0, 1].sum() < c[0, 2].sum()
+
+
+def write_tiny_export(root: Path) -> None:
+    """An emitting quad standing on a floor quad, in the documented format."""
+    (root / "meshes").mkdir(parents=True)
+    (root / "textures").mkdir()
+
+    def ply(path, verts, faces):
+        head = (
+            "ply\nformat binary_little_endian 1.0\n"
+            f"element vertex {len(verts)}\n"
+            + "".join(f"property float {p}\n" for p in ("x", "y", "z", "nx", "ny", "nz", "u", "v"))
+            + f"element face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n"
+        )
+        body = b"".join(struct.pack("<8f", *v) for v in verts)
+        body += b"".join(struct.pack("<B3i", 3, *f) for f in faces)
+        path.write_bytes(head.encode() + body)
+
+    # Floor: y = 0, x in [-4, 4], z in [-20, 0], normal +y, CCW seen from above.
+    ply(root / "meshes/000-floor.ply",
+        [(-4, 0, 0, 0, 1, 0, 0, 0), (4, 0, 0, 0, 1, 0, 1, 0), (4, 0, -20, 0, 1, 0, 1, 1), (-4, 0, -20, 0, 1, 0, 0, 1)],
+        [(0, 1, 2), (0, 2, 3)])
+    # Wall at z = -10 facing +z (towards the camera), 0..3 m high.
+    ply(root / "meshes/001-wall.ply",
+        [(-2, 0, -10, 0, 0, 1, 0, 1), (2, 0, -10, 0, 0, 1, 1, 1), (2, 3, -10, 0, 0, 1, 1, 0), (-2, 3, -10, 0, 0, 1, 0, 0)],
+        [(0, 1, 2), (0, 2, 3)])
+    doc = {
+        "format": "glossy-export", "version": 1,
+        "scene": {"name": "tiny", "source": "test", "content_hash": "0", "triangles": 4},
+        "camera": {"view": "custom", "eye": [0, 1.65, 0], "target": [0, 1.0, -10], "up": [0, 1, 0],
+                   "fov_y_deg": 60, "width": 48, "height": 32, "aspect": 1.5, "near_m": 0.05, "far_m": 500},
+        "background_linear_rgb": [0.0, 0.0, 0.0],
+        "floor": {"mesh": 0, "plane": {"normal": [0, 1, 0], "offset": 0}, "eye_height_m": 1.65,
+                  "material": {"model": "dielectric", "ior": 1.5, "alpha_deg": 5, "fade_rate": 30, "fresnel": True},
+                  "texture_shown": False},
+        "render": {"mode": "glossy"},
+        "materials": [{"name": "floor", "base_color_factor": [1, 1, 1, 1], "texture": None, "unlit": False},
+                      {"name": "wall", "base_color_factor": [0.8, 0.8, 0.8, 1], "texture": None, "unlit": False}],
+        "meshes": [{"name": "floor", "file": "meshes/000-floor.ply", "material": 0, "vertices": 4, "triangles": 2, "is_floor": True},
+                   {"name": "wall", "file": "meshes/001-wall.ply", "material": 1, "vertices": 4, "triangles": 2, "is_floor": False}],
+    }
+    (root / "scene.json").write_text(json.dumps(doc))
+
+
+def test_export_loads_checks_and_hashes(tmp_path):
+    write_tiny_export(tmp_path / "e")
+    e = export.load(tmp_path / "e")
+    assert e.size == (48, 32)
+    h = export.content_hash(tmp_path / "e")
+    assert h == export.content_hash(tmp_path / "e")
+    (tmp_path / "e/meshes/001-wall.ply").write_bytes(b"changed")
+    assert export.content_hash(tmp_path / "e") != h
+    (tmp_path / "e/meshes/001-wall.ply").unlink()
+    with pytest.raises(export.ExportError):
+        export.load(tmp_path / "e")
+    with pytest.raises(export.ExportError):
+        export.load(tmp_path / "missing")
+
+
+def test_flip_is_zero_for_identical_and_positive_for_different_images():
+    pytest.importorskip("flip_evaluator")
+    rng = np.random.default_rng(1)
+    a = rng.random((32, 48, 3), dtype=np.float32)
+    assert compare.flip_map(a, a).max() == 0.0
+    b = np.clip(a + 0.3, 0, 1)
+    assert compare.mean_flip(compare.flip_map(a, b)) > 0.05
+
+
+def test_mitsuba_reflects_the_wall_in_the_floor_and_roughness_spreads_it(tmp_path):
+    pytest.importorskip("mitsuba")
+    from glossy_validation import reference
+
+    write_tiny_export(tmp_path / "e")
+    e = export.load(tmp_path / "e")
+    smooth = reference.render_linear(e, 0.0, spp=16, seed=1)
+    rough = reference.render_linear(e, 0.3, spp=16, seed=1)
+    assert smooth.shape == (32, 48, 3)
+    # The wall (0.8 emitted) is seen directly just above the image centre.
+    assert abs(smooth[14, 24].mean() - 0.8) < 0.05
+    # Below the horizon, the floor shows the wall's reflection, weak (Fresnel) but present.
+    floor_px = smooth[24, 24].mean()
+    assert 0.01 < floor_px < 0.5
+    # A rough floor spreads the reflection sideways, beyond the wall's mirror image (columns
+    # 15-16), where the smooth floor reflects only the black background.
+    beside_smooth = smooth[20:27, 15:17].sum()
+    beside_rough = rough[20:27, 15:17].sum()
+    assert beside_smooth < 1e-6 < beside_rough
+    # Cache: the second request is served from disk and equal.
+    img, cached = reference.reference(e, 0.0, 4, 3, tmp_path / "cache")
+    img2, cached2 = reference.reference(e, 0.0, 4, 3, tmp_path / "cache")
+    assert not cached and cached2 and np.array_equal(img, img2)
