@@ -501,3 +501,32 @@ fn eye_below_the_floor_fails_a_scripted_run() {
     assert!(error_lines[0].contains("above"), "{}", error_lines[0]);
     assert!(!shot.exists());
 }
+
+#[test]
+fn sizes_above_the_adapter_limit_fail_with_one_line() {
+    let dir = temp_dir("huge");
+    let shot = dir.join("view.png");
+    let shot_arg = shot.to_str().unwrap().to_owned();
+    let cases: [&[&str]; 2] = [
+        &["--size", "40000x10"],
+        &["--size", "64x48", "--resize-to", "20000x10"],
+    ];
+    for extra in cases {
+        let mut args = vec!["--frames", "2", "--screenshot", &shot_arg];
+        args.extend_from_slice(extra);
+        let Some(output) = view_in_xvfb(&args) else {
+            return;
+        };
+        let lines = errors(&output);
+        assert!(!output.status.success(), "{extra:?} succeeded: {lines:?}");
+        let error_lines: Vec<&String> = lines.iter().filter(|l| l.starts_with("error")).collect();
+        assert_eq!(error_lines.len(), 1, "{lines:?}");
+        assert!(
+            error_lines[0].contains("pixels per side"),
+            "{}",
+            error_lines[0]
+        );
+        assert!(!lines.iter().any(|l| l.contains("panicked")), "{lines:?}");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+    }
+}

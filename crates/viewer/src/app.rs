@@ -12,7 +12,7 @@ use glossy_renderer::{
 };
 use glossy_scene::Scene;
 use std::collections::{HashSet, VecDeque};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
@@ -93,6 +93,8 @@ struct Gfx {
     /// GPU timestamp timer of the renderer's passes (the one `glossy bench` uses), where the
     /// adapter has timestamp queries.
     timer: Option<GpuTimer>,
+    /// The first wgpu error no error scope caught; wgpu's default would panic.
+    gpu_error: Arc<Mutex<Option<String>>>,
 }
 
 struct EguiGfx {
@@ -196,6 +198,22 @@ impl App {
                 .map_err(|e| ViewerError::Window(e.to_string()))?,
         );
         let gpu = Gpu::new(self.config.backend)?;
+        let max = gpu.max_texture_side();
+        let sizes = std::iter::once(self.config.window_size)
+            .chain(self.script.as_ref().and_then(|s| s.script.resize_to));
+        for [width, height] in sizes {
+            if width > max || height > max {
+                return Err(RenderError::InvalidSize { width, height, max }.into());
+            }
+        }
+        let gpu_error = Arc::new(Mutex::new(None::<String>));
+        let sink = gpu_error.clone();
+        gpu.device
+            .on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+                if let Ok(mut slot) = sink.lock() {
+                    slot.get_or_insert_with(|| e.to_string());
+                }
+            }));
         let surface = gpu
             .instance
             .create_surface(window.clone())
@@ -226,8 +244,8 @@ impl App {
         let config = wgpu::SurfaceConfiguration {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             format,
-            width: size.width.max(1),
-            height: size.height.max(1),
+            width: size.width.clamp(1, max),
+            height: size.height.clamp(1, max),
             present_mode: present_mode(self.settings.vsync),
             desired_maximum_frame_latency: 2,
             alpha_mode,
@@ -286,6 +304,7 @@ impl App {
             to_frame,
             egui,
             timer,
+            gpu_error,
         };
         if size.width > 0 && size.height > 0 {
             gfx.configure();
@@ -809,6 +828,23 @@ impl App {
     }
 }
 
+impl App {
+    /// Turns an error wgpu reported outside any error scope into the viewer's error.
+    fn check_gpu_error(&self) -> Result<(), ViewerError> {
+        let Some(gfx) = &self.gfx else {
+            return Ok(());
+        };
+        let error = gfx.gpu_error.lock().ok().and_then(|mut slot| slot.take());
+        match error {
+            Some(e) => Err(ViewerError::Surface(format!(
+                "GPU error: {}",
+                e.split_whitespace().collect::<Vec<_>>().join(" ")
+            ))),
+            None => Ok(()),
+        }
+    }
+}
+
 impl Gfx {
     fn configure(&mut self) {
         self.surface.configure(&self.gpu.device, &self.config);
@@ -872,6 +908,9 @@ impl ApplicationHandler for App {
             Ok(gfx) => {
                 gfx.window.request_redraw();
                 self.gfx = Some(gfx);
+                if let Err(e) = self.check_gpu_error() {
+                    self.fail(event_loop, e);
+                }
             }
             Err(e) => self.fail(event_loop, e),
         }
@@ -938,7 +977,8 @@ impl ApplicationHandler for App {
                 self.controls.looking = false;
             }
             WindowEvent::RedrawRequested => {
-                if let Err(e) = self.frame() {
+                let result = self.frame().and_then(|()| self.check_gpu_error());
+                if let Err(e) = result {
                     self.fail(event_loop, e);
                 }
             }
