@@ -36,6 +36,13 @@ pub enum Command {
     ///
     /// Example: glossy export --view paper --size 320x256 --out-dir paper-export
     Export(ExportArgs),
+    /// Time every reflection mode along the same camera path: the paper's figure 9 on this
+    /// adapter, with per-pass GPU times and the peers' techniques side by side.
+    ///
+    /// Examples:
+    ///   glossy bench --frames 50 --markdown fig9.md --json fig9.json
+    ///   glossy bench --sweep triangles --frames 10 --csv tri.csv --plot tri.png
+    Bench(BenchArgs),
     /// Open an interactive viewer window: orbit, fly, and change every parameter live.
     ///
     /// Scripted (for tests and demos): render N frames, write a screenshot, exit:
@@ -238,6 +245,77 @@ pub struct RenderArgs {
     /// Also write statistics (adapter, backend, triangles, timings) to this JSON file.
     #[arg(long)]
     pub stats: Option<std::path::PathBuf>,
+}
+
+/// What `glossy bench --sweep` varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SweepArg {
+    /// The cathedral at about 10k, 40k, 160k and 640k triangles (at --size).
+    Triangles,
+    /// Image sizes 640x512, 1280x1024, 1920x1536 and 2560x2048.
+    Size,
+}
+
+impl SweepArg {
+    /// `triangles` or `size`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SweepArg::Triangles => "triangles",
+            SweepArg::Size => "size",
+        }
+    }
+}
+
+/// How `glossy bench` times frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ClockArg {
+    /// GPU timestamp queries where the adapter has them, else CPU wall time.
+    Auto,
+    /// GPU timestamp queries; an error where the adapter lacks them.
+    Gpu,
+    /// CPU wall time from recording to completion of each frame (no per-pass times).
+    Cpu,
+}
+
+/// `glossy bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Scene, camera (the start of the camera path) and material. --mode, --attenuation and
+    /// --planes are set by each of --modes.
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Modes to time, comma-separated, in report order: none, mirror, glossy-64, glossy-128
+    /// (the paper's figure 9), glossy-analytic, and the peers gauss-fullres, kawase-depth,
+    /// accum-16.
+    #[arg(long, value_delimiter = ',', default_value = crate::bench::DEFAULT_MODES)]
+    pub modes: Vec<String>,
+    /// Frames measured per mode.
+    #[arg(long, default_value_t = 100)]
+    pub frames: u32,
+    /// Frames rendered per mode before measuring.
+    #[arg(long, default_value_t = 10)]
+    pub warmup: u32,
+    /// Image size in pixels, `WxH` (the paper: 1280x1024).
+    #[arg(long, default_value = "1280x1024", value_parser = parse_size)]
+    pub size: [u32; 2],
+    /// Vary the work: scene triangles or image size.
+    #[arg(long, value_enum)]
+    pub sweep: Option<SweepArg>,
+    /// Clock for frame times.
+    #[arg(long, value_enum, default_value_t = ClockArg::Auto)]
+    pub clock: ClockArg,
+    /// Write everything machine-readable to this JSON file.
+    #[arg(long)]
+    pub json: Option<std::path::PathBuf>,
+    /// Write a markdown table shaped like the paper's figure 9.
+    #[arg(long)]
+    pub markdown: Option<std::path::PathBuf>,
+    /// Write one CSV row per run and mode.
+    #[arg(long)]
+    pub csv: Option<std::path::PathBuf>,
+    /// Plot the sweep's frame time per mode to this PNG (with --sweep).
+    #[arg(long)]
+    pub plot: Option<std::path::PathBuf>,
 }
 
 /// `glossy figures`.

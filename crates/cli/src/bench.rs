@@ -3,7 +3,9 @@
 //! today rendered by the same renderer on the same scene and camera path.
 //!
 //! Every mode renders the same frames of the same camera path, one frame per submission, waiting
-//! for each to finish, so a frame's time is all of its work and nothing of the next one. Pass
+//! for each to finish, so a frame's time is all of its work and nothing of the next one. Modes
+//! take turns frame by frame (each with its own renderer and scene upload), so a change in the
+//! machine's load during the run reaches every mode alike. Pass
 //! times come from GPU timestamp queries where the adapter has them, else only the frame's CPU
 //! wall time (submit to completion) is known.
 
@@ -309,54 +311,76 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             .progress_chars("=> "),
     );
 
-    let mut renderer = Renderer::new(&gpu.device, OFFSCREEN_FORMAT, base_options.clip_method)?;
+    // One renderer per mode, so that interleaving modes frame by frame never recreates a
+    // reflection target or refits planes that the mode's own previous frame had ready.
+    let mut renderers = modes
+        .iter()
+        .map(|_| Renderer::new(&gpu.device, OFFSCREEN_FORMAT, base_options.clip_method))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut runs = Vec::new();
     let mut camera_path = String::new();
-    let mut cached: Option<(Option<f32>, Scene, GpuScene)> = None;
+    let mut cached: Option<(Option<f32>, Scene, Vec<GpuScene>)> = None;
     for (size, detail) in points {
         let reuse = matches!(&cached, Some((d, _, _)) if *d == detail);
         if !reuse {
+            // Free the previous detail's uploads before making the next.
+            drop(cached.take());
             let mut scene_args = args.scene.clone();
             if let Some(detail) = detail {
                 scene_args.detail = detail;
             }
             let scene = scene_args::load_scene(&scene_args)?;
-            let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), &scene)?;
-            cached = Some((detail, scene, gpu_scene));
+            let gpu_scenes = renderers
+                .iter()
+                .map(|r| GpuScene::new(&gpu.device, &gpu.queue, r.pipelines(), &scene))
+                .collect::<Result<Vec<_>, _>>()?;
+            cached = Some((detail, scene, gpu_scenes));
         }
-        let Some((_, scene, gpu_scene)) = &cached else {
+        let Some((_, scene, gpu_scenes)) = &cached else {
             unreachable!("the scene was just loaded")
         };
         let start_view = scene_args::view(&args.scene, scene)?;
         let path = CameraPath::new(&start_view);
         camera_path = path.describe();
         let target = Target::new(&gpu.device, size);
-        let mut reports = Vec::new();
-        for mode in &modes {
-            progress.set_prefix(format!(
-                "{} {}x{} {}k",
-                mode.name,
-                size[0],
-                size[1],
-                scene.triangle_count() / 1000
-            ));
-            let options = mode.options(&base_options);
-            let report = measure(
-                &gpu,
-                &mut renderer,
-                gpu_scene,
-                scene,
-                &path,
-                &target,
-                &options,
-                mode,
-                args,
-                timer.as_ref(),
-                &progress,
-            )
-            .with_context(|| format!("mode {}", mode.name))?;
-            reports.push(report);
+        progress.set_prefix(format!(
+            "{}x{} {}k triangles",
+            size[0],
+            size[1],
+            scene.triangle_count() / 1000
+        ));
+        let mut samples: Vec<Samples> = modes.iter().map(|_| Samples::default()).collect();
+        let options: Vec<RenderOptions> = modes.iter().map(|m| m.options(&base_options)).collect();
+        // Frame by frame, every mode in turn: a change in the machine's load (other processes,
+        // clocks) then touches all modes alike instead of whichever ran at the time.
+        for frame in 0..args.warmup + args.frames {
+            for (i, mode) in modes.iter().enumerate() {
+                let sample = render_frame(
+                    &gpu,
+                    &mut renderers[i],
+                    &gpu_scenes[i],
+                    scene,
+                    &path,
+                    &target,
+                    &options[i],
+                    frame,
+                    args,
+                    timer.as_ref(),
+                )
+                .with_context(|| format!("mode {}", mode.name))?;
+                progress.inc(1);
+                if frame >= args.warmup {
+                    samples[i].add(sample);
+                } else {
+                    samples[i].warmup(&sample);
+                }
+            }
         }
+        let mut reports: Vec<ModeReport> = modes
+            .iter()
+            .zip(samples)
+            .map(|(mode, samples)| samples.summarise(mode))
+            .collect::<Result<_>>()?;
         let mirror_ms = reports
             .iter()
             .find(|r| r.name == "mirror")
@@ -494,79 +518,35 @@ impl CameraPath {
     }
 }
 
-/// Renders `args.warmup` then `args.frames` frames of one mode and summarises them.
-#[allow(clippy::too_many_arguments)]
-fn measure(
-    gpu: &Gpu,
-    renderer: &mut Renderer,
-    gpu_scene: &GpuScene,
-    scene: &Scene,
-    path: &CameraPath,
-    target: &Target,
-    options: &RenderOptions,
-    mode: &BenchMode,
-    args: &BenchArgs,
-    timer: Option<&GpuTimer>,
-    progress: &ProgressBar,
-) -> Result<ModeReport> {
-    let plane = reflector_plane(scene);
-    let mut gpu_ms = Vec::new();
-    let mut cpu_ms = Vec::new();
-    let mut passes: Vec<(String, Vec<f64>)> = Vec::new();
-    let mut last_report = None;
-    let mut plane_fit_ms = None;
-    let total = args.warmup + args.frames;
-    for frame in 0..total {
-        // The warm-up frames walk the same path, so caches see what the measured frames see.
-        let t = if args.frames > 1 {
-            (frame.saturating_sub(args.warmup)) as f32 / (args.frames - 1) as f32
-        } else {
-            0.0
-        };
-        let camera = camera_for_view(&path.at(t), target.size);
-        let start = Instant::now();
-        if let Some(timer) = timer {
-            timer.begin_frame();
-        }
-        let mut encoder = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("bench frame"),
-            });
-        let report = renderer.render(
-            &gpu.device,
-            &gpu.queue,
-            &mut encoder,
-            gpu_scene,
-            plane,
-            &camera,
-            &target.view,
-            target.size,
-            options,
-            timer,
-        )?;
-        if let Some(timer) = timer {
-            timer.resolve(&mut encoder);
-        }
-        gpu.queue.submit([encoder.finish()]);
-        let timings = match timer {
-            Some(timer) => Some(timer.read(&gpu.device)?),
-            None => {
-                gpu.device
-                    .poll(wgpu::PollType::wait_indefinitely())
-                    .map_err(|e| anyhow::anyhow!("GPU: {e}"))?;
-                None
-            }
-        };
-        let elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
-        progress.inc(1);
-        plane_fit_ms = plane_fit_ms.or(report.reflection.and_then(|r| r.plane_fit_ms));
-        if frame < args.warmup {
-            continue;
-        }
-        cpu_ms.push(elapsed_ms);
-        if let Some(timings) = timings {
-            gpu_ms.push(timings.span_ms);
+/// What one frame of one mode measured.
+struct FrameSample {
+    report: glossy_renderer::FrameReport,
+    cpu_ms: f64,
+    timings: Option<glossy_renderer::FrameTimings>,
+}
+
+/// The measured frames of one mode.
+#[derive(Default)]
+struct Samples {
+    gpu_ms: Vec<f64>,
+    cpu_ms: Vec<f64>,
+    passes: Vec<(String, Vec<f64>)>,
+    last_report: Option<glossy_renderer::FrameReport>,
+    plane_fit_ms: Option<f64>,
+}
+
+impl Samples {
+    fn warmup(&mut self, sample: &FrameSample) {
+        self.plane_fit_ms = self
+            .plane_fit_ms
+            .or(sample.report.reflection.and_then(|r| r.plane_fit_ms));
+    }
+
+    fn add(&mut self, sample: FrameSample) {
+        self.warmup(&sample);
+        self.cpu_ms.push(sample.cpu_ms);
+        if let Some(timings) = sample.timings {
+            self.gpu_ms.push(timings.span_ms);
             // A pass recorded several times a frame (accum-16's mirrored renders) counts as
             // their sum: the frame's cost of that step.
             let mut frame_passes: Vec<(&str, f64)> = Vec::new();
@@ -577,39 +557,108 @@ fn measure(
                 }
             }
             for (name, ms) in frame_passes {
-                match passes.iter_mut().find(|(n, _)| n == name) {
+                match self.passes.iter_mut().find(|(n, _)| n == name) {
                     Some((_, times)) => times.push(ms),
-                    None => passes.push((name.to_string(), vec![ms])),
+                    None => self.passes.push((name.to_string(), vec![ms])),
                 }
             }
         }
-        last_report = Some(report);
+        self.last_report = Some(sample.report);
     }
-    let Some(report) = last_report else {
-        bail!("no frame was measured");
+
+    fn summarise(self, mode: &BenchMode) -> Result<ModeReport> {
+        let Some(report) = self.last_report else {
+            bail!("mode {}: no frame was measured", mode.name);
+        };
+        let frame_ms = if self.gpu_ms.is_empty() {
+            &self.cpu_ms
+        } else {
+            &self.gpu_ms
+        };
+        let median_ms = median(frame_ms);
+        let reflection = report.reflection;
+        Ok(ModeReport {
+            name: mode.name.to_string(),
+            triangles: report.triangles_drawn,
+            frame_ms_median: median_ms,
+            frame_ms_min: frame_ms.iter().copied().fold(f64::INFINITY, f64::min),
+            frame_ms_max: frame_ms.iter().copied().fold(0.0, f64::max),
+            fps: 1e3 / median_ms.max(1e-9),
+            cpu_frame_ms_median: median(&self.cpu_ms),
+            ratio_to_mirror: None,
+            reflection_size: reflection.map(|r| r.reflection_size),
+            planes: reflection.map_or(0, |r| r.planes),
+            plane_fit_ms: self.plane_fit_ms,
+            passes: self
+                .passes
+                .into_iter()
+                .map(|(name, times)| PassReport {
+                    name,
+                    ms_median: median(&times),
+                })
+                .collect(),
+        })
+    }
+}
+
+/// Renders frame `frame` of the path (warm-up frames stand at its start) and waits for it.
+#[allow(clippy::too_many_arguments)]
+fn render_frame(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    gpu_scene: &GpuScene,
+    scene: &Scene,
+    path: &CameraPath,
+    target: &Target,
+    options: &RenderOptions,
+    frame: u32,
+    args: &BenchArgs,
+    timer: Option<&GpuTimer>,
+) -> Result<FrameSample> {
+    let t = if args.frames > 1 {
+        frame.saturating_sub(args.warmup) as f32 / (args.frames - 1) as f32
+    } else {
+        0.0
     };
-    let frame_ms = if gpu_ms.is_empty() { &cpu_ms } else { &gpu_ms };
-    let median_ms = median(frame_ms);
-    let reflection = report.reflection;
-    Ok(ModeReport {
-        name: mode.name.to_string(),
-        triangles: report.triangles_drawn,
-        frame_ms_median: median_ms,
-        frame_ms_min: frame_ms.iter().copied().fold(f64::INFINITY, f64::min),
-        frame_ms_max: frame_ms.iter().copied().fold(0.0, f64::max),
-        fps: 1e3 / median_ms.max(1e-9),
-        cpu_frame_ms_median: median(&cpu_ms),
-        ratio_to_mirror: None,
-        reflection_size: reflection.map(|r| r.reflection_size),
-        planes: reflection.map_or(0, |r| r.planes),
-        plane_fit_ms,
-        passes: passes
-            .into_iter()
-            .map(|(name, times)| PassReport {
-                name,
-                ms_median: median(&times),
-            })
-            .collect(),
+    let camera = camera_for_view(&path.at(t), target.size);
+    let start = Instant::now();
+    if let Some(timer) = timer {
+        timer.begin_frame();
+    }
+    let mut encoder = gpu
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("bench frame"),
+        });
+    let report = renderer.render(
+        &gpu.device,
+        &gpu.queue,
+        &mut encoder,
+        gpu_scene,
+        reflector_plane(scene),
+        &camera,
+        &target.view,
+        target.size,
+        options,
+        timer,
+    )?;
+    if let Some(timer) = timer {
+        timer.resolve(&mut encoder);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    let timings = match timer {
+        Some(timer) => Some(timer.read(&gpu.device)?),
+        None => {
+            gpu.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| anyhow::anyhow!("GPU: {e}"))?;
+            None
+        }
+    };
+    Ok(FrameSample {
+        report,
+        cpu_ms: start.elapsed().as_secs_f64() * 1e3,
+        timings,
     })
 }
 

@@ -1,6 +1,7 @@
 //! `glossy`: render, and more, for real-time glossy reflections on planar surfaces.
 
 mod args;
+mod bench;
 mod export;
 mod figures;
 mod paper_figures;
@@ -17,6 +18,7 @@ fn main() -> std::process::ExitCode {
         args::Command::Figures(args) => figures::run(&args),
         args::Command::Export(args) => export::run(&args),
         args::Command::PaperFigures(args) => paper_figures::run(&args),
+        args::Command::Bench(args) => bench::run(&args),
         args::Command::View(args) => view::run(&args),
     };
     match result {
