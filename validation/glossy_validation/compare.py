@@ -61,6 +61,13 @@ def mean_flip(err: np.ndarray, mask: np.ndarray | None = None) -> float:
     return float(err[mask].mean())
 
 
+def mean_luminance(srgb: np.ndarray, mask: np.ndarray) -> float:
+    """Mean linear (Rec. 709) luminance of an sRGB image over `mask`."""
+    lin = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+    y = lin @ np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
+    return float(y[mask].mean())
+
+
 def floor_mask(mask_srgb: np.ndarray) -> np.ndarray:
     """Boolean floor mask from glossy's `--debug-view stencil-mask` render (white on black)."""
     return mask_srgb.mean(axis=-1) > 0.5

@@ -240,6 +240,10 @@ def main(argv: list[str] | None = None) -> int:
                         "fade_rate": fade if mode != "mirror" else None,
                         "flip_floor": compare.mean_flip(e, mask),
                         "flip_image": compare.mean_flip(e),
+                        # Where FLIP is high, is the reflection too dark (fade, Fresnel) or too
+                        # bright? Mean linear luminance over the floor, ours and the reference.
+                        "floor_luminance": compare.mean_luminance(img, mask),
+                        "floor_luminance_reference": compare.mean_luminance(refs[(v, a)], mask),
                         "picture": pic,
                     })
                 log(f"view {v} ggx {a}: " + ", ".join(
@@ -336,6 +340,13 @@ def markdown(r: dict) -> str:
     for (v, a), m in by.items():
         lines.append(f"| {v} | {a:g} | " + " | ".join(f"{m[k]['flip_image']:.4f}" if k in m else "-" for k in modes) + " |")
     t = r["targets"]
+    lines += ["", "## Floor brightness, ours / reference (mean linear luminance over the floor)", "",
+              "| view | GGX alpha | " + " | ".join(modes) + " |",
+              "|---|---:|" + "---:|" * len(modes)]
+    for (v, a), m in by.items():
+        lines.append(f"| {v} | {a:g} | " + " | ".join(
+            f"{m[k]['floor_luminance'] / max(m[k]['floor_luminance_reference'], 1e-9):.2f}" if k in m else "-"
+            for k in modes) + " |")
     lines += ["", "## Targets", "", f"**{t['glossy128_vs_mirror']['rule']}**: "
               f"{'met' if t['glossy128_vs_mirror']['met'] else 'NOT met'}", "",
               "| view | GGX alpha | glossy-128 | mirror | ratio |", "|---|---:|---:|---:|---:|"]

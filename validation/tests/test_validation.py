@@ -134,3 +134,12 @@ def test_mitsuba_reflects_the_wall_in_the_floor_and_roughness_spreads_it(tmp_pat
     img, cached = reference.reference(e, 0.0, 4, 3, tmp_path / "cache")
     img2, cached2 = reference.reference(e, 0.0, 4, 3, tmp_path / "cache")
     assert not cached and cached2 and np.array_equal(img, img2)
+
+
+def test_mean_luminance_decodes_srgb_over_the_mask():
+    img = np.zeros((2, 2, 3), dtype=np.float32)
+    img[0, 0] = 1.0
+    img[1, 1] = 0.5
+    mask = np.array([[True, False], [False, True]])
+    # sRGB 0.5 is linear 0.214; white is 1.
+    assert math.isclose(compare.mean_luminance(img, mask), (1.0 + 0.21404) / 2, rel_tol=1e-3)

@@ -214,19 +214,13 @@ pub fn run(args: &PaperFiguresArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     // All rendered: move every file into place.
-    for (full, thumb) in done {
+    eprintln!("wrote {} images at {width}x{height}:", FIGURES.len());
+    for (figure, (full, thumb)) in FIGURES.iter().zip(done) {
+        eprintln!("  {}  {}", full.target().display(), figure.caption);
         full.commit()?;
         if let Some(thumb) = thumb {
             thumb.commit()?;
         }
-    }
-    eprintln!(
-        "wrote {} images at {width}x{height} to {}",
-        FIGURES.len(),
-        args.out_dir.display()
-    );
-    for f in &FIGURES {
-        eprintln!("  {}.png  {}", f.stem, f.caption);
     }
     Ok(())
 }
