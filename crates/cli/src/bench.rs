@@ -824,11 +824,11 @@ fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
             )
         })
         .collect();
+    // The adapter's name without its parenthesised details keeps the title inside the image.
+    let adapter = report.adapter.split(" (").next().unwrap_or(&report.adapter);
     let chart = glossy_plot::Chart::new(
         format!(
-            "glossy bench on {} ({}): frame time against {}",
-            report.adapter,
-            report.clock,
+            "glossy bench, {adapter}: frame time against {}",
             if by_size {
                 "image size"
             } else {
