@@ -329,7 +329,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             if let Some(detail) = detail {
                 scene_args.detail = detail;
             }
-            let scene = scene_args::load_scene(&scene_args)?;
+            let mut scene = scene_args::load_scene(&scene_args)?;
+            scene_args::fit_to_adapter(&mut scene, &gpu.device.limits())?;
             let gpu_scenes = renderers
                 .iter()
                 .map(|r| GpuScene::new(&gpu.device, &gpu.queue, r.pipelines(), &scene))
