@@ -1,30 +1,8 @@
 //! `glossy bench` in its short form (as CI runs it): the JSON has every mode with sane numbers,
 //! and bad inputs fail at once with one line and no files left behind.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn glossy(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_glossy"))
-        .args(args)
-        .output()
-        .expect("run glossy")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn errors(output: &Output) -> Vec<String> {
-    String::from_utf8_lossy(&output.stderr)
-        .lines()
-        .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
-        .map(str::to_owned)
-        .collect()
-}
+mod common;
+use common::{errors, glossy, temp_dir};
 
 const ALL_MODES: [&str; 8] = [
     "none",

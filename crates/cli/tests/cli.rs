@@ -1,31 +1,8 @@
 //! The `glossy` command end to end: a successful render with its statistics, and every bad
 //! input rejected with one line, a non-zero exit and no PNG left behind.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn glossy(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_glossy"))
-        .args(args)
-        .output()
-        .expect("run glossy")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// stderr without the loader's XDG_RUNTIME_DIR noise of headless machines.
-fn errors(output: &Output) -> Vec<String> {
-    String::from_utf8_lossy(&output.stderr)
-        .lines()
-        .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
-        .map(str::to_owned)
-        .collect()
-}
+mod common;
+use common::{errors, glossy, temp_dir};
 
 #[test]
 fn render_writes_a_png_and_stats() {

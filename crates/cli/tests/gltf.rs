@@ -5,7 +5,10 @@
 
 use glam::{Mat4, Vec3};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
+use common::{errors as stderr_lines, glossy, temp_dir};
 
 fn shared() -> Option<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/gltf");
@@ -15,28 +18,6 @@ fn shared() -> Option<PathBuf> {
         println!("skipped: {} is absent", dir.display());
         None
     }
-}
-
-fn glossy(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_glossy"))
-        .args(args)
-        .output()
-        .expect("run glossy")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn stderr_lines(output: &Output) -> Vec<String> {
-    String::from_utf8_lossy(&output.stderr)
-        .lines()
-        .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
-        .map(str::to_owned)
-        .collect()
 }
 
 /// Renders `scene` into `dir/NAME.png` (128x96 unless `extra` gives `--size`), returning the

@@ -1,22 +1,8 @@
 //! `glossy render --mode` with the peer techniques (docs/peers.md): each renders, and its
 //! statistics count every mirrored render of the scene.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn glossy(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_glossy"))
-        .args(args)
-        .output()
-        .expect("run glossy")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::{glossy, temp_dir};
 
 #[test]
 fn every_peer_mode_renders_and_counts_its_mirrored_renders() {
