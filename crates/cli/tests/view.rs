@@ -112,6 +112,25 @@ fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f32 {
 }
 
 /// Leaves both images in target/golden-failures for a failing comparison.
+/// Asserts a screenshot matches its reference render within [`MAX_MEAN_FLIP`], keeping both
+/// images (as `name-*.png`) where it does not.
+fn assert_view_matches(
+    name: &str,
+    label: &str,
+    reference: &image::RgbaImage,
+    view: &image::RgbaImage,
+) {
+    let mean = flip_mean(reference, view);
+    eprintln!("{label}: mean FLIP {mean:.6}");
+    if mean > MAX_MEAN_FLIP {
+        keep_failure(name, reference, view);
+    }
+    assert!(
+        mean <= MAX_MEAN_FLIP,
+        "{label}: mean FLIP {mean} > {MAX_MEAN_FLIP}"
+    );
+}
+
 fn keep_failure(name: &str, reference: &image::RgbaImage, test: &image::RgbaImage) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/golden-failures");
     if std::fs::create_dir_all(&dir).is_ok() {
@@ -156,10 +175,7 @@ fn no_ui_screenshot_matches_render() {
         "view vs render: mean FLIP {mean:.6}, {identical} of {} pixels identical",
         256 * 192
     );
-    if mean > MAX_MEAN_FLIP {
-        keep_failure("view-match", &reference, &view);
-    }
-    assert!(mean <= MAX_MEAN_FLIP, "mean FLIP {mean} > {MAX_MEAN_FLIP}");
+    assert_view_matches("view-match", "view vs render", &reference, &view);
     // The bound tells views apart: another camera is far above it.
     let other = render("low", "256x192", &dir.join("other.png"));
     let other_mean = flip_mean(&other, &view);
@@ -215,12 +231,7 @@ fn gltf_scene_matches_render() {
     let rendered = run(command);
     assert!(rendered.status.success(), "render: {:?}", errors(&rendered));
     let reference = image::open(&reference_path).unwrap().to_rgba8();
-    let mean = flip_mean(&reference, &view);
-    eprintln!("glTF view vs render: mean FLIP {mean:.6}");
-    if mean > MAX_MEAN_FLIP {
-        keep_failure("view-gltf", &reference, &view);
-    }
-    assert!(mean <= MAX_MEAN_FLIP, "mean FLIP {mean} > {MAX_MEAN_FLIP}");
+    assert_view_matches("view-gltf", "glTF view vs render", &reference, &view);
 }
 
 #[test]
@@ -245,12 +256,7 @@ fn resize_during_the_run_gives_the_new_size() {
     assert_eq!(view.dimensions(), (200, 150));
     // Not stretched: the frame after the resize is the render at the new size.
     let reference = render("paper", "200x150", &dir.join("render.png"));
-    let mean = flip_mean(&reference, &view);
-    eprintln!("resized view vs render: mean FLIP {mean:.6}");
-    if mean > MAX_MEAN_FLIP {
-        keep_failure("view-resize", &reference, &view);
-    }
-    assert!(mean <= MAX_MEAN_FLIP, "mean FLIP {mean} > {MAX_MEAN_FLIP}");
+    assert_view_matches("view-resize", "resized view vs render", &reference, &view);
 }
 
 #[test]
