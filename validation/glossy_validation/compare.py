@@ -71,3 +71,40 @@ def mean_luminance(srgb: np.ndarray, mask: np.ndarray) -> float:
 def floor_mask(mask_srgb: np.ndarray) -> np.ndarray:
     """Boolean floor mask from glossy's `--debug-view stencil-mask` render (white on black)."""
     return mask_srgb.mean(axis=-1) > 0.5
+
+
+def _linear_luminance(srgb: np.ndarray) -> np.ndarray:
+    lin = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+    return lin @ np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
+
+
+def row_thirds(mask: np.ndarray) -> list[np.ndarray]:
+    """The mask split into its top, middle and bottom third of rows: the rows from the first to
+    the last that hold a mask pixel, cut into three bands of (nearly) equal height (the first
+    bands get the extra rows). Each band is the mask restricted to its rows."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        raise ValueError("the floor mask is empty: the floor is not in view")
+    bands = []
+    for part in np.array_split(np.arange(rows[0], rows[-1] + 1), 3):
+        m = np.zeros_like(mask)
+        if part.size:
+            m[part] = mask[part]
+        bands.append(m)
+    return bands
+
+
+def luminance_ratio(ours: np.ndarray, reference: np.ndarray, mask: np.ndarray) -> float | None:
+    """Mean linear luminance of ours over the reference's, over `mask` (None where the mask is
+    empty or the reference is black there)."""
+    if not mask.any():
+        return None
+    ref = float(_linear_luminance(reference)[mask].mean())
+    if ref <= 1e-9:
+        return None
+    return float(_linear_luminance(ours)[mask].mean()) / ref
+
+
+def luminance_ratio_thirds(ours: np.ndarray, reference: np.ndarray, mask: np.ndarray) -> list[float | None]:
+    """`luminance_ratio` in the top, middle and bottom third of the mask's rows."""
+    return [luminance_ratio(ours, reference, m) for m in row_thirds(mask)]

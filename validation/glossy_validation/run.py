@@ -1,12 +1,13 @@
-"""`scripts/validate`: export each view, path-trace references, render our modes, compare with FLIP,
-calibrate the GGX mapping on the `paper` view, and write report.json, report.md and pictures.
+"""`scripts/validate`: export each view, path-trace references, render every mode, compare with
+FLIP, calibrate the paper model and the peers on the `paper` view, and write report.json,
+report.md, pictures and (full run) the Pareto plot of floor FLIP against frame time.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -17,12 +18,17 @@ from pathlib import Path
 
 import numpy as np
 
-from . import compare, export, mapping, reference
+from . import calibration, cli, compare, export, mapping, modes, pareto, reference
+from .modes import GGX, MIRROR, MIRROR_FRESNEL, PAPER_MODES, PEER_MODES
 
 CALIBRATION_VIEW = "paper"
-#: Modes of ours; the peers are added when `glossy render --mode` knows them.
-OUR_MODES = ["mirror", "glossy-64", "glossy-128", "glossy-analytic"]
-PEER_MODES = ["gauss-fullres", "kawase-depth", "accum-16"]
+#: The modes `best_vs_noise_and_peers` counts as ours.
+OUR_MODES = [GGX, MIRROR, *PAPER_MODES]
+#: GGX alphas whose cases the Pareto plot averages.
+PARETO_ALPHAS = [0.05, 0.1]
+BENCH_SIZE = "1280x1024"
+#: Ratios of ours over the reference's floor luminance that the energy target allows.
+ENERGY_TOLERANCE = 0.05
 
 
 @dataclass
@@ -34,7 +40,7 @@ class Config:
     views: list[str]
     ggx_alphas: list[float]
     fade_grid: list[float]
-    custom: tuple[str, str] | None = None
+    peer_alpha_deg_grid: list[float]
     calibration_mode: str = "glossy-128"
     seeds: tuple[int, int] = (1, 2)
     extra: dict = field(default_factory=dict)
@@ -45,8 +51,9 @@ def quick_config() -> Config:
         size=(320, 256),
         spp=24,
         views=["paper", "aisle"],
-        ggx_alphas=[0.05, 0.1],
+        ggx_alphas=[0.0, 0.05, 0.2],
         fade_grid=[0.0, 5.0, 15.0, 30.0],
+        peer_alpha_deg_grid=[0.0, 1.0, 2.0, 4.0, 8.0],
     )
 
 
@@ -55,49 +62,65 @@ def full_config() -> Config:
         size=(640, 512),
         spp=64,
         views=["paper", "overview", "aisle", "low", "back"],
-        ggx_alphas=[0.0, 0.02, 0.05, 0.1],
+        ggx_alphas=[0.0, 0.02, 0.05, 0.1, 0.2, 0.3],
         fade_grid=[0.0, 2.5, 5.0, 10.0, 20.0, 40.0, 80.0],
+        peer_alpha_deg_grid=[0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0],
     )
+
+
+@dataclass(frozen=True)
+class View:
+    """One camera on one scene. `name` is the report's `view`."""
+
+    name: str
+    scene: str = "cathedral"
+    view: str | None = None
+    eye: str | None = None
+    target: str | None = None
+
+    def flags(self) -> list[str]:
+        f = [] if self.scene == "cathedral" else ["--scene", self.scene]
+        if self.eye is not None:
+            return [*f, "--eye", self.eye, "--target", self.target]
+        return [*f, "--view", self.view or self.name]
+
+    @property
+    def file_part(self) -> str:
+        return re.sub(r"[^A-Za-z0-9._-]+", "-", self.name)
+
+
+def views_of(args: cli.Args, cfg: Config) -> list[View]:
+    """The run's views; the first is always the cathedral's `paper` (calibration)."""
+    if args.scene is not None:
+        stem = args.scene.stem
+        vs = [View(CALIBRATION_VIEW), View(f"{stem}:default", str(args.scene), "default")]
+        if args.eye:
+            vs.append(View(f"{stem}:custom", str(args.scene), None, args.eye, args.target))
+        return vs
+    if args.eye:
+        return [View(CALIBRATION_VIEW), View("custom", eye=args.eye, target=args.target)]
+    return [View(v) for v in cfg.views]
 
 
 class Glossy:
     """Runs the `glossy` binary; every failure is reported with its stderr."""
 
-    def __init__(self, binary: Path, log):
+    def __init__(self, binary: Path):
         self.binary = str(binary)
-        self.log = log
         self.renders = 0
+        self.render_s = 0.0
 
-    def run(self, args: list[str]) -> None:
+    def run(self, args: list[str]) -> str:
         cmd = [self.binary, *args]
         env = dict(os.environ)
         env.setdefault("XDG_RUNTIME_DIR", tempfile.gettempdir())
+        t = time.time()
         p = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        self.render_s += time.time() - t
+        self.renders += 1
         if p.returncode != 0:
-            raise RuntimeError(f"{' '.join(cmd)} failed: {p.stderr.strip().splitlines()[-1:]}")
-
-    def modes(self) -> set[str]:
-        """Our modes, plus the peers `glossy render --mode` accepts (named in its --help)."""
-        p = subprocess.run([self.binary, "render", "--help"], capture_output=True, text=True)
-        return set(OUR_MODES) | {m for m in PEER_MODES if m in p.stdout}
-
-
-def view_flags(view: str, custom: tuple[str, str] | None) -> list[str]:
-    if view == "custom" and custom:
-        return ["--eye", custom[0], "--target", custom[1]]
-    return ["--view", view]
-
-
-def mode_flags(mode: str, alpha_deg: float, fade_rate: float) -> list[str]:
-    """`glossy render` flags of one of our modes (or a peer), floor parameters included."""
-    model = ["--alpha-deg", f"{alpha_deg:.6g}", "--fade-rate", f"{fade_rate:.6g}"]
-    if mode == "mirror":
-        return ["--mode", "mirror"]
-    if mode == "glossy-analytic":
-        return ["--mode", "glossy", "--attenuation", "analytic", *model]
-    if mode.startswith("glossy-"):
-        return ["--mode", "glossy", "--attenuation", "planes", "--planes", mode.split("-")[1], *model]
-    return ["--mode", mode, *model]
+            raise RuntimeError(f"{' '.join(cmd)} failed: {p.stderr.strip().splitlines()[-3:]}")
+        return p.stdout
 
 
 def side_by_side(ours: np.ndarray, ref: np.ndarray, err: np.ndarray) -> np.ndarray:
@@ -106,42 +129,17 @@ def side_by_side(ours: np.ndarray, ref: np.ndarray, err: np.ndarray) -> np.ndarr
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="scripts/validate",
-        description="Measure glossy's reflection modes against Mitsuba 3 references with FLIP.",
-    )
-    ap.add_argument("--quick", action="store_true", help="320x256, 24 spp, views paper+aisle, GGX 0.05/0.1 (full: 640x512, 64 spp, 5 views, GGX 0/0.02/0.05/0.1)")
-    ap.add_argument("--eye", help="x,y,z: validate this custom camera (with --target) besides paper")
-    ap.add_argument("--target", help="x,y,z: the point the custom camera looks at")
-    ap.add_argument("--out", default="validation-out", help="output folder (report.json, report.md, pictures)")
-    ap.add_argument("--glossy", required=True, help="path to the glossy binary")
-    ap.add_argument("--cache", default=None, help="reference cache folder (default: OUT/../.validation-cache)")
-    ap.add_argument("--spp", type=int, default=None, help="override the reference samples per pixel")
-    args = ap.parse_args(argv)
-
-    if (args.eye is None) != (args.target is None):
-        print("error: --eye and --target go together", file=sys.stderr)
-        return 2
+    args = cli.parse(sys.argv[1:] if argv is None else argv)
     cfg = quick_config() if args.quick else full_config()
     if args.spp:
         cfg.spp = args.spp
-    if args.eye:
-        for v in (args.eye, args.target):
-            parts = v.split(",")
-            try:
-                if len(parts) != 3:
-                    raise ValueError
-                [float(x) for x in parts]
-            except ValueError:
-                print(f"error: `{v}` is not x,y,z", file=sys.stderr)
-                return 2
-        cfg.custom = (args.eye, args.target)
-        cfg.views = [CALIBRATION_VIEW, "custom"]
+    do_pareto = (not args.quick) if args.pareto is None else args.pareto
+    views = views_of(args, cfg)
 
-    out = Path(args.out)
+    out = args.out
     out.mkdir(parents=True, exist_ok=True)
     (out / "pictures").mkdir(exist_ok=True)
-    cache = Path(args.cache) if args.cache else out.parent / ".validation-cache"
+    cache = args.cache if args.cache else out.parent / ".validation-cache"
     work = Path(tempfile.mkdtemp(prefix="glossy-validate-"))
     t0 = time.time()
 
@@ -151,34 +149,37 @@ def main(argv: list[str] | None = None) -> int:
     try:
         variant = reference.init_mitsuba()
         log(f"mitsuba {reference.mitsuba_version()} ({variant})")
-        glossy = Glossy(Path(args.glossy), log)
-        available = glossy.modes()
-        modes = [m for m in OUR_MODES + PEER_MODES if m in available]
-        missing_peers = [m for m in PEER_MODES if m not in available]
-        if missing_peers:
-            log(f"peer modes not in `glossy render` yet, skipped: {', '.join(missing_peers)}")
+        glossy = Glossy(args.glossy)
+        caps = modes.Capabilities.probe(glossy.binary)
+        run_modes = [m for m in modes.ALL_MODES if m in caps.modes]
+        missing = [m for m in modes.ALL_MODES if m not in caps.modes]
+        if missing:
+            log(f"modes not in this `glossy render`, skipped: {', '.join(missing)}")
         w, h = cfg.size
-        size = f"{w}x{h}"
-        common = ["--size", size, "--shading", "unlit", "--floor-texture", "off"]
+        common = ["--size", f"{w}x{h}", "--shading", "unlit", "--floor-texture", "off"]
 
         exports: dict[str, export.Export] = {}
         masks: dict[str, np.ndarray] = {}
-        for v in cfg.views:
-            vf = view_flags(v, cfg.custom)
-            edir = work / f"export-{v}"
-            glossy.run(["export", *vf, *common, "--out-dir", str(edir), "--overwrite"])
-            exports[v] = export.load(edir)
-            mpath = work / f"mask-{v}.png"
-            glossy.run(["render", *vf, *common, "--debug-view", "stencil-mask", "--out", str(mpath)])
-            masks[v] = compare.floor_mask(reference.read_png_srgb(mpath))
-            log(f"view {v}: exported, floor covers {masks[v].mean():.1%} of the image")
+        iors: dict[str, float] = {}
+        for v in views:
+            edir = work / f"export-{v.file_part}"
+            glossy.run(["export", *v.flags(), *common, "--out-dir", str(edir), "--overwrite"])
+            exports[v.name] = export.load(edir)
+            floor = exports[v.name].floor
+            iors[v.name] = float(floor["material"].get("ior", 1.5)) if floor else 1.5
+            mpath = work / f"mask-{v.file_part}.png"
+            glossy.run(["render", *v.flags(), *common, "--debug-view", "stencil-mask", "--out", str(mpath)])
+            masks[v.name] = compare.floor_mask(reference.read_png_srgb(mpath))
+            if not masks[v.name].any():
+                raise ValueError(f"view {v.name}: the floor is not in view (empty stencil mask)")
+            log(f"view {v.name}: exported, floor covers {masks[v.name].mean():.1%} of the image")
 
         refs: dict[tuple[str, float], np.ndarray] = {}
-        for v in cfg.views:
+        for v in views:
             for a in cfg.ggx_alphas:
-                img, cached = reference.reference(exports[v], a, cfg.spp, cfg.seeds[0], cache)
-                refs[(v, a)] = img
-                log(f"reference {v} ggx {a}: {'cached' if cached else 'rendered'}")
+                img, cached = reference.reference(exports[v.name], a, cfg.spp, cfg.seeds[0], cache)
+                refs[(v.name, a)] = img
+                log(f"reference {v.name} ggx {a:g}: {'cached' if cached else 'rendered'}")
 
         # Noise floor: the same reference with another seed.
         a_noise = 0.05 if 0.05 in cfg.ggx_alphas else cfg.ggx_alphas[-1]
@@ -194,82 +195,144 @@ def main(argv: list[str] | None = None) -> int:
         }
         log(f"noise floor: floor {noise['flip_floor']:.4f}, image {noise['flip_image']:.4f}")
 
-        def ours(v: str, mode: str, alpha_deg: float, fade: float) -> np.ndarray:
-            # The mirror ignores the floor parameters: one render per view.
-            key = "" if mode == "mirror" else f"-{alpha_deg:.4f}-{fade:.3f}"
-            p = work / f"ours-{v}-{mode}{key}.png"
+        by_name = {v.name: v for v in views}
+
+        def ours(vname: str, mode: str, params: dict) -> np.ndarray:
+            p = work / f"ours-{by_name[vname].file_part}-{mode}-{modes.params_key(params)}.png"
             if not p.exists():
-                glossy.run(["render", *view_flags(v, cfg.custom), *common, *mode_flags(mode, alpha_deg, fade), "--out", str(p)])
+                glossy.run(["render", *by_name[vname].flags(), *common, *modes.flags(mode, params, caps),
+                            "--out", str(p)])
             return reference.read_png_srgb(p)
 
-        # Calibration on the paper view: best fade rate per GGX alpha for the calibration mode.
-        calibration = []
-        best: dict[float, float] = {}
-        for a in [x for x in cfg.ggx_alphas if x > 0]:
-            alpha_deg = mapping.Mapping(1.0, 0.0).params(a)[0]
-            scores = []
-            for k in cfg.fade_grid:
-                e = compare.flip_map(refs[(CALIBRATION_VIEW, a)], ours(CALIBRATION_VIEW, cfg.calibration_mode, alpha_deg, k))
-                scores.append((compare.mean_flip(e, masks[CALIBRATION_VIEW]), k))
-            score, k_best = min(scores)
-            best[a] = k_best
-            calibration.append({"ggx_alpha": a, "alpha_deg": alpha_deg,
-                                "grid": [{"fade_rate": k, "flip_floor": s} for s, k in scores],
-                                "best_fade_rate": k_best})
-            log(f"calibration ggx {a}: best fade rate {k_best} (floor FLIP {score:.4f})")
-        fitted = mapping.fit(best)
+        def floor_flip(vname: str, a: float, img: np.ndarray) -> float:
+            return compare.mean_flip(compare.flip_map(refs[(vname, a)], img), masks[vname])
+
+        # The paper model's calibration on the paper view (unchanged): the best fade rate per GGX
+        # alpha for glossy-128, then mapping.fit.
+        calib_alphas = [x for x in cfg.ggx_alphas if x > 0]
+        paper_calibration, best_fade = [], {}
+        if cfg.calibration_mode in run_modes and calib_alphas:
+            for a in calib_alphas:
+                alpha_deg = mapping.Mapping(1.0, 0.0).params(a)[0]
+                scores = [(floor_flip(CALIBRATION_VIEW, a, ours(CALIBRATION_VIEW, cfg.calibration_mode,
+                                                                 {"alpha_deg": alpha_deg, "fade_rate": k})), k)
+                          for k in cfg.fade_grid]
+                score, k_best = min(scores)
+                best_fade[a] = k_best
+                paper_calibration.append({"ggx_alpha": a, "alpha_deg": alpha_deg,
+                                          "grid": [{"fade_rate": k, "flip_floor": s} for s, k in scores],
+                                          "best_fade_rate": k_best})
+                log(f"calibration paper model ggx {a:g}: best fade rate {k_best:g} (floor FLIP {score:.4f})")
+        fitted = mapping.fit(best_fade) if best_fade else mapping.Mapping(0.0, 0.0)
         log(f"mapping: k0 {fitted.k0:.3f}, p {fitted.p:.3f}")
 
-        cases = []
-        for v in cfg.views:
-            mask = masks[v]
+        # The peers' calibration on the paper view: blur size x Fresnel per GGX alpha.
+        peer_tables: dict[str, calibration.PeerTable] = {}
+        peer_calibration = []
+        for peer in [m for m in PEER_MODES if m in run_modes]:
+            imgs = {(d, fr): ours(CALIBRATION_VIEW, peer, {"alpha_deg": d, "fresnel": fr})
+                    for d in cfg.peer_alpha_deg_grid for fr in (True, False)}
+            best = {}
             for a in cfg.ggx_alphas:
-                alpha_deg, fade = fitted.params(a)
-                for mode in modes:
-                    img = ours(v, mode, alpha_deg, fade)
-                    e = compare.flip_map(refs[(v, a)], img)
-                    pic = f"pictures/{v}-ggx{a:g}-{mode}.png"
-                    reference.write_png_srgb(out / pic, side_by_side(img, refs[(v, a)], e))
+                grid = [calibration.GridPoint(d, fr, floor_flip(CALIBRATION_VIEW, a, img))
+                        for (d, fr), img in imgs.items()]
+                win = calibration.select(grid)
+                best[a] = win
+                peer_calibration.append({
+                    "peer": peer, "ggx_alpha": a,
+                    "grid": [{"alpha_deg": g.alpha_deg, "fresnel": g.fresnel, "flip_floor": g.flip_floor} for g in grid],
+                    "best_alpha_deg": win.alpha_deg, "best_fresnel": win.fresnel, "best_flip_floor": win.flip_floor,
+                })
+                log(f"calibration {peer} ggx {a:g}: alpha_deg {win.alpha_deg:g}, fresnel "
+                    f"{'on' if win.fresnel else 'off'} (floor FLIP {win.flip_floor:.4f})")
+            peer_tables[peer] = calibration.PeerTable(peer, best)
+        peer_fits = {p: calibration.fit_tan({a: g.alpha_deg for a, g in t.best.items()}) for p, t in peer_tables.items()}
+
+        def params_for(mode: str, vname: str, a: float) -> dict:
+            if mode == GGX:
+                return {"roughness": a, "ior": iors[vname]}
+            if mode == MIRROR_FRESNEL:
+                return {"ior": iors[vname]}
+            if mode == MIRROR:
+                return {}
+            if mode in PAPER_MODES:
+                d, k = fitted.params(a)
+                return {"alpha_deg": d, "fade_rate": k}
+            return peer_tables[mode].params(a)
+
+        cases = []
+        for v in views:
+            mask = masks[v.name]
+            for a in cfg.ggx_alphas:
+                ref = refs[(v.name, a)]
+                for mode in run_modes:
+                    params = params_for(mode, v.name, a)
+                    img = ours(v.name, mode, params)
+                    e = compare.flip_map(ref, img)
+                    pic = f"pictures/{v.file_part}-ggx{a:g}-{mode}.png"
+                    reference.write_png_srgb(out / pic, side_by_side(img, ref, e))
                     cases.append({
-                        "view": v,
-                        "held_out": v != CALIBRATION_VIEW,
+                        "view": v.name,
+                        "scene": v.scene,
+                        "held_out": v.name != CALIBRATION_VIEW,
                         "ggx_alpha": a,
                         "mode": mode,
                         "peer": mode in PEER_MODES,
-                        "alpha_deg": alpha_deg if mode != "mirror" else None,
-                        "fade_rate": fade if mode != "mirror" else None,
+                        "params": params,
+                        "flags": modes.flags(mode, params, caps),
+                        "alpha_deg": params.get("alpha_deg"),
+                        "fade_rate": params.get("fade_rate"),
                         "flip_floor": compare.mean_flip(e, mask),
                         "flip_image": compare.mean_flip(e),
-                        # Where FLIP is high, is the reflection too dark (fade, Fresnel) or too
-                        # bright? Mean linear luminance over the floor, ours and the reference.
+                        # Where FLIP is high, is the reflection too dark or too bright? Mean linear
+                        # luminance over the floor, ours and the reference, also per third of rows.
                         "floor_luminance": compare.mean_luminance(img, mask),
-                        "floor_luminance_reference": compare.mean_luminance(refs[(v, a)], mask),
+                        "floor_luminance_reference": compare.mean_luminance(ref, mask),
+                        "floor_luminance_ratio": compare.luminance_ratio(img, ref, mask),
+                        "floor_luminance_ratio_thirds": compare.luminance_ratio_thirds(img, ref, mask),
                         "picture": pic,
                     })
-                log(f"view {v} ggx {a}: " + ", ".join(
-                    f"{c['mode']} {c['flip_floor']:.3f}" for c in cases if c["view"] == v and c["ggx_alpha"] == a))
+                log(f"view {v.name} ggx {a:g}: " + ", ".join(
+                    f"{c['mode']} {c['flip_floor']:.3f}" for c in cases if c["view"] == v.name and c["ggx_alpha"] == a))
 
         targets = evaluate_targets(cases, noise)
+        pareto_section = None
+        if do_pareto:
+            pareto_section = run_pareto(glossy, caps, cases, views, cfg, params_for, ours, floor_flip,
+                                        args.bench_frames, out, work, log)
         report = {
-            "config": {"size": [w, h], "spp": cfg.spp, "views": cfg.views, "ggx_alphas": cfg.ggx_alphas,
-                       "fade_grid": cfg.fade_grid, "quick": bool(args.quick), "custom": cfg.custom,
+            "config": {"size": [w, h], "spp": cfg.spp, "views": [v.name for v in views],
+                       "scenes": sorted({v.scene for v in views}),
+                       "ggx_alphas": cfg.ggx_alphas, "fade_grid": cfg.fade_grid,
+                       "peer_alpha_deg_grid": cfg.peer_alpha_deg_grid, "quick": bool(args.quick),
+                       "custom": [args.eye, args.target] if args.eye else None,
                        "mitsuba": reference.mitsuba_version(), "variant": variant,
                        "calibration_view": CALIBRATION_VIEW, "calibration_mode": cfg.calibration_mode,
-                       "modes": modes, "peers_missing": missing_peers},
+                       "modes": run_modes, "modes_missing": missing,
+                       "peers_missing": [m for m in PEER_MODES if m in missing],
+                       "glossy_has_model_flag": caps.has_model},
             "noise_floor": noise,
             "mapping": fitted.to_json(),
-            "calibration": calibration,
+            "calibration": paper_calibration,
+            "peer_calibration": {
+                "rule": "per GGX alpha, the (alpha_deg, fresnel) of the grid with the lowest floor FLIP on `paper` "
+                        "(ties: smaller blur, then Fresnel on); held-out views use the table as it is",
+                "tables": {p: [{"ggx_alpha": a, "alpha_deg": g.alpha_deg, "fresnel": g.fresnel,
+                                "flip_floor_paper": g.flip_floor} for a, g in sorted(t.best.items())]
+                           for p, t in peer_tables.items()},
+                "fits": peer_fits,
+                "grids": peer_calibration,
+            },
             "cases": cases,
             "targets": targets,
+            "pareto": pareto_section,
+            "renders": glossy.renders,
             "seconds": time.time() - t0,
         }
-        tmp = out / ".report.json.partial"
-        tmp.write_text(json.dumps(report, indent=2) + "\n")
-        os.replace(tmp, out / "report.json")
-        tmp = out / ".report.md.partial"
-        tmp.write_text(markdown(report))
-        os.replace(tmp, out / "report.md")
-        log(f"wrote {out / 'report.json'}, {out / 'report.md'} and {len(cases)} pictures")
+        write_atomic(out / "report.json", json.dumps(report, indent=2) + "\n")
+        write_atomic(out / "report.md", markdown(report))
+        log(f"wrote {out / 'report.json'}, {out / 'report.md'} and {len(cases)} pictures "
+            f"({glossy.renders} glossy runs, {glossy.render_s:.0f} s of them)")
         return 0
     except (RuntimeError, export.ExportError, ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
@@ -278,32 +341,162 @@ def main(argv: list[str] | None = None) -> int:
         shutil.rmtree(work, ignore_errors=True)
 
 
-def evaluate_targets(cases: list[dict], noise: dict) -> dict:
-    """The issue's two targets, per view and GGX alpha, with the numbers they compare."""
-    by = {}
+def write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.partial")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def pareto_configs(caps: modes.Capabilities, ggx_scales: bool) -> list[dict]:
+    """The configurations of the Pareto plot: every mode at its default quality, plus the
+    quality knobs the modes have (the paper's reflection buffer scale; ggx's where its
+    `--reflection-scale` applies)."""
+    cs = []
+    for m in modes.ALL_MODES:
+        if m in caps.modes and m in caps.bench_modes:
+            cs.append({"label": m, "mode": m, "extra": {}, "settings": "calibrated" if m in PEER_MODES else "default"})
+    if "glossy-128" in caps.modes and "glossy-128" in caps.bench_modes:
+        cs.append({"label": "glossy-128 scale 0.5", "mode": "glossy-128", "extra": {"reflection_scale": 0.5},
+                   "settings": "--reflection-scale 0.5"})
+    if GGX in caps.modes and GGX in caps.bench_modes and ggx_scales:
+        for s in (1.0, 0.5, 0.25):
+            cs.append({"label": f"ggx scale {s:g}", "mode": GGX, "extra": {"reflection_scale": s},
+                       "settings": f"--reflection-scale {s:g}"})
+    return cs
+
+
+def run_pareto(glossy, caps, cases, views, cfg, params_for, ours, floor_flip, frames, out, work, log) -> dict | None:
+    alphas = [a for a in PARETO_ALPHAS if a in cfg.ggx_alphas]
+    if not alphas:
+        log("pareto: no case at GGX 0.05 or 0.1, skipped")
+        return None
+    # Does ggx follow --reflection-scale? Only then are its scales settings of their own.
+    ggx_scales = False
+    if GGX in caps.modes and caps.has_reflection_scale:
+        p = params_for(GGX, CALIBRATION_VIEW, alphas[0])
+        ggx_scales = not np.array_equal(ours(CALIBRATION_VIEW, GGX, {**p, "reflection_scale": 1.0}),
+                                        ours(CALIBRATION_VIEW, GGX, {**p, "reflection_scale": 0.25}))
+        log(f"pareto: ggx {'follows' if ggx_scales else 'ignores'} --reflection-scale")
+    configs = pareto_configs(caps, ggx_scales)
+    if not configs:
+        log("pareto: `glossy bench` knows none of the modes, skipped")
+        return None
+    base = {(c["view"], c["ggx_alpha"], c["mode"]): c["flip_floor"] for c in cases}
+    # FLIP of each configuration over every view at the Pareto alphas.
+    for c in configs:
+        flips = []
+        for v in views:
+            for a in alphas:
+                if not c["extra"] and (v.name, a, c["mode"]) in base:
+                    flips.append(base[(v.name, a, c["mode"])])
+                else:
+                    flips.append(floor_flip(v.name, a, ours(v.name, c["mode"], {**params_for(c["mode"], v.name, a), **c["extra"]})))
+        c["flip_floor"] = float(np.mean(flips))
+        c["cases"] = len(flips)
+    # Frame time: one bench run per distinct flag set and alpha, each with the mirror, so each
+    # mode's ratio to the mirror of its own run is known.
+    groups: dict[tuple, list[dict]] = {}
+    for c in configs:
+        for a in alphas:
+            p = {**params_for(c["mode"], "paper", a), **c["extra"]}
+            fl = tuple(modes.bench_flags(c["mode"], p, caps))
+            groups.setdefault((a, fl), []).append(c)
+    bench_runs = []
+    adapter = "?"
+    for (a, fl), cs in groups.items():
+        names = list(dict.fromkeys([MIRROR, *[c["mode"] for c in cs]]))
+        jpath = work / f"bench-{len(bench_runs)}.json"
+        glossy.run(["bench", "--size", BENCH_SIZE, "--frames", str(frames), "--warmup", "2",
+                    "--modes", ",".join(names), *fl, "--json", str(jpath)])
+        rep = json.loads(jpath.read_text())
+        adapter = rep.get("adapter", adapter)
+        ms = {m["name"]: m for m in rep["modes"]}
+        bench_runs.append({"ggx_alpha": a, "flags": list(fl), "modes": names,
+                           "frame_ms_median": {k: v["frame_ms_median"] for k, v in ms.items()}})
+        for c in cs:
+            c.setdefault("bench", []).append({"ggx_alpha": a, "frame_ms": ms[c["mode"]]["frame_ms_median"],
+                                              "mirror_ms": ms[MIRROR]["frame_ms_median"]})
+        log(f"bench ggx {a:g} {' '.join(fl)}: " + ", ".join(f"{k} {v['frame_ms_median']:.1f} ms" for k, v in ms.items()))
+    points = []
+    for c in configs:
+        b = c["bench"]
+        ms = float(np.mean([x["frame_ms"] for x in b]))
+        ratio = float(np.mean([x["frame_ms"] / x["mirror_ms"] for x in b]))
+        points.append(pareto.Point(c["label"], c["mode"], c["settings"], ms, c["flip_floor"], ratio, c["cases"], bench=b))
+    fr = pareto.front(points)
+    title = (f"glossy vs Mitsuba: floor FLIP (mean over {len(views)} views x GGX "
+             f"{', '.join(f'{a:g}' for a in alphas)}) against frame time ({BENCH_SIZE}, {adapter})")
+    pareto.plot(points, out / "pareto.png", title)
+    (out / "pareto.csv").write_text(pareto.to_csv(points))
+    (out / "pareto.md").write_text(pareto.to_markdown(points, alphas, BENCH_SIZE, adapter))
+    log("pareto front: " + ", ".join(p.label for p in fr))
+    return {"alphas": alphas, "bench_size": BENCH_SIZE, "frames": frames, "warmup": 2, "adapter": adapter,
+            "points": [{k: getattr(p, k) for k in pareto.COLUMNS} | {"bench": p.bench} for p in points],
+            "front": [p.label for p in fr], "bench_runs": bench_runs,
+            "files": ["pareto.png", "pareto.csv", "pareto.md"]}
+
+
+def _rows_by_case(cases: list[dict]) -> dict:
+    by: dict = {}
     for c in cases:
-        by.setdefault((c["view"], c["ggx_alpha"]), {})[c["mode"]] = c["flip_floor"]
-    t1, t2 = [], []
-    for (v, a), m in sorted(by.items()):
-        if a in (0.05, 0.1) and "glossy-128" in m and "mirror" in m:
-            ratio = m["glossy-128"] / m["mirror"] if m["mirror"] > 0 else float("inf")
-            t1.append({"view": v, "ggx_alpha": a, "glossy128": m["glossy-128"], "mirror": m["mirror"],
+        by.setdefault((c["view"], c["ggx_alpha"]), {})[c["mode"]] = c
+    return by
+
+
+def evaluate_targets(cases: list[dict], noise: dict) -> dict:
+    """The targets, per view and GGX alpha, with the numbers they compare."""
+    by = _rows_by_case(cases)
+    limit = noise["flip_floor"] + 0.03
+    t1, t2, fid, vs_peers, energy = [], [], [], [], []
+    for (v, a), m in by.items():  # the run's order: views, then alphas
+        f = {k: x["flip_floor"] for k, x in m.items()}
+        if a in (0.05, 0.1) and "glossy-128" in f and MIRROR in f:
+            ratio = f["glossy-128"] / f[MIRROR] if f[MIRROR] > 0 else float("inf")
+            t1.append({"view": v, "ggx_alpha": a, "glossy128": f["glossy-128"], "mirror": f[MIRROR],
                        "ratio": ratio, "met": ratio <= 0.6})
-        ours = {k: x for k, x in m.items() if k in OUR_MODES}
-        peers = {k: x for k, x in m.items() if k in PEER_MODES}
-        best_mode = min(ours, key=ours.get)
-        limit = noise["flip_floor"] + 0.03
-        t2.append({"view": v, "ggx_alpha": a, "best_mode": best_mode, "best": ours[best_mode],
-                   "limit": limit, "within_noise": ours[best_mode] <= limit,
-                   "best_peer": min(peers.values()) if peers else None,
-                   "beats_peers": all(ours[best_mode] < x for x in peers.values()) if peers else None})
+        ours = {k: x for k, x in f.items() if k in OUR_MODES}
+        peers = {k: x for k, x in f.items() if k in PEER_MODES}
+        if ours:
+            best_mode = min(ours, key=ours.get)
+            t2.append({"view": v, "ggx_alpha": a, "best_mode": best_mode, "best": ours[best_mode],
+                       "limit": limit, "within_noise": ours[best_mode] <= limit,
+                       "best_peer": min(peers.values()) if peers else None,
+                       "beats_peers": all(ours[best_mode] < x for x in peers.values()) if peers else None})
+        if GGX in f:
+            fid.append({"view": v, "ggx_alpha": a, "ggx": f[GGX], "limit": limit,
+                        "excess": f[GGX] - limit, "met": f[GGX] <= limit})
+            if peers:
+                bp = min(peers, key=peers.get)
+                vs_peers.append({"view": v, "ggx_alpha": a, "ggx": f[GGX], "best_peer_mode": bp,
+                                 "best_peer": peers[bp], "margin": f[GGX] - peers[bp],
+                                 "met": f[GGX] <= peers[bp]})
+            th = m[GGX]["floor_luminance_ratio_thirds"]
+            ok = all(r is not None and abs(r - 1) <= ENERGY_TOLERANCE for r in th)
+            worst = max((abs(r - 1) for r in th if r is not None), default=None)
+            energy.append({"view": v, "ggx_alpha": a, "ratio": m[GGX]["floor_luminance_ratio"], "thirds": th,
+                           "worst_deviation": worst, "met": ok})
+
+    def summary(rule: str, rows: list[dict], key: str = "met") -> dict:
+        return {"rule": rule, "measured": bool(rows), "rows": rows,
+                "met": (all(r[key] for r in rows) if rows else None),
+                "missed": sum(1 for r in rows if not r[key])}
+
     return {
         "glossy128_vs_mirror": {"rule": "floor FLIP of glossy-128 <= 0.6 x mirror's, GGX 0.05 and 0.1, every view",
                                 "rows": t1, "met": bool(t1) and all(r["met"] for r in t1)},
-        "best_vs_noise_and_peers": {"rule": "best of ours <= noise floor + 0.03 on the floor, and below every peer",
+        "best_vs_noise_and_peers": {"rule": "best of ours (ggx, mirror, glossy-*) <= noise floor + 0.03 on the floor, "
+                                            "and below every peer",
                                     "rows": t2,
                                     "met": bool(t2) and all(r["within_noise"] and r["beats_peers"] is not False for r in t2)},
+        "ggx_fidelity": summary(f"ggx floor FLIP <= noise floor + 0.03 = {limit:.4f} on every case", fid),
+        "ggx_vs_calibrated_peers": summary("ggx floor FLIP <= every calibrated peer's on every case", vs_peers),
+        "ggx_energy_thirds": summary(f"ggx floor luminance / reference within {ENERGY_TOLERANCE:.0%} in each third "
+                                     "(top, middle, bottom) of the floor mask's rows, every case", energy),
     }
+
+
+def _fmt(x, spec=".4f") -> str:
+    return "-" if x is None else format(x, spec)
 
 
 def markdown(r: dict) -> str:
@@ -313,60 +506,102 @@ def markdown(r: dict) -> str:
         "# glossy against Mitsuba 3: FLIP report",
         "",
         f"{c['size'][0]}x{c['size'][1]}, {c['spp']} spp, Mitsuba {c['mitsuba']} ({c['variant']}), "
-        f"{'quick' if c['quick'] else 'full'} run, {r['seconds']:.0f} s. Calibration on `{c['calibration_view']}` "
-        f"with {c['calibration_mode']}; other views are held out.",
+        f"{'quick' if c['quick'] else 'full'} run, {r['seconds']:.0f} s, {r['renders']} glossy runs. "
+        f"Calibration on `{c['calibration_view']}` (paper model: {c['calibration_mode']} fade rate; peers: "
+        f"blur size and Fresnel); other views are held out.",
         "",
         f"Noise floor (two seeds, `{n['view']}`, GGX {n['ggx_alpha']}): floor {n['flip_floor']:.4f}, "
         f"image {n['flip_image']:.4f}.",
         "",
-        f"Mapping: `{r['mapping']['formula']}` with k0 = {r['mapping']['k0']:.3f}, p = {r['mapping']['p']:.3f}.",
+        f"Paper-model mapping: `{r['mapping']['formula']}` with k0 = {r['mapping']['k0']:.3f}, p = {r['mapping']['p']:.3f}.",
         "",
     ]
-    if c["peers_missing"]:
-        lines += [f"Peer modes not available in `glossy render`: {', '.join(c['peers_missing'])}.", ""]
-    modes = c["modes"]
-    lines += ["## Floor FLIP (lower is better)", "",
-              "| view | GGX alpha | " + " | ".join(modes) + " |",
-              "|---|---:|" + "---:|" * len(modes)]
-    by = {}
-    for x in r["cases"]:
-        by.setdefault((x["view"], x["ggx_alpha"]), {})[x["mode"]] = x
-    for (v, a), m in by.items():
-        tag = v + ("" if v == c["calibration_view"] else " (held out)")
-        lines.append(f"| {tag} | {a:g} | " + " | ".join(f"{m[k]['flip_floor']:.4f}" if k in m else "-" for k in modes) + " |")
-    lines += ["", "## Whole-image FLIP", "",
-              "| view | GGX alpha | " + " | ".join(modes) + " |",
-              "|---|---:|" + "---:|" * len(modes)]
-    for (v, a), m in by.items():
-        lines.append(f"| {v} | {a:g} | " + " | ".join(f"{m[k]['flip_image']:.4f}" if k in m else "-" for k in modes) + " |")
+    if c["modes_missing"]:
+        lines += [f"Modes not available in this `glossy render`: {', '.join(c['modes_missing'])}.", ""]
+    ms = c["modes"]
+    by = _rows_by_case(r["cases"])
+
+    def table(title: str, cell) -> None:
+        nonlocal lines
+        lines += [f"## {title}", "", "| view | GGX alpha | " + " | ".join(ms) + " |", "|---|---:|" + "---:|" * len(ms)]
+        for (v, a), m in by.items():
+            tag = v + ("" if v == c["calibration_view"] else " (held out)")
+            lines.append(f"| {tag} | {a:g} | " + " | ".join(cell(m[k]) if k in m else "-" for k in ms) + " |")
+        lines.append("")
+
+    table("Floor FLIP (lower is better)", lambda x: f"{x['flip_floor']:.4f}")
+    table("Whole-image FLIP", lambda x: f"{x['flip_image']:.4f}")
+    table("Floor luminance, ours / reference (mean linear luminance over the floor)",
+          lambda x: _fmt(x["floor_luminance_ratio"], ".3f"))
+    table("Floor luminance per third of the floor's rows, ours / reference (top / middle / bottom)",
+          lambda x: " / ".join(_fmt(t, ".2f") for t in x["floor_luminance_ratio_thirds"]))
+
     t = r["targets"]
-    lines += ["", "## Floor brightness, ours / reference (mean linear luminance over the floor)", "",
-              "| view | GGX alpha | " + " | ".join(modes) + " |",
-              "|---|---:|" + "---:|" * len(modes)]
-    for (v, a), m in by.items():
-        lines.append(f"| {v} | {a:g} | " + " | ".join(
-            f"{m[k]['floor_luminance'] / max(m[k]['floor_luminance_reference'], 1e-9):.2f}" if k in m else "-"
-            for k in modes) + " |")
-    lines += ["", "## Targets", "", f"**{t['glossy128_vs_mirror']['rule']}**: "
-              f"{'met' if t['glossy128_vs_mirror']['met'] else 'NOT met'}", "",
-              "| view | GGX alpha | glossy-128 | mirror | ratio |", "|---|---:|---:|---:|---:|"]
-    for row in t["glossy128_vs_mirror"]["rows"]:
-        lines.append(f"| {row['view']} | {row['ggx_alpha']:g} | {row['glossy128']:.4f} | {row['mirror']:.4f} | "
-                     f"{row['ratio']:.2f}{'' if row['met'] else ' (missed)'} |")
-    lines += ["", f"**{t['best_vs_noise_and_peers']['rule']}**: "
-              f"{'met' if t['best_vs_noise_and_peers']['met'] else 'NOT met'}", "",
-              "| view | GGX alpha | best of ours | floor FLIP | noise + 0.03 | best peer |", "|---|---:|---|---:|---:|---:|"]
-    for row in t["best_vs_noise_and_peers"]["rows"]:
-        peer = "-" if row["best_peer"] is None else f"{row['best_peer']:.4f}"
-        lines.append(f"| {row['view']} | {row['ggx_alpha']:g} | {row['best_mode']} | {row['best']:.4f} | "
-                     f"{row['limit']:.4f} | {peer} |")
-    lines += ["", "## Calibration (`paper`)", "", "| GGX alpha | alpha_deg | " +
-              " | ".join(f"k={g['fade_rate']:g}" for g in r["calibration"][0]["grid"]) + " | best k |" if r["calibration"] else "",
-              "|---:|---:|" + "---:|" * (len(r["calibration"][0]["grid"]) + 1) if r["calibration"] else ""]
-    for cal in r["calibration"]:
-        lines.append(f"| {cal['ggx_alpha']:g} | {cal['alpha_deg']:.2f} | " +
-                     " | ".join(f"{g['flip_floor']:.4f}" for g in cal["grid"]) + f" | {cal['best_fade_rate']:g} |")
-    lines += ["", "Pictures (ours | Mitsuba | FLIP) are in `pictures/`.", ""]
+    lines += ["## Targets", ""]
+    for key in ("ggx_fidelity", "ggx_vs_calibrated_peers", "ggx_energy_thirds"):
+        s = t[key]
+        state = "not measured (no ggx mode)" if not s["measured"] else ("met" if s["met"] else f"NOT met ({s['missed']} of {len(s['rows'])} cases missed)")
+        lines += [f"**{s['rule']}**: {state}", ""]
+    if t["ggx_fidelity"]["measured"]:
+        lines += ["| view | GGX alpha | ggx | noise + 0.03 | best peer | ggx - best peer | luminance thirds | |",
+                  "|---|---:|---:|---:|---|---:|---|---|"]
+        vp = {(x["view"], x["ggx_alpha"]): x for x in t["ggx_vs_calibrated_peers"]["rows"]}
+        en = {(x["view"], x["ggx_alpha"]): x for x in t["ggx_energy_thirds"]["rows"]}
+        for row in t["ggx_fidelity"]["rows"]:
+            k = (row["view"], row["ggx_alpha"])
+            p, e = vp.get(k), en.get(k)
+            miss = [name for name, ok in (("fidelity", row["met"]), ("peers", p["met"] if p else True),
+                                          ("energy", e["met"] if e else True)) if not ok]
+            lines.append(f"| {row['view']} | {row['ggx_alpha']:g} | {row['ggx']:.4f} | {row['limit']:.4f} | "
+                         f"{(p['best_peer_mode'] + ' ' + format(p['best_peer'], '.4f')) if p else '-'} | "
+                         f"{_fmt(p['margin'] if p else None, '+.4f')} | "
+                         f"{' / '.join(_fmt(x, '.2f') for x in e['thirds']) if e else '-'} | "
+                         f"{'missed: ' + ', '.join(miss) if miss else 'met'} |")
+        lines.append("")
+    lines += [f"**{t['glossy128_vs_mirror']['rule']}**: {'met' if t['glossy128_vs_mirror']['met'] else 'NOT met'}. "
+              f"**{t['best_vs_noise_and_peers']['rule']}**: {'met' if t['best_vs_noise_and_peers']['met'] else 'NOT met'}.", ""]
+
+    if r["calibration"]:
+        lines += ["## Calibration of the paper model (`paper`, floor FLIP per fade rate)", "",
+                  "| GGX alpha | alpha_deg | " + " | ".join(f"k={g['fade_rate']:g}" for g in r["calibration"][0]["grid"]) + " | best k |",
+                  "|---:|---:|" + "---:|" * (len(r["calibration"][0]["grid"]) + 1)]
+        for cal in r["calibration"]:
+            lines.append(f"| {cal['ggx_alpha']:g} | {cal['alpha_deg']:.2f} | " +
+                         " | ".join(f"{g['flip_floor']:.4f}" for g in cal["grid"]) + f" | {cal['best_fade_rate']:g} |")
+        lines.append("")
+    pc = r["peer_calibration"]
+    if pc["tables"]:
+        lines += ["## Calibration of the peers (`paper`): chosen alpha_deg and Fresnel per GGX alpha", "",
+                  "| GGX alpha | " + " | ".join(pc["tables"]) + " |", "|---:|" + "---|" * len(pc["tables"])]
+        alphas = [e["ggx_alpha"] for e in next(iter(pc["tables"].values()))]
+        for i, a in enumerate(alphas):
+            cells = []
+            for p, rows in pc["tables"].items():
+                e = rows[i]
+                cells.append(f"{e['alpha_deg']:g} deg, Fresnel {'on' if e['fresnel'] else 'off'} ({e['flip_floor_paper']:.4f})")
+            lines.append(f"| {a:g} | " + " | ".join(cells) + " |")
+        lines.append("")
+        for p, f in pc["fits"].items():
+            if f:
+                lines.append(f"- {p}: `{f['formula']}`, s = {f['s']:.4f}, q = {f['q']:.3f}")
+        lines += ["", "Floor FLIP on `paper` per blur (Fresnel on / off):", ""]
+        grid = sorted({g["alpha_deg"] for g in pc["grids"][0]["grid"]})
+        lines += ["| peer | GGX alpha | " + " | ".join(f"{d:g} deg" for d in grid) + " |",
+                  "|---|---:|" + "---:|" * len(grid)]
+        for g in pc["grids"]:
+            cell = {(x["alpha_deg"], x["fresnel"]): x["flip_floor"] for x in g["grid"]}
+            lines.append(f"| {g['peer']} | {g['ggx_alpha']:g} | " + " | ".join(
+                f"{_fmt(cell.get((d, True)), '.3f')} / {_fmt(cell.get((d, False)), '.3f')}" for d in grid) + " |")
+        lines.append("")
+    if r.get("pareto"):
+        p = r["pareto"]
+        lines += ["## Pareto: floor FLIP against frame time", "", f"Front: {', '.join(p['front'])}.", "",
+                  "| configuration | frame ms | x mirror | floor FLIP | front |", "|---|---:|---:|---:|:---:|"]
+        for pt in sorted(p["points"], key=lambda x: x["frame_ms"]):
+            lines.append(f"| {pt['label']} | {pt['frame_ms']:.1f} | {_fmt(pt['ratio_to_mirror'], '.3f')} | "
+                         f"{pt['flip_floor']:.4f} | {'yes' if pt['on_front'] else ''} |")
+        lines += ["", "Plot: `pareto.png`.", ""]
+    lines += ["Pictures (ours | Mitsuba | FLIP) are in `pictures/`.", ""]
     return "\n".join(lines)
 
 

@@ -1,0 +1,106 @@
+"""Floor FLIP against frame time for every mode and its settings, with the Pareto front.
+
+Each point is one configuration (a mode with its quality settings). Its FLIP is the mean floor
+FLIP over the run's cases at the Pareto alphas (GGX 0.05 and 0.1 by default), each case rendered
+with that alpha's parameters (ggx: `--roughness`; the paper's modes: mapping.py; peers: their
+calibration table). Its frame time is `glossy bench --size 1280x1024` median on this machine,
+also at those alphas (the mean of the medians; a peer's blur and ggx's resolution follow the
+roughness), every configuration in the same run of the validation.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import asdict, dataclass, field
+
+
+@dataclass
+class Point:
+    label: str
+    mode: str
+    settings: str
+    frame_ms: float
+    flip_floor: float
+    ratio_to_mirror: float | None = None
+    cases: int = 0
+    on_front: bool = False
+    bench: list = field(default_factory=list)
+
+
+def front(points: list[Point]) -> list[Point]:
+    """Marks and returns the non-dominated points, fastest first: a point is dominated when
+    another is at most as slow and at most as wrong, and strictly better in one of the two."""
+    for p in points:
+        p.on_front = not any(
+            q is not p and q.frame_ms <= p.frame_ms and q.flip_floor <= p.flip_floor
+            and (q.frame_ms < p.frame_ms or q.flip_floor < p.flip_floor)
+            for q in points
+        )
+    return sorted((p for p in points if p.on_front), key=lambda p: (p.frame_ms, p.flip_floor))
+
+
+COLUMNS = ["label", "mode", "settings", "frame_ms", "ratio_to_mirror", "flip_floor", "cases", "on_front"]
+
+
+def to_csv(points: list[Point]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(COLUMNS)
+    for p in sorted(points, key=lambda p: p.frame_ms):
+        d = asdict(p)
+        w.writerow([f"{d[c]:.4f}" if isinstance(d[c], float) else d[c] for c in COLUMNS])
+    return buf.getvalue()
+
+
+def to_markdown(points: list[Point], alphas: list[float], size: str, adapter: str) -> str:
+    lines = [
+        f"Floor FLIP: mean over the cases at GGX {', '.join(f'{a:g}' for a in alphas)}; frame time: "
+        f"`glossy bench --size {size}` median on {adapter}, mean over those alphas.",
+        "",
+        "| configuration | frame ms | x mirror | floor FLIP | cases | Pareto front |",
+        "|---|---:|---:|---:|---:|:---:|",
+    ]
+    for p in sorted(points, key=lambda p: p.frame_ms):
+        r = "-" if p.ratio_to_mirror is None else f"{p.ratio_to_mirror:.3f}"
+        lines.append(f"| {p.label} | {p.frame_ms:.1f} | {r} | {p.flip_floor:.4f} | {p.cases} | "
+                     f"{'yes' if p.on_front else ''} |")
+    return "\n".join(lines) + "\n"
+
+
+def plot(points: list[Point], path, title: str) -> None:
+    """Scatter of every configuration (colour per mode family), the front as a step line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colours = {"ggx": "#d62728", "mirror-fresnel": "#7f7f7f", "mirror": "#000000",
+               "glossy-64": "#1f77b4", "glossy-128": "#1f77b4", "glossy-analytic": "#1f77b4",
+               "gauss-fullres": "#2ca02c", "kawase-depth": "#9467bd", "accum-16": "#ff7f0e"}
+    fig, ax = plt.subplots(figsize=(9, 6), dpi=110)
+    fr = front(points)
+    if fr:
+        xs, ys = [], []
+        for p in fr:
+            if xs:
+                xs.append(p.frame_ms)
+                ys.append(ys[-1])
+            xs.append(p.frame_ms)
+            ys.append(p.flip_floor)
+        ax.plot(xs, ys, "-", color="#d62728", alpha=0.35, lw=6, zorder=1, label="Pareto front")
+    for p in points:
+        c = colours.get(p.mode, "#17becf")
+        ax.scatter(p.frame_ms, p.flip_floor, s=70 if p.on_front else 40, color=c,
+                   edgecolor="black" if p.on_front else "none", zorder=3)
+        ax.annotate(p.label, (p.frame_ms, p.flip_floor), textcoords="offset points", xytext=(6, 4),
+                    fontsize=8, zorder=4)
+    ax.set_xlabel("median frame time, ms (glossy bench, 1280x1024)")
+    ax.set_ylabel("mean floor FLIP against Mitsuba (lower is better)")
+    ax.set_title(title, fontsize=10)
+    ax.set_ylim(bottom=0)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
