@@ -28,6 +28,13 @@ pub enum OpticsError {
         /// The rejected angle in degrees.
         alpha_deg: f64,
     },
+    /// The GGX alpha (glTF perceptual roughness squared) must lie in `[0, 1]`: 0 is a perfect mirror,
+    /// 1 the roughest surface glTF can describe; NaN is rejected too.
+    #[error("invalid GGX roughness alpha {alpha}: must be in [0, 1]")]
+    InvalidRoughness {
+        /// The rejected alpha.
+        alpha: f64,
+    },
     /// The eye must be strictly above the reflector (finite, positive height).
     #[error("invalid eye height {eye_height_m} m: must be finite and > 0")]
     InvalidEyeHeight {

@@ -5,12 +5,17 @@
 //! figure 6), the blur radius of the reflection cone ([`relative_blur_radius`], figure 5), the combined
 //! attenuation `A(d, h)` ([`attenuation`]), and the attenuation planes that approximate `A` on the GPU
 //! ([`fit_planes`], figures 7, 13, 14). See `docs/model.md` for the derivation and measured errors.
+//!
+//! Beyond the paper: the single-scatter GGX lobe of a rough dielectric floor per incidence angle
+//! ([`GgxTable`]: energy, along-streak taps, across/along spreads) for a physically based screen-space
+//! filter; see `docs/ggx.md`.
 
 mod attenuation;
 mod error;
 mod fit;
 mod fresnel;
 mod geometry;
+mod ggx;
 
 pub use attenuation::{attenuation, OpticsParams};
 pub use error::OpticsError;
@@ -20,3 +25,7 @@ pub use fit::{
 };
 pub use fresnel::fresnel_dielectric;
 pub use geometry::{floor_point_m, incidence_cos, relative_blur_radius, MIN_DISTANCE_M};
+pub use ggx::{
+    ggx_albedo_brute_force, ggx_alpha_from_perceptual, perceptual_from_ggx_alpha, GgxRow, GgxTable,
+    GGX_ALONG_TAPS, GGX_GRID, GGX_THETA_BINS,
+};
