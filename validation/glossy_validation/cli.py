@@ -8,6 +8,7 @@ coordinate options are therefore joined to their option (`--eye=-2.1,1.2,-2.5`) 
 from __future__ import annotations
 
 import argparse
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -62,6 +63,9 @@ class Args:
     spp: int | None
     pareto: bool | None
     bench_frames: int
+    references_only: bool = False
+    jobs: int = 2
+    render_jobs: int = 1
 
 
 def parser() -> argparse.ArgumentParser:
@@ -70,7 +74,7 @@ def parser() -> argparse.ArgumentParser:
         description="Measure glossy's reflection modes against Mitsuba 3 references with FLIP.",
     )
     ap.add_argument("--quick", action="store_true",
-                    help="320x256, 24 spp, views paper+aisle, GGX 0/0.05/0.2 "
+                    help="300x240, 24 spp, views paper+aisle, GGX 0/0.05/0.2 "
                          "(full: 640x512, 64 spp, 5 views, GGX 0/0.02/0.05/0.1/0.2/0.3)")
     ap.add_argument("--eye", type=parse_vec3, metavar="X,Y,Z",
                     help="validate this custom camera (with --target) besides paper; negative values need no `=`")
@@ -86,6 +90,11 @@ def parser() -> argparse.ArgumentParser:
                     help="time every mode with `glossy bench` at 1280x1024 and write OUT/pareto.png, .csv, .md "
                          "(floor FLIP of the cases at GGX 0.05 and 0.1 against frame time); default: on for the full run, off with --quick")
     ap.add_argument("--bench-frames", type=int, default=10, help="measured frames per mode for --pareto (warm-up: 2)")
+    ap.add_argument("--references-only", action="store_true",
+                    help="export the views and render (or find) their references in the cache, then stop")
+    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
+                    help="worker processes for FLIP (default: 2, or 1 on a one-core machine)")
+    ap.add_argument("--render-jobs", type=int, default=1, help="`glossy render` processes at a time (default 1)")
     return ap
 
 
@@ -106,4 +115,6 @@ def parse(argv: list[str]) -> Args:
         ap.error("--bench-frames must be at least 1")
     fmt = lambda v: None if v is None else ",".join(f"{x:.9g}" for x in v)  # noqa: E731
     return Args(quick=ns.quick, eye=fmt(ns.eye), target=fmt(ns.target), scene=ns.scene, out=ns.out,
-                glossy=ns.glossy, cache=ns.cache, spp=ns.spp, pareto=ns.pareto, bench_frames=ns.bench_frames)
+                glossy=ns.glossy, cache=ns.cache, spp=ns.spp, pareto=ns.pareto, bench_frames=ns.bench_frames,
+                references_only=ns.references_only, jobs=max(1, ns.jobs),
+                render_jobs=max(1, ns.render_jobs))

@@ -108,3 +108,20 @@ def luminance_ratio(ours: np.ndarray, reference: np.ndarray, mask: np.ndarray) -
 def luminance_ratio_thirds(ours: np.ndarray, reference: np.ndarray, mask: np.ndarray) -> list[float | None]:
     """`luminance_ratio` in the top, middle and bottom third of the mask's rows."""
     return [luminance_ratio(ours, reference, m) for m in row_thirds(mask)]
+
+
+#: Rows kept around the floor's row span when only the floor's FLIP is needed: more than the
+#: support of FLIP's spatial filters at 67 pixels per degree (about 9 pixels), so the crop's new
+#: borders do not reach the floor.
+FLOOR_CROP_MARGIN = 16
+
+
+def floor_flip(reference: np.ndarray, test: np.ndarray, mask: np.ndarray) -> float:
+    """Mean FLIP over `mask`, computed on the rows of the mask's span (plus a margin) only."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        raise ValueError("the floor mask is empty: the floor is not in view")
+    r0 = max(0, int(rows[0]) - FLOOR_CROP_MARGIN)
+    r1 = min(mask.shape[0], int(rows[-1]) + 1 + FLOOR_CROP_MARGIN)
+    err = flip_map(reference[r0:r1], test[r0:r1])
+    return mean_flip(err, mask[r0:r1])

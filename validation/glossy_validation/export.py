@@ -71,3 +71,30 @@ def content_hash(root: Path) -> str:
         h.update(rel.encode() + b"\0")
         h.update(hashlib.sha256(p.read_bytes()).digest())
     return h.hexdigest()
+
+
+def reference_hash(export: Export) -> str:
+    """SHA-256 of what a reference depends on: the camera, the background, the materials, the
+    meshes (their list and PLY files), the textures and the floor's mesh, plane and ior. Fields
+    that only describe how glossy renders (`render`, the floor's model and its parameters such as
+    roughness or fade rate) are left out, so a new reflection model does not invalidate the
+    cache while the geometry and the camera stay the same."""
+    doc = export.doc
+    floor = doc.get("floor") or {}
+    material = floor.get("material") or {}
+    subset = {
+        "camera": doc["camera"],
+        "background_linear_rgb": doc["background_linear_rgb"],
+        # What reference.py reads of them: radiance (texture x base colour), files, the floor flag.
+        "materials": [{"base_color_factor": m.get("base_color_factor"), "texture": m.get("texture")}
+                      for m in doc["materials"]],
+        "meshes": [{"file": m["file"], "material": m["material"], "is_floor": bool(m.get("is_floor"))}
+                   for m in doc["meshes"]],
+        "floor": {"mesh": floor.get("mesh"), "plane": floor.get("plane"), "ior": material.get("ior")},
+    }
+    h = hashlib.sha256(json.dumps(subset, sort_keys=True).encode())
+    files = sorted({m["file"] for m in doc["meshes"]} | {m["texture"] for m in doc["materials"] if m.get("texture")})
+    for rel in files:
+        h.update(rel.encode() + b"\0")
+        h.update(hashlib.sha256((export.root / rel).read_bytes()).digest())
+    return h.hexdigest()

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .export import Export, content_hash
+from .export import Export, reference_hash
 
 _LLVM_CANDIDATES = (
     "/usr/lib/x86_64-linux-gnu/libLLVM-19.so",
@@ -202,9 +202,10 @@ def render_linear(export: Export, ggx_alpha: float, spp: int, seed: int) -> np.n
 
 
 def cache_key(export: Export, ggx_alpha: float, spp: int, seed: int) -> str:
-    """Key of a reference: export content, Mitsuba version and variant, and the render settings."""
+    """Key of a reference: what of the export it depends on (export.reference_hash), Mitsuba's
+    version and variant, and the render settings."""
     parts = {
-        "export": content_hash(export.root),
+        "export": reference_hash(export),
         "mitsuba": mitsuba_version(),
         "variant": init_mitsuba(),
         "ggx_alpha": round(float(ggx_alpha), 6),

@@ -5,6 +5,7 @@ report.md, pictures and (full run) the Pareto plot of floor FLIP against frame t
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -13,8 +14,10 @@ import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+import multiprocessing
 
 import numpy as np
 
@@ -41,19 +44,23 @@ class Config:
     ggx_alphas: list[float]
     fade_grid: list[float]
     peer_alpha_deg_grid: list[float]
+    peer_fresnel_off_grid: list[float]
     calibration_mode: str = "glossy-128"
     seeds: tuple[int, int] = (1, 2)
     extra: dict = field(default_factory=dict)
 
 
 def quick_config() -> Config:
+    # 300x240 (the full run's and the bench's 1.25 aspect) rather than 320x256: on Mesa 22.3's
+    # lavapipe a frame 256 rows high takes ~27 s against ~0.4 s for 255 or 257 rows (any mode).
     return Config(
-        size=(320, 256),
+        size=(300, 240),
         spp=24,
         views=["paper", "aisle"],
         ggx_alphas=[0.0, 0.05, 0.2],
         fade_grid=[0.0, 5.0, 15.0, 30.0],
-        peer_alpha_deg_grid=[0.0, 1.0, 2.0, 4.0, 8.0],
+        peer_alpha_deg_grid=[0.0, 2.0, 5.0, 10.0, 20.0],
+        peer_fresnel_off_grid=[0.0, 10.0],
     )
 
 
@@ -64,7 +71,8 @@ def full_config() -> Config:
         views=["paper", "overview", "aisle", "low", "back"],
         ggx_alphas=[0.0, 0.02, 0.05, 0.1, 0.2, 0.3],
         fade_grid=[0.0, 2.5, 5.0, 10.0, 20.0, 40.0, 80.0],
-        peer_alpha_deg_grid=[0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0],
+        peer_alpha_deg_grid=[0.0, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0],
+        peer_fresnel_off_grid=[0.0, 4.0, 16.0],
     )
 
 
@@ -100,6 +108,41 @@ def views_of(args: cli.Args, cfg: Config) -> list[View]:
     if args.eye:
         return [View(CALIBRATION_VIEW), View("custom", eye=args.eye, target=args.target)]
     return [View(v) for v in cfg.views]
+
+
+def _floor_flip_job(job) -> float:
+    ref, img, mask = job
+    return compare.floor_flip(ref, img, mask)
+
+
+def _flip_map_job(job) -> np.ndarray:
+    ref, img = job
+    return compare.flip_map(ref, img)
+
+
+class FlipPool:
+    """FLIP in `jobs` worker processes (spawned: Mitsuba's JIT threads in this process must not
+    be forked); jobs = 1 computes in this process."""
+
+    def __init__(self, jobs: int):
+        self.jobs = max(1, int(jobs))
+        self.pool = None
+        if self.jobs > 1:
+            self.pool = ProcessPoolExecutor(max_workers=self.jobs, mp_context=multiprocessing.get_context("spawn"))
+
+    def floor_flips(self, jobs: list) -> list[float]:
+        if self.pool is None or len(jobs) < 2:
+            return [_floor_flip_job(j) for j in jobs]
+        return list(self.pool.map(_floor_flip_job, jobs))
+
+    def flip_maps(self, jobs: list) -> list[np.ndarray]:
+        if self.pool is None or len(jobs) < 2:
+            return [_flip_map_job(j) for j in jobs]
+        return list(self.pool.map(_flip_map_job, jobs))
+
+    def shutdown(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
 
 
 class Glossy:
@@ -194,29 +237,66 @@ def main(argv: list[str] | None = None) -> int:
             "flip_image": compare.mean_flip(err),
         }
         log(f"noise floor: floor {noise['flip_floor']:.4f}, image {noise['flip_image']:.4f}")
+        if args.references_only:
+            log(f"references are in {cache}")
+            return 0
 
         by_name = {v.name: v for v in views}
 
+        # Our renders run one at a time in a background thread, ahead of the FLIP computations
+        # that need them (`prefetch`); FLIP runs in a pool of worker processes.
+        render_pool = ThreadPoolExecutor(max_workers=args.render_jobs)
+        # Our renders are kept beside the reference cache, keyed by the binary (path, size and
+        # modification time) and the render size, so a rerun with the same binary reuses them.
+        st = os.stat(glossy.binary)
+        bin_key = hashlib.sha256(f"{os.path.realpath(glossy.binary)}|{st.st_size}|{st.st_mtime_ns}".encode()).hexdigest()[:16]
+        renders_dir = cache / f"renders-{bin_key}-{w}x{h}"
+        renders_dir.mkdir(parents=True, exist_ok=True)
+        pending: dict[Path, Future] = {}
+        flips = FlipPool(args.jobs)
+
+        def ours_path(vname: str, mode: str, params: dict) -> Path:
+            key = hashlib.sha256(json.dumps([by_name[vname].flags(), common, modes.flags(mode, params, caps)]).encode()).hexdigest()[:12]
+            return renders_dir / f"{by_name[vname].file_part}-{mode}-{modes.params_key(params)}-{key}.png"
+
+        def render(vname: str, mode: str, params: dict, p: Path) -> None:
+            glossy.run(["render", *by_name[vname].flags(), *common, *modes.flags(mode, params, caps),
+                        "--out", str(p)])
+
+        def prefetch(items) -> None:
+            for vname, mode, params in items:
+                p = ours_path(vname, mode, params)
+                if not p.exists() and p not in pending:
+                    pending[p] = render_pool.submit(render, vname, mode, params, p)
+
         def ours(vname: str, mode: str, params: dict) -> np.ndarray:
-            p = work / f"ours-{by_name[vname].file_part}-{mode}-{modes.params_key(params)}.png"
-            if not p.exists():
-                glossy.run(["render", *by_name[vname].flags(), *common, *modes.flags(mode, params, caps),
-                            "--out", str(p)])
+            p = ours_path(vname, mode, params)
+            if p in pending:
+                pending.pop(p).result()
+            elif not p.exists():
+                render(vname, mode, params, p)
             return reference.read_png_srgb(p)
 
+        def floor_flips(jobs: list[tuple[str, float, np.ndarray]]) -> list[float]:
+            """Floor FLIP of each (view, GGX alpha, our image), in parallel."""
+            return flips.floor_flips([(refs[(v, a)], img, masks[v]) for v, a, img in jobs])
+
         def floor_flip(vname: str, a: float, img: np.ndarray) -> float:
-            return compare.mean_flip(compare.flip_map(refs[(vname, a)], img), masks[vname])
+            return floor_flips([(vname, a, img)])[0]
 
         # The paper model's calibration on the paper view (unchanged): the best fade rate per GGX
         # alpha for glossy-128, then mapping.fit.
         calib_alphas = [x for x in cfg.ggx_alphas if x > 0]
         paper_calibration, best_fade = [], {}
         if cfg.calibration_mode in run_modes and calib_alphas:
+            grid_params = {a: [{"alpha_deg": mapping.Mapping(1.0, 0.0).params(a)[0], "fade_rate": k}
+                               for k in cfg.fade_grid] for a in calib_alphas}
+            prefetch([(CALIBRATION_VIEW, cfg.calibration_mode, q) for a in calib_alphas for q in grid_params[a]])
             for a in calib_alphas:
-                alpha_deg = mapping.Mapping(1.0, 0.0).params(a)[0]
-                scores = [(floor_flip(CALIBRATION_VIEW, a, ours(CALIBRATION_VIEW, cfg.calibration_mode,
-                                                                 {"alpha_deg": alpha_deg, "fade_rate": k})), k)
-                          for k in cfg.fade_grid]
+                alpha_deg = grid_params[a][0]["alpha_deg"]
+                fl = floor_flips([(CALIBRATION_VIEW, a, ours(CALIBRATION_VIEW, cfg.calibration_mode, q))
+                                  for q in grid_params[a]])
+                scores = list(zip(fl, cfg.fade_grid))
                 score, k_best = min(scores)
                 best_fade[a] = k_best
                 paper_calibration.append({"ggx_alpha": a, "alpha_deg": alpha_deg,
@@ -229,13 +309,16 @@ def main(argv: list[str] | None = None) -> int:
         # The peers' calibration on the paper view: blur size x Fresnel per GGX alpha.
         peer_tables: dict[str, calibration.PeerTable] = {}
         peer_calibration = []
-        for peer in [m for m in PEER_MODES if m in run_modes]:
-            imgs = {(d, fr): ours(CALIBRATION_VIEW, peer, {"alpha_deg": d, "fresnel": fr})
-                    for d in cfg.peer_alpha_deg_grid for fr in (True, False)}
+        run_peers = [m for m in PEER_MODES if m in run_modes]
+        peer_grid = [(d, True) for d in cfg.peer_alpha_deg_grid] + [(d, False) for d in cfg.peer_fresnel_off_grid]
+        prefetch([(CALIBRATION_VIEW, peer, {"alpha_deg": d, "fresnel": fr}) for peer in run_peers for d, fr in peer_grid])
+        for peer in run_peers:
+            imgs = {(d, fr): ours(CALIBRATION_VIEW, peer, {"alpha_deg": d, "fresnel": fr}) for d, fr in peer_grid}
+            keys = list(imgs)
+            fl = floor_flips([(CALIBRATION_VIEW, a, imgs[k]) for a in cfg.ggx_alphas for k in keys])
             best = {}
-            for a in cfg.ggx_alphas:
-                grid = [calibration.GridPoint(d, fr, floor_flip(CALIBRATION_VIEW, a, img))
-                        for (d, fr), img in imgs.items()]
+            for ai, a in enumerate(cfg.ggx_alphas):
+                grid = [calibration.GridPoint(d, fr, fl[ai * len(keys) + j]) for j, (d, fr) in enumerate(keys)]
                 win = calibration.select(grid)
                 best[a] = win
                 peer_calibration.append({
@@ -261,14 +344,17 @@ def main(argv: list[str] | None = None) -> int:
             return peer_tables[mode].params(a)
 
         cases = []
+        prefetch([(v.name, mode, params_for(mode, v.name, a)) for v in views for a in cfg.ggx_alphas for mode in run_modes])
         for v in views:
             mask = masks[v.name]
             for a in cfg.ggx_alphas:
                 ref = refs[(v.name, a)]
+                imgs = {mode: ours(v.name, mode, params_for(mode, v.name, a)) for mode in run_modes}
+                errs = dict(zip(run_modes, flips.flip_maps([(ref, imgs[m]) for m in run_modes])))
                 for mode in run_modes:
                     params = params_for(mode, v.name, a)
-                    img = ours(v.name, mode, params)
-                    e = compare.flip_map(ref, img)
+                    img = imgs[mode]
+                    e = errs[mode]
                     pic = f"pictures/{v.file_part}-ggx{a:g}-{mode}.png"
                     reference.write_png_srgb(out / pic, side_by_side(img, ref, e))
                     cases.append({
@@ -298,13 +384,14 @@ def main(argv: list[str] | None = None) -> int:
         targets = evaluate_targets(cases, noise)
         pareto_section = None
         if do_pareto:
-            pareto_section = run_pareto(glossy, caps, cases, views, cfg, params_for, ours, floor_flip,
+            pareto_section = run_pareto(glossy, caps, cases, views, cfg, params_for, ours, prefetch, floor_flips,
                                         args.bench_frames, out, work, log)
         report = {
             "config": {"size": [w, h], "spp": cfg.spp, "views": [v.name for v in views],
                        "scenes": sorted({v.scene for v in views}),
                        "ggx_alphas": cfg.ggx_alphas, "fade_grid": cfg.fade_grid,
-                       "peer_alpha_deg_grid": cfg.peer_alpha_deg_grid, "quick": bool(args.quick),
+                       "peer_alpha_deg_grid": cfg.peer_alpha_deg_grid,
+                       "peer_fresnel_off_grid": cfg.peer_fresnel_off_grid, "quick": bool(args.quick),
                        "custom": [args.eye, args.target] if args.eye else None,
                        "mitsuba": reference.mitsuba_version(), "variant": variant,
                        "calibration_view": CALIBRATION_VIEW, "calibration_mode": cfg.calibration_mode,
@@ -338,6 +425,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 1
     finally:
+        for pool in ("render_pool", "flips"):
+            obj = locals().get(pool)
+            if obj is not None:
+                obj.shutdown(cancel_futures=True) if pool == "render_pool" else obj.shutdown()
         shutil.rmtree(work, ignore_errors=True)
 
 
@@ -349,15 +440,12 @@ def write_atomic(path: Path, text: str) -> None:
 
 def pareto_configs(caps: modes.Capabilities, ggx_scales: bool) -> list[dict]:
     """The configurations of the Pareto plot: every mode at its default quality, plus the
-    quality knobs the modes have (the paper's reflection buffer scale; ggx's where its
-    `--reflection-scale` applies)."""
+    reflection buffer scales of ggx where it follows `--reflection-scale` (the paper's modes keep
+    the paper's quarter resolution)."""
     cs = []
     for m in modes.ALL_MODES:
         if m in caps.modes and m in caps.bench_modes:
             cs.append({"label": m, "mode": m, "extra": {}, "settings": "calibrated" if m in PEER_MODES else "default"})
-    if "glossy-128" in caps.modes and "glossy-128" in caps.bench_modes:
-        cs.append({"label": "glossy-128 scale 0.5", "mode": "glossy-128", "extra": {"reflection_scale": 0.5},
-                   "settings": "--reflection-scale 0.5"})
     if GGX in caps.modes and GGX in caps.bench_modes and ggx_scales:
         for s in (1.0, 0.5, 0.25):
             cs.append({"label": f"ggx scale {s:g}", "mode": GGX, "extra": {"reflection_scale": s},
@@ -365,7 +453,8 @@ def pareto_configs(caps: modes.Capabilities, ggx_scales: bool) -> list[dict]:
     return cs
 
 
-def run_pareto(glossy, caps, cases, views, cfg, params_for, ours, floor_flip, frames, out, work, log) -> dict | None:
+def run_pareto(glossy, caps, cases, views, cfg, params_for, ours, prefetch, floor_flips, frames, out, work,
+               log) -> dict | None:
     alphas = [a for a in PARETO_ALPHAS if a in cfg.ggx_alphas]
     if not alphas:
         log("pareto: no case at GGX 0.05 or 0.1, skipped")
@@ -374,6 +463,7 @@ def run_pareto(glossy, caps, cases, views, cfg, params_for, ours, floor_flip, fr
     ggx_scales = False
     if GGX in caps.modes and caps.has_reflection_scale:
         p = params_for(GGX, CALIBRATION_VIEW, alphas[0])
+        prefetch([(CALIBRATION_VIEW, GGX, {**p, "reflection_scale": x}) for x in (1.0, 0.25)])
         ggx_scales = not np.array_equal(ours(CALIBRATION_VIEW, GGX, {**p, "reflection_scale": 1.0}),
                                         ours(CALIBRATION_VIEW, GGX, {**p, "reflection_scale": 0.25}))
         log(f"pareto: ggx {'follows' if ggx_scales else 'ignores'} --reflection-scale")
@@ -383,16 +473,14 @@ def run_pareto(glossy, caps, cases, views, cfg, params_for, ours, floor_flip, fr
         return None
     base = {(c["view"], c["ggx_alpha"], c["mode"]): c["flip_floor"] for c in cases}
     # FLIP of each configuration over every view at the Pareto alphas.
+    todo = [(c, v.name, a) for c in configs if c["extra"] for v in views for a in alphas]
+    prefetch([(v, c["mode"], {**params_for(c["mode"], v, a), **c["extra"]}) for c, v, a in todo])
+    extra = floor_flips([(v, a, ours(v, c["mode"], {**params_for(c["mode"], v, a), **c["extra"]})) for c, v, a in todo])
+    extra_by = {(id(c), v, a): f for (c, v, a), f in zip(todo, extra)}
     for c in configs:
-        flips = []
-        for v in views:
-            for a in alphas:
-                if not c["extra"] and (v.name, a, c["mode"]) in base:
-                    flips.append(base[(v.name, a, c["mode"])])
-                else:
-                    flips.append(floor_flip(v.name, a, ours(v.name, c["mode"], {**params_for(c["mode"], v.name, a), **c["extra"]})))
-        c["flip_floor"] = float(np.mean(flips))
-        c["cases"] = len(flips)
+        fl = [extra_by[(id(c), v.name, a)] if c["extra"] else base[(v.name, a, c["mode"])] for v in views for a in alphas]
+        c["flip_floor"] = float(np.mean(fl))
+        c["cases"] = len(fl)
     # Frame time: one bench run per distinct flag set and alpha, each with the mirror, so each
     # mode's ratio to the mirror of its own run is known.
     groups: dict[tuple, list[dict]] = {}

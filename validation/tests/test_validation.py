@@ -143,3 +143,32 @@ def test_mean_luminance_decodes_srgb_over_the_mask():
     mask = np.array([[True, False], [False, True]])
     # sRGB 0.5 is linear 0.214; white is 1.
     assert math.isclose(compare.mean_luminance(img, mask), (1.0 + 0.21404) / 2, rel_tol=1e-3)
+
+
+def test_reference_hash_ignores_the_reflection_model_but_not_the_scene(tmp_path):
+    write_tiny_export(tmp_path / "e")
+    h = export.reference_hash(export.load(tmp_path / "e"))
+    doc = json.loads((tmp_path / "e/scene.json").read_text())
+    doc["render"] = {"mode": "glossy", "model": "ggx"}
+    doc["floor"]["material"].update({"model": "ggx", "roughness": 0.05, "fade_rate": None})
+    doc["materials"][0]["roughness"] = 0.3
+    (tmp_path / "e/scene.json").write_text(json.dumps(doc))
+    assert export.reference_hash(export.load(tmp_path / "e")) == h
+    doc["floor"]["material"]["ior"] = 1.7
+    (tmp_path / "e/scene.json").write_text(json.dumps(doc))
+    assert export.reference_hash(export.load(tmp_path / "e")) != h
+    doc["floor"]["material"]["ior"] = 1.5
+    doc["camera"]["eye"] = [0, 1.7, 0]
+    (tmp_path / "e/scene.json").write_text(json.dumps(doc))
+    assert export.reference_hash(export.load(tmp_path / "e")) != h
+
+
+def test_floor_flip_on_the_cropped_rows_equals_the_full_maps():
+    pytest.importorskip("flip_evaluator")
+    rng = np.random.default_rng(3)
+    ref = rng.random((96, 64, 3), dtype=np.float32)
+    test = np.clip(ref + rng.normal(0, 0.1, ref.shape).astype(np.float32), 0, 1)
+    mask = np.zeros((96, 64), dtype=bool)
+    mask[60:, :] = True
+    full = compare.mean_flip(compare.flip_map(ref, test), mask)
+    assert compare.floor_flip(ref, test, mask) == pytest.approx(full, abs=1e-6)
