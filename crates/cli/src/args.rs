@@ -73,8 +73,11 @@ pub enum ModeArg {
     None,
     /// Perfect full-resolution mirror (figure 11; the paper's baseline).
     Mirror,
-    /// Glossy reflection (figure 14).
+    /// Glossy reflection in the model of `--model` (GGX, or the paper's figure 14).
     Glossy,
+    /// Baseline: a sharp full-resolution mirror times the exact Fresnel factor of each pixel's
+    /// view ray (what a GGX floor tends to as its roughness goes to 0).
+    MirrorFresnel,
     /// Peer: full-resolution mirror and a separable Gaussian sized to the glossiness
     /// (Babylon.js MirrorTexture blurKernel; docs/peers.md).
     GaussFullres,
@@ -142,6 +145,20 @@ pub enum DebugViewArg {
     Off,
     /// The floor's stencil mask, white on black.
     StencilMask,
+    /// The GGX model's lobe footprint per floor pixel: red = along-streak width, green =
+    /// across, blue = their ratio (16 reflection texels, or a ratio of 16, is full intensity).
+    Footprint,
+}
+
+/// The reflection model of `--mode glossy`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ModelArg {
+    /// Physically based: one GGX roughness (`--roughness`, `--ior`, `--metallic`), the lobe's
+    /// energy per pixel and a depth-gated anisotropic filter (docs/ggx.md).
+    Ggx,
+    /// Fuhrmann, Tobler, Maierhofer 2004: attenuation planes, `--alpha-deg`, `--fade-rate`,
+    /// a 4x4 blur (docs/model.md).
+    Paper,
 }
 
 /// Scene, camera and material flags shared by the commands that render.
@@ -186,7 +203,20 @@ pub struct SceneArgs {
     /// Reflection mode.
     #[arg(long, value_enum, default_value_t = ModeArg::Glossy)]
     pub mode: ModeArg,
-    /// Fading of the glossy reflection.
+    /// Reflection model of `--mode glossy`: `ggx` (physically based, one roughness) or
+    /// `paper` (the 2004 method; the flags from --attenuation to --blur configure it).
+    #[arg(long, value_enum, default_value_t = ModelArg::Ggx)]
+    pub model: ModelArg,
+    /// GGX roughness alpha of the floor in [0, 1] (ggx model): glTF's perceptual roughness
+    /// squared (perceptual 0.22 gives 0.05); 0 is a sharp Fresnel mirror. Default: a glTF
+    /// floor's own roughnessFactor squared, else 0.05 (polished stone).
+    #[arg(long, value_parser = parse_unit_roughness, allow_hyphen_values = true)]
+    pub roughness: Option<f32>,
+    /// glTF metallic factor of the floor in [0, 1] (ggx model): 1 reflects the floor colour
+    /// like a metal. Default: a glTF floor's own metallicFactor, else 0 (a dielectric of --ior).
+    #[arg(long, value_parser = parse_unit_metallic, allow_hyphen_values = true)]
+    pub metallic: Option<f32>,
+    /// Fading of the glossy reflection (paper model).
     #[arg(long, value_enum, default_value_t = AttenuationArg::Planes)]
     pub attenuation: AttenuationArg,
     /// Number of attenuation planes, 1 to 1024 (the paper: 64 or 128).
@@ -210,9 +240,11 @@ pub struct SceneArgs {
     /// Run the 4x4 blur.
     #[arg(long, value_enum, default_value_t = Switch::On)]
     pub blur: Switch,
-    /// Reflection buffer resolution relative to the image, per axis, (0, 1].
-    #[arg(long, default_value_t = 0.25, value_parser = parse_scale, allow_hyphen_values = true)]
-    pub reflection_scale: f32,
+    /// Reflection buffer resolution relative to the image, per axis, (0, 1]. Default: 0.25
+    /// for the paper model; for ggx it follows the roughness (1 below 0.005, 0.5 below 0.03,
+    /// else 0.25).
+    #[arg(long, value_parser = parse_scale, allow_hyphen_values = true)]
+    pub reflection_scale: Option<f32>,
     /// Show the floor's texture (the paper leaves it out in figures 10, 11, 13, 14).
     #[arg(long, value_enum, default_value_t = Switch::On)]
     pub floor_texture: Switch,
@@ -431,6 +463,22 @@ fn parse_alpha(s: &str) -> Result<f32, String> {
         return Err(format!("alpha {v} degrees is not in [0, 45)"));
     }
     Ok(v)
+}
+
+fn parse_unit(s: &str, what: &str) -> Result<f32, String> {
+    let v = parse_f32(s, what)?;
+    if !(0.0..=1.0).contains(&v) {
+        return Err(format!("{what} {v} is not in [0, 1]"));
+    }
+    Ok(v)
+}
+
+fn parse_unit_roughness(s: &str) -> Result<f32, String> {
+    parse_unit(s, "roughness")
+}
+
+fn parse_unit_metallic(s: &str) -> Result<f32, String> {
+    parse_unit(s, "metallic")
 }
 
 fn parse_ior(s: &str) -> Result<f32, String> {

@@ -14,7 +14,7 @@ use crate::render::PendingFile;
 use crate::scene_args;
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
-use glossy_reflect::{Attenuation, PlaneOrientation};
+use glossy_reflect::{Attenuation, PlaneOrientation, ReflectionModel};
 use glossy_renderer::{
     camera_for_view, reflector_plane, Gpu, GpuScene, GpuTimer, Mode, RenderOptions, Renderer,
     OFFSCREEN_FORMAT,
@@ -32,6 +32,8 @@ pub struct BenchMode {
     /// What the mode is, for `--help` and the markdown table.
     pub description: &'static str,
     mode: Mode,
+    /// The reflection model of a glossy mode.
+    model: Option<ReflectionModel>,
     attenuation: Option<Attenuation>,
 }
 
@@ -41,18 +43,21 @@ pub const MODES: &[BenchMode] = &[
         name: "none",
         description: "no reflection (paper: no mirror)",
         mode: Mode::None,
+        model: None,
         attenuation: None,
     },
     BenchMode {
         name: "mirror",
         description: "perfect mirror, full resolution (paper: perfect mirror)",
         mode: Mode::Mirror,
+        model: None,
         attenuation: None,
     },
     BenchMode {
         name: "glossy-64",
         description: "the paper's glossy reflection, 64 attenuation planes",
         mode: Mode::Glossy,
+        model: Some(ReflectionModel::Paper),
         attenuation: Some(Attenuation::Planes {
             count: 64,
             orientation: PlaneOrientation::Tilted,
@@ -62,6 +67,7 @@ pub const MODES: &[BenchMode] = &[
         name: "glossy-128",
         description: "the paper's glossy reflection, 128 attenuation planes",
         mode: Mode::Glossy,
+        model: Some(ReflectionModel::Paper),
         attenuation: Some(Attenuation::Planes {
             count: 128,
             orientation: PlaneOrientation::Tilted,
@@ -71,24 +77,42 @@ pub const MODES: &[BenchMode] = &[
         name: "glossy-analytic",
         description: "glossy reflection, exact per-pixel attenuation instead of planes",
         mode: Mode::Glossy,
+        model: Some(ReflectionModel::Paper),
         attenuation: Some(Attenuation::Analytic),
+    },
+    BenchMode {
+        name: "ggx",
+        description: "GGX model: lobe energy per pixel, depth-gated anisotropic filter (--roughness)",
+        mode: Mode::Glossy,
+        model: Some(ReflectionModel::Ggx),
+        attenuation: None,
+    },
+    BenchMode {
+        name: "mirror-fresnel",
+        description: "baseline: sharp full-resolution mirror times the exact Fresnel factor",
+        mode: Mode::MirrorFresnel,
+        model: None,
+        attenuation: None,
     },
     BenchMode {
         name: "gauss-fullres",
         description: "peer: full-resolution mirror, separable Gaussian (Babylon.js MirrorTexture blurKernel)",
         mode: Mode::GaussFullres,
+        model: None,
         attenuation: None,
     },
     BenchMode {
         name: "kawase-depth",
         description: "peer: half-resolution mirror, Kawase blur, depth-driven mix (drei MeshReflectorMaterial)",
         mode: Mode::KawaseDepth,
+        model: None,
         attenuation: None,
     },
     BenchMode {
         name: "accum-16",
         description: "peer: 16 jittered mirrors accumulated (Diefenbach 1996)",
         mode: Mode::Accum16,
+        model: None,
         attenuation: None,
     },
 ];
@@ -109,6 +133,9 @@ impl BenchMode {
     fn options(&self, base: &RenderOptions) -> RenderOptions {
         let mut options = *base;
         options.mode = self.mode;
+        if let Some(model) = self.model {
+            options.glossy.model = model;
+        }
         if let Some(attenuation) = self.attenuation {
             options.glossy.attenuation = attenuation;
         }
@@ -118,7 +145,7 @@ impl BenchMode {
 
 /// `--modes` when not given: every mode.
 pub const DEFAULT_MODES: &str =
-    "none,mirror,glossy-64,glossy-128,glossy-analytic,gauss-fullres,kawase-depth,accum-16";
+    "none,mirror,glossy-64,glossy-128,glossy-analytic,ggx,mirror-fresnel,gauss-fullres,kawase-depth,accum-16";
 
 /// The paper's figure 9 in frames per second, for the reference column of the markdown table.
 const PAPER_FPS: &[(&str, f64, f64)] = &[

@@ -141,6 +141,9 @@ fn options_json(o: &RenderOptions) -> serde_json::Value {
     };
     json!({
         "mode": mode_name(o.mode),
+        "model": o.glossy.model.name(),
+        "roughness": o.glossy.ggx.roughness,
+        "metallic": o.glossy.ggx.metallic,
         "attenuation": attenuation,
         "planes": planes,
         "orientation": orientation,

@@ -18,7 +18,7 @@ use crate::args::PaperFiguresArgs;
 use crate::render::PendingFile;
 use crate::scene_args;
 use anyhow::{bail, Context, Result};
-use glossy_reflect::{Attenuation, GlossySettings, PlaneOrientation};
+use glossy_reflect::{Attenuation, GlossySettings, PlaneOrientation, ReflectionModel};
 use glossy_renderer::{
     camera_for_view, reflector_plane, render_to_image, Gpu, GpuScene, Mode, RenderOptions, Renderer,
 };
@@ -105,6 +105,8 @@ impl PaperFigure {
     pub fn options(&self, base: &RenderOptions) -> RenderOptions {
         let mut o = *base;
         o.mode = self.mode;
+        // The paper's figures show the paper's model, whatever the default model is.
+        o.glossy.model = ReflectionModel::Paper;
         o.floor_texture = self.floor_texture;
         o.glossy.fresnel = self.fresnel;
         // Planes are the paper's technique; keep --planes, force the figure's orientation.

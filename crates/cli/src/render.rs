@@ -3,7 +3,7 @@
 use crate::args::RenderArgs;
 use crate::scene_args;
 use anyhow::{bail, Context, Result};
-use glossy_reflect::{Attenuation, ClipMethod};
+use glossy_reflect::{Attenuation, ClipMethod, ReflectionModel};
 use glossy_renderer::{camera_for_view, reflector_plane, render_to_image, Gpu, GpuScene, Renderer};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -130,8 +130,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
 
     if let Some(stats_file) = stats_file {
         let reflection = report.reflection.unwrap_or_default();
-        let planes = match (options.mode, options.glossy.attenuation) {
-            (glossy_renderer::Mode::Glossy, Attenuation::Planes { count, .. }) => count,
+        let glossy = options.mode == glossy_renderer::Mode::Glossy;
+        let paper = glossy && options.glossy.model == ReflectionModel::Paper;
+        let planes = match options.glossy.attenuation {
+            Attenuation::Planes { count, .. } if paper => count,
             _ => 0,
         };
         let attenuation = match options.glossy.attenuation {
@@ -153,7 +155,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
                 "fov_y_deg": view.fov_y_deg,
             },
             "mode": options.mode.name(),
-            "attenuation": if options.mode == glossy_renderer::Mode::Glossy { attenuation } else { "off" },
+            "model": if glossy { Some(options.glossy.model.name()) } else { None },
+            "roughness": if glossy && !paper { Some(options.glossy.ggx.roughness) } else { None },
+            "metallic": if glossy && !paper { Some(options.glossy.ggx.metallic) } else { None },
+            "attenuation": if paper { attenuation } else { "off" },
             "planes": planes,
             "alpha_deg": options.glossy.alpha_deg,
             "ior": options.glossy.ior,

@@ -2,11 +2,14 @@
 //! its reflector), a camera and render options.
 
 use crate::args::{
-    AttenuationArg, BackendArg, ClipArg, DebugViewArg, ModeArg, OrientationArg, SceneArgs,
-    ShadingArg,
+    AttenuationArg, BackendArg, ClipArg, DebugViewArg, ModeArg, ModelArg, OrientationArg,
+    SceneArgs, ShadingArg,
 };
 use anyhow::{bail, Context, Result};
-use glossy_reflect::{Attenuation, ClipMethod, GlossySettings, PlaneOrientation};
+use glossy_reflect::{
+    Attenuation, ClipMethod, GgxMaterial, GlossySettings, PlaneOrientation, ReflectionModel,
+    DEFAULT_ROUGHNESS,
+};
 use glossy_renderer::{BackendChoice, DebugView, Mode, RenderOptions};
 use glossy_scene::floor::{self, FloorOptions, PlaneChoice};
 use glossy_scene::gltf::GltfOptions;
@@ -143,18 +146,32 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
             ModeArg::None => Mode::None,
             ModeArg::Mirror => Mode::Mirror,
             ModeArg::Glossy => Mode::Glossy,
+            ModeArg::MirrorFresnel => Mode::MirrorFresnel,
             ModeArg::GaussFullres => Mode::GaussFullres,
             ModeArg::KawaseDepth => Mode::KawaseDepth,
             ModeArg::Accum16 => Mode::Accum16,
         },
         glossy: GlossySettings {
+            model: match args.model {
+                ModelArg::Ggx => ReflectionModel::Ggx,
+                ModelArg::Paper => ReflectionModel::Paper,
+            },
+            ggx: GgxMaterial {
+                roughness: args.roughness.unwrap_or(DEFAULT_ROUGHNESS),
+                metallic: args.metallic.unwrap_or(0.0),
+                reflection_scale: args.reflection_scale,
+                debug_footprint: args.debug_view == DebugViewArg::Footprint,
+                ..GgxMaterial::default()
+            },
             attenuation,
             alpha_deg: args.alpha_deg,
             ior: args.ior,
             fade_rate: args.fade_rate,
             fresnel: args.fresnel.on(),
             blur: args.blur.on(),
-            reflection_scale: args.reflection_scale,
+            reflection_scale: args
+                .reflection_scale
+                .unwrap_or(GlossySettings::default().reflection_scale),
             ..GlossySettings::default()
         },
         floor_texture: args.floor_texture.on(),
@@ -164,7 +181,7 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
             ClipArg::Oblique => ClipMethod::ObliqueNearPlane,
         },
         debug: match args.debug_view {
-            DebugViewArg::Off => DebugView::Off,
+            DebugViewArg::Off | DebugViewArg::Footprint => DebugView::Off,
             DebugViewArg::StencilMask => DebugView::StencilMask,
         },
     }

@@ -4,12 +4,14 @@
 mod common;
 use common::{errors, glossy, temp_dir};
 
-const ALL_MODES: [&str; 8] = [
+const ALL_MODES: [&str; 10] = [
     "none",
     "mirror",
     "glossy-64",
     "glossy-128",
     "glossy-analytic",
+    "ggx",
+    "mirror-fresnel",
     "gauss-fullres",
     "kawase-depth",
     "accum-16",
@@ -98,6 +100,8 @@ fn short_bench_reports_every_mode_sanely() {
         "glossy-64",
         "glossy-128",
         "glossy-analytic",
+        "ggx",
+        "mirror-fresnel",
         "gauss-fullres",
         "kawase-depth",
     ] {

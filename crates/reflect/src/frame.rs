@@ -1,9 +1,10 @@
 //! Per-frame half of a glossy reflector: the reflection targets, the uniforms, the cached plane
 //! fit, and the `record` methods that encode the passes in the paper's order.
 
+use crate::ggx::{GgxFrame, GgxInputs};
 use crate::view::{CameraView, ClipMethod, ReflectedView, ReflectorPlane};
 use crate::{
-    Attenuation, GlossyReflector, GlossySettings, ReflectError, MAX_PLANES,
+    Attenuation, GlossyReflector, GlossySettings, ReflectError, ReflectionModel, MAX_PLANES,
     REFLECTION_DEPTH_FORMAT, REFLECTOR_STENCIL_REFERENCE,
 };
 use glam::{Mat4, Vec3};
@@ -79,8 +80,8 @@ pub struct FrameStats {
     pub planes: u32,
     /// Triangles the reflector itself draws (planes and full-screen passes), not the scene's.
     pub triangles: u64,
-    /// CPU time of the plane fit in milliseconds when this frame had to refit; `None` when
-    /// the cached fit was reused.
+    /// CPU time of the plane fit (paper model) or of the lobe table (GGX model) in milliseconds
+    /// when this frame had to recompute it; `None` when the cached one was reused.
     pub plane_fit_ms: Option<f64>,
     /// Gain applied in the composite (the planes' base gain, else 1).
     pub gain: f32,
@@ -111,6 +112,10 @@ pub struct AttenuationPlacement {
 #[derive(Debug)]
 pub struct ReflectionTargets {
     size: [u32; 2],
+    /// Levels 1.. of the colour's mip chain: the level to render and the bind group that
+    /// samples the level above it (GGX model).
+    mip_chain: Vec<(wgpu::TextureView, wgpu::BindGroup)>,
+    ggx_filter: wgpu::BindGroup,
     color: wgpu::TextureView,
     depth: wgpu::TextureView,
     blurred: wgpu::TextureView,
@@ -134,7 +139,7 @@ impl ReflectionTargets {
     pub fn depth_view(&self) -> &wgpu::TextureView {
         &self.depth
     }
-    /// The blurred reflection.
+    /// The blurred reflection (paper model), or the GGX model's filtered one.
     pub fn blurred_view(&self) -> &wgpu::TextureView {
         &self.blurred
     }
@@ -164,6 +169,7 @@ pub struct ReflectionFrame {
     background: wgpu::Color,
     stats: FrameStats,
     placement: Option<AttenuationPlacement>,
+    ggx: GgxFrame,
     prepared: bool,
 }
 
@@ -171,39 +177,50 @@ pub struct ReflectionFrame {
 /// its passes at `first_index + 2 * pass` and `+ 1`, in the order of [`ReflectionPass::ALL`].
 #[derive(Clone, Copy, Debug)]
 pub struct PassTimestamps<'a> {
-    /// A timestamp query set with at least `first_index + 8` queries.
+    /// A timestamp query set with at least `first_index + 2 * ReflectionPass::ALL.len()` queries.
     pub query_set: &'a wgpu::QuerySet,
     /// Index of the first query to use.
     pub first_index: u32,
 }
 
-/// The passes of a reflection, in recording order.
+/// The passes of a reflection, in recording order. The paper model runs `Reflected`,
+/// `Attenuation`, `Blur`, `Composite`; the GGX model `Reflected`, `MipChain`, `Filter`,
+/// `Composite` ([`ReflectionFrame::recorded_passes`] says which for the prepared settings).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ReflectionPass {
     /// The caller's scene, mirrored.
     Reflected,
-    /// Attenuation planes or the analytic attenuation.
+    /// Attenuation planes or the analytic attenuation (paper model).
     Attenuation,
-    /// The 4x4 blur.
+    /// The 4x4 blur (paper model).
     Blur,
+    /// The coverage-premultiplied mip chain of the reflection (GGX model; one render pass per
+    /// level, timed as one).
+    MipChain,
+    /// The GGX lobe filter (GGX model).
+    Filter,
     /// Upscale and add into the stencil mask.
     Composite,
 }
 
 impl ReflectionPass {
     /// Every pass in recording order.
-    pub const ALL: [ReflectionPass; 4] = [
+    pub const ALL: [ReflectionPass; 6] = [
         ReflectionPass::Reflected,
         ReflectionPass::Attenuation,
         ReflectionPass::Blur,
+        ReflectionPass::MipChain,
+        ReflectionPass::Filter,
         ReflectionPass::Composite,
     ];
-    /// A short name (`reflected`, `attenuation`, `blur`, `composite`).
+    /// A short name (`reflected`, `attenuation`, `blur`, `mips`, `filter`, `composite`).
     pub fn name(self) -> &'static str {
         match self {
             ReflectionPass::Reflected => "reflected",
             ReflectionPass::Attenuation => "attenuation",
             ReflectionPass::Blur => "blur",
+            ReflectionPass::MipChain => "mips",
+            ReflectionPass::Filter => "filter",
             ReflectionPass::Composite => "composite",
         }
     }
@@ -276,6 +293,7 @@ impl ReflectionFrame {
             background: wgpu::Color::TRANSPARENT,
             stats: FrameStats::default(),
             placement: None,
+            ggx: GgxFrame::new(device),
             prepared: false,
         }
     }
@@ -299,9 +317,31 @@ impl ReflectionFrame {
     }
 
     /// Settings of the last prepared frame (which passes [`record`](Self::record) runs
-    /// follows from them: no attenuation pass when it is `Off`, no blur pass without blur).
+    /// follows from them: [`recorded_passes`](Self::recorded_passes)).
     pub fn settings(&self) -> &GlossySettings {
         &self.settings
+    }
+
+    /// The passes [`record`](Self::record) runs for the prepared settings, in order: for the
+    /// paper model no attenuation pass when it is `Off` and no blur pass without blur; for the
+    /// GGX model no mip chain where its filter reads none (see `records_mip_chain`). Timers size
+    /// their queries from it.
+    pub fn recorded_passes(&self) -> Vec<ReflectionPass> {
+        let settings = &self.settings;
+        let mips = self.records_mip_chain();
+        ReflectionPass::ALL
+            .into_iter()
+            .filter(|pass| match (settings.model, pass) {
+                (_, ReflectionPass::Reflected | ReflectionPass::Composite) => true,
+                (ReflectionModel::Paper, ReflectionPass::Attenuation) => {
+                    settings.attenuation != Attenuation::Off
+                }
+                (ReflectionModel::Paper, ReflectionPass::Blur) => settings.blur,
+                (ReflectionModel::Ggx, ReflectionPass::MipChain) => mips,
+                (ReflectionModel::Ggx, ReflectionPass::Filter) => true,
+                _ => false,
+            })
+            .collect()
     }
 
     /// Where the planes of [`plane_fit`](Self::plane_fit) were placed in the last prepared
@@ -341,12 +381,74 @@ impl ReflectionFrame {
         }
         let plane = inputs.plane.validated()?;
         let view = ReflectedView::new(&inputs.camera, &plane, inputs.clip_method)?;
-        let scaled = |v: u32| ((v as f32 * settings.reflection_scale).round() as u32).clamp(1, v);
+        let scale = settings.effective_reflection_scale();
+        let scaled = |v: u32| ((v as f32 * scale).round() as u32).clamp(1, v);
         let size = [scaled(width), scaled(height)];
         if self.targets.as_ref().map(|t| t.size) != Some(size) {
             self.targets = Some(self.create_targets(device, reflector, size));
         }
+        let (stats, placement) = match settings.model {
+            ReflectionModel::Paper => {
+                self.prepare_paper(queue, &settings, &plane, &view, inputs, size)?
+            }
+            ReflectionModel::Ggx => {
+                let prepared = self.ggx.prepare(
+                    queue,
+                    &GgxInputs {
+                        camera: &inputs.camera,
+                        view: &view,
+                        plane: &plane,
+                        material: &settings.ggx,
+                        ior: settings.ior,
+                        size,
+                    },
+                )?;
+                let ggx = &settings.ggx;
+                let mips = if ggx.roughness > 0.0 && !ggx.debug_footprint {
+                    crate::ggx::mip_levels(size) - 1
+                } else {
+                    0
+                };
+                let stats = FrameStats {
+                    reflection_size: size,
+                    gain: 1.0,
+                    // Downsampled levels, the filter and the composite: one triangle each.
+                    triangles: u64::from(mips) + 2,
+                    plane_fit_ms: prepared.table_ms,
+                    ..FrameStats::default()
+                };
+                self.write_composite_uniforms(queue, [0.0, 0.0], 1.0);
+                (stats, None)
+            }
+        };
+        self.settings = settings;
+        self.stats = stats;
+        self.placement = placement;
+        self.prepared = true;
+        Ok(view)
+    }
 
+    fn write_composite_uniforms(&self, queue: &wgpu::Queue, shift_uv: [f32; 2], gain: f32) {
+        queue.write_buffer(
+            &self.composite_uniforms,
+            0,
+            bytemuck::bytes_of(&CompositeUniforms {
+                params: [shift_uv[0], shift_uv[1], gain, 0.0],
+            }),
+        );
+    }
+
+    /// The paper model's part of [`prepare`](Self::prepare): the plane fit (cached), or the
+    /// analytic attenuation's uniforms, and the blur's.
+    fn prepare_paper(
+        &mut self,
+        queue: &wgpu::Queue,
+        settings: &GlossySettings,
+        plane: &ReflectorPlane,
+        view: &ReflectedView,
+        inputs: &FrameInputs<'_>,
+        size: [u32; 2],
+    ) -> Result<(FrameStats, Option<AttenuationPlacement>), ReflectError> {
         let eye_height_m = plane.height_of(view.eye_world);
         let forward = horizontal_forward(&inputs.camera, plane.normal);
         let side = plane.normal.cross(forward);
@@ -439,22 +541,12 @@ impl ReflectionFrame {
         );
         // The blurred texel x holds the kernel centred half a texel further on (blur.wgsl).
         let shift = if settings.blur { -0.5 } else { 0.0 };
-        queue.write_buffer(
-            &self.composite_uniforms,
-            0,
-            bytemuck::bytes_of(&CompositeUniforms {
-                params: [shift * texel[0], shift * texel[1], stats.gain, 0.0],
-            }),
-        );
+        self.write_composite_uniforms(queue, [shift * texel[0], shift * texel[1]], stats.gain);
         if settings.blur {
             stats.triangles += 1;
         }
         stats.triangles += 1; // composite
-        self.settings = settings;
-        self.stats = stats;
-        self.placement = placement;
-        self.prepared = true;
-        Ok(view)
+        Ok((stats, placement))
     }
 
     fn create_targets(
@@ -463,29 +555,42 @@ impl ReflectionFrame {
         reflector: &GlossyReflector,
         size: [u32; 2],
     ) -> ReflectionTargets {
-        let texture = |label: &str, format: wgpu::TextureFormat| {
-            device
-                .create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width: size[0],
-                        height: size[1],
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                        | wgpu::TextureUsages::TEXTURE_BINDING
-                        | wgpu::TextureUsages::COPY_SRC,
-                    view_formats: &[],
-                })
-                .create_view(&wgpu::TextureViewDescriptor::default())
+        let texture = |label: &str, format: wgpu::TextureFormat, mip_level_count: u32| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: size[0],
+                    height: size[1],
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            })
         };
-        let color = texture("glossy reflection colour", reflector.color_format);
-        let depth = texture("glossy reflection depth", REFLECTION_DEPTH_FORMAT);
-        let blurred = texture("glossy reflection blurred", reflector.color_format);
+        let whole = wgpu::TextureViewDescriptor::default();
+        // The GGX model filters from the colour's mip chain; the paper's passes use level 0.
+        let levels = crate::ggx::mip_levels(size);
+        let color_texture = texture("glossy reflection colour", reflector.color_format, levels);
+        let level_view = |level: u32| {
+            color_texture.create_view(&wgpu::TextureViewDescriptor {
+                label: Some("glossy reflection colour level"),
+                base_mip_level: level,
+                mip_level_count: Some(1),
+                ..Default::default()
+            })
+        };
+        let color = level_view(0);
+        let color_chain = color_texture.create_view(&whole);
+        let depth =
+            texture("glossy reflection depth", REFLECTION_DEPTH_FORMAT, 1).create_view(&whole);
+        let blurred =
+            texture("glossy reflection blurred", reflector.color_format, 1).create_view(&whole);
         let sampled = |label: &str, uniforms: &wgpu::Buffer, view: &wgpu::TextureView| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(label),
@@ -520,8 +625,44 @@ impl ReflectionFrame {
                 },
             ],
         });
+        let mip_chain = (1..levels)
+            .map(|level| {
+                let source = level_view(level - 1);
+                let bind_group = sampled("glossy ggx mip source", &self.blur_uniforms, &source);
+                (level_view(level), bind_group)
+            })
+            .collect();
+        let ggx = &reflector.ggx;
+        let ggx_filter = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("glossy ggx filter"),
+            layout: &ggx.filter_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.ggx.uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.ggx.table.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&color_chain),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(&depth),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: wgpu::BindingResource::Sampler(&ggx.trilinear),
+                },
+            ],
+        });
         ReflectionTargets {
             size,
+            mip_chain,
+            ggx_filter,
             blur_source: sampled("glossy blur source", &self.blur_uniforms, &color),
             composite_sharp: sampled("glossy composite sharp", &self.composite_uniforms, &color),
             composite_blurred: sampled(
@@ -592,6 +733,9 @@ impl ReflectionFrame {
         timestamps: Option<PassTimestamps<'_>>,
     ) {
         let targets = self.prepared_targets();
+        if self.settings.model != ReflectionModel::Paper {
+            return;
+        }
         let timestamp_writes = timestamps
             .as_ref()
             .map(|t| t.writes(ReflectionPass::Attenuation));
@@ -654,7 +798,7 @@ impl ReflectionFrame {
         timestamps: Option<PassTimestamps<'_>>,
     ) {
         let targets = self.prepared_targets();
-        if !self.settings.blur {
+        if self.settings.model != ReflectionModel::Paper || !self.settings.blur {
             return;
         }
         encoder.push_debug_group("glossy blur");
@@ -676,6 +820,107 @@ impl ReflectionFrame {
         });
         pass.set_pipeline(&reflector.blur_pipeline);
         pass.set_bind_group(0, &targets.blur_source, &[]);
+        pass.draw(0..3, 0..1);
+        drop(pass);
+        encoder.pop_debug_group();
+    }
+
+    /// Whether the prepared frame builds the mip chain: the GGX model's filter reads it unless
+    /// the floor is smooth or the footprint is shown, and a one-texel buffer has no chain.
+    fn records_mip_chain(&self) -> bool {
+        let ggx = &self.settings.ggx;
+        self.settings.model == ReflectionModel::Ggx
+            && ggx.roughness > 0.0
+            && !ggx.debug_footprint
+            && self
+                .targets
+                .as_ref()
+                .is_some_and(|t| !t.mip_chain.is_empty())
+    }
+
+    /// Builds the coverage-premultiplied mip chain of the reflection (GGX model; nothing for the
+    /// paper's), one 2x2 box level after the other.
+    pub fn record_mip_chain(
+        &self,
+        reflector: &GlossyReflector,
+        encoder: &mut wgpu::CommandEncoder,
+        timestamps: Option<PassTimestamps<'_>>,
+    ) {
+        let targets = self.prepared_targets();
+        if !self.records_mip_chain() {
+            return;
+        }
+        encoder.push_debug_group("glossy ggx mip chain");
+        let last = targets.mip_chain.len() - 1;
+        for (i, (level, source)) in targets.mip_chain.iter().enumerate() {
+            // One timed span over all levels: the first pass writes its beginning, the last
+            // its end.
+            let timestamp_writes = timestamps.as_ref().map(|t| {
+                let mut writes = t.writes(ReflectionPass::MipChain);
+                if i != 0 {
+                    writes.beginning_of_pass_write_index = None;
+                }
+                if i != last {
+                    writes.end_of_pass_write_index = None;
+                }
+                writes
+            });
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("glossy ggx mip level"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: level,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&reflector.ggx.downsample_pipeline);
+            pass.set_bind_group(0, source, &[]);
+            pass.draw(0..3, 0..1);
+        }
+        encoder.pop_debug_group();
+    }
+
+    /// Gathers the GGX lobe from the mip chain into the filtered target (GGX model; nothing for
+    /// the paper's).
+    pub fn record_filter(
+        &self,
+        reflector: &GlossyReflector,
+        encoder: &mut wgpu::CommandEncoder,
+        timestamps: Option<PassTimestamps<'_>>,
+    ) {
+        let targets = self.prepared_targets();
+        if self.settings.model != ReflectionModel::Ggx {
+            return;
+        }
+        encoder.push_debug_group("glossy ggx filter");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("glossy ggx filter"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &targets.blurred,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: timestamps
+                .as_ref()
+                .map(|t| t.writes(ReflectionPass::Filter)),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(reflector.ggx.filter_for(&self.settings.ggx));
+        pass.set_bind_group(0, &targets.ggx_filter, &[]);
         pass.draw(0..3, 0..1);
         drop(pass);
         encoder.pop_debug_group();
@@ -718,7 +963,8 @@ impl ReflectionFrame {
         });
         pass.set_pipeline(&reflector.composite_pipeline);
         pass.set_stencil_reference(REFLECTOR_STENCIL_REFERENCE);
-        let source = if self.settings.blur {
+        let filtered = self.settings.model == ReflectionModel::Ggx || self.settings.blur;
+        let source = if filtered {
             &targets.composite_blurred
         } else {
             &targets.composite_sharp
@@ -730,8 +976,9 @@ impl ReflectionFrame {
     }
 
     /// Records the whole reflection after the caller's main pass: the mirrored scene (drawn by
-    /// `draw_scene` with the view from [`prepare`](Self::prepare)), attenuation, blur and
-    /// composite, each in its own debug group.
+    /// `draw_scene` with the view from [`prepare`](Self::prepare)), then attenuation and blur
+    /// (paper model) or the mip chain and the lobe filter (GGX model), and the composite, each
+    /// in its own debug group.
     // The arguments are the main pass's two targets, the view and the callback: bundling them
     // into a struct would only move the list into the caller's code.
     #[allow(clippy::too_many_arguments)]
@@ -753,6 +1000,8 @@ impl ReflectionFrame {
         encoder.pop_debug_group();
         self.record_attenuation(reflector, encoder, timestamps);
         self.record_blur(reflector, encoder, timestamps);
+        self.record_mip_chain(reflector, encoder, timestamps);
+        self.record_filter(reflector, encoder, timestamps);
         self.record_composite(reflector, encoder, output, depth_stencil, timestamps);
     }
 }

@@ -49,6 +49,7 @@
 //! ```
 
 mod frame;
+mod ggx;
 mod reflector;
 mod settings;
 mod view;
@@ -57,6 +58,7 @@ pub use frame::{
     AttenuationPlacement, FrameInputs, FrameStats, PassTimestamps, ReflectionFrame, ReflectionPass,
     ReflectionTargets,
 };
+pub use ggx::MAX_MIP_LEVELS;
 pub use glossy_optics as optics;
 pub use glossy_optics::{FitDomain, PlaneOrientation};
 pub use reflector::{
@@ -64,7 +66,10 @@ pub use reflector::{
     REFLECTION_COLOR_FORMAT, REFLECTION_COLOR_FORMAT_FALLBACK, REFLECTION_DEPTH_FORMAT,
     REFLECTOR_STENCIL_REFERENCE,
 };
-pub use settings::{Attenuation, GlossySettings, MAX_PLANES};
+pub use settings::{
+    ggx_reflection_scale, Attenuation, GgxMaterial, GlossySettings, ReflectionModel,
+    DEFAULT_ROUGHNESS, FULL_RESOLUTION_BELOW, HALF_RESOLUTION_BELOW, MAX_PLANES,
+};
 pub use view::{CameraView, ClipMethod, ReflectedView, ReflectorPlane};
 
 /// WGSL sources of the crate, for validation without a GPU and for users who want to read them.
@@ -77,12 +82,18 @@ pub mod shaders {
     pub const BLUR: &str = include_str!("blur.wgsl");
     /// Bilinear upscale and additive composite into the stencil mask.
     pub const COMPOSITE: &str = include_str!("composite.wgsl");
+    /// One 2x2 level of the GGX model's mip chain.
+    pub const DOWNSAMPLE: &str = include_str!("downsample.wgsl");
+    /// The GGX model's lobe filter and energy.
+    pub const GGX_FILTER: &str = include_str!("ggx_filter.wgsl");
     /// Every shader with its name.
-    pub const ALL: [(&str, &str); 4] = [
+    pub const ALL: [(&str, &str); 6] = [
         ("attenuation.wgsl", ATTENUATION),
         ("analytic.wgsl", ANALYTIC),
         ("blur.wgsl", BLUR),
         ("composite.wgsl", COMPOSITE),
+        ("downsample.wgsl", DOWNSAMPLE),
+        ("ggx_filter.wgsl", GGX_FILTER),
     ];
 }
 

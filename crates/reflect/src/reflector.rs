@@ -2,6 +2,7 @@
 //! created once per output format.
 
 use crate::frame::{AnalyticUniforms, BlurUniforms, CompositeUniforms, PlaneUniforms};
+use crate::ggx::GgxPipelines;
 use crate::{shaders, ReflectError, ReflectionFrame};
 
 /// Colour format of the reflection buffer where the device can blend and filter 32-bit floats
@@ -72,6 +73,7 @@ pub struct GlossyReflector {
     pub(crate) composite_pipeline: wgpu::RenderPipeline,
     pub(crate) sampler: wgpu::Sampler,
     pub(crate) color_format: wgpu::TextureFormat,
+    pub(crate) ggx: GgxPipelines,
 }
 
 fn uniform_entry(size: usize, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
@@ -87,7 +89,7 @@ fn uniform_entry(size: usize, visibility: wgpu::ShaderStages) -> wgpu::BindGroup
     }
 }
 
-fn fullscreen_pipeline(
+pub(crate) fn fullscreen_pipeline(
     device: &wgpu::Device,
     label: &str,
     layout: &wgpu::BindGroupLayout,
@@ -100,6 +102,32 @@ fn fullscreen_pipeline(
         label: Some(label),
         source: wgpu::ShaderSource::Wgsl(source.into()),
     });
+    fullscreen_pipeline_from(
+        device,
+        label,
+        layout,
+        &module,
+        "fs_main",
+        format,
+        blend,
+        depth_stencil,
+    )
+}
+
+/// A full-screen-triangle pipeline (`vs_main`) with the fragment entry point `fragment` of
+/// `module`.
+// The pipeline's parts are independent choices; a struct would only rename the list.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn fullscreen_pipeline_from(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    module: &wgpu::ShaderModule,
+    fragment: &str,
+    format: wgpu::TextureFormat,
+    blend: Option<wgpu::BlendState>,
+    depth_stencil: Option<wgpu::DepthStencilState>,
+) -> wgpu::RenderPipeline {
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
         bind_group_layouts: &[Some(layout)],
@@ -109,7 +137,7 @@ fn fullscreen_pipeline(
         label: Some(label),
         layout: Some(&pipeline_layout),
         vertex: wgpu::VertexState {
-            module: &module,
+            module,
             entry_point: Some("vs_main"),
             compilation_options: Default::default(),
             buffers: &[],
@@ -118,8 +146,8 @@ fn fullscreen_pipeline(
         depth_stencil,
         multisample: wgpu::MultisampleState::default(),
         fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: Some("fs_main"),
+            module,
+            entry_point: Some(fragment),
             compilation_options: Default::default(),
             targets: &[Some(wgpu::ColorTargetState {
                 format,
@@ -331,7 +359,9 @@ impl GlossyReflector {
             mipmap_filter: wgpu::MipmapFilterMode::Nearest,
             ..Default::default()
         });
+        let ggx = GgxPipelines::new(device, &sampled_layout, color_format);
         Ok(Self {
+            ggx,
             descriptor: *descriptor,
             planes_layout,
             analytic_layout,

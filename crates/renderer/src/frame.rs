@@ -1,14 +1,15 @@
 //! One frame of the reference renderer, in the paper's order: main pass with the floor writing
-//! the stencil mask, then (for `mirror` and `glossy`) the reflection from glossy-reflect, or
-//! (for `gauss-fullres`, `kawase-depth`, `accum-16`) a peer technique of [`crate::peers`].
+//! the stencil mask, then (for `mirror` and `glossy`, either model) the reflection from
+//! glossy-reflect, or (for `mirror-fresnel`, `gauss-fullres`, `kawase-depth`, `accum-16`) a
+//! peer technique of [`crate::peers`].
 
 use crate::peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
 use crate::scene_gpu::{GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
 use crate::timing::GpuTimer;
 use crate::RenderError;
 use glossy_reflect::{
-    Attenuation, CameraView, ClipMethod, FrameInputs, FrameStats, GlossyReflector, GlossySettings,
-    ReflectionFrame, ReflectionPass, ReflectorDescriptor, ReflectorPlane,
+    CameraView, ClipMethod, FrameInputs, FrameStats, GlossyReflector, GlossySettings,
+    ReflectionFrame, ReflectorDescriptor, ReflectorPlane,
 };
 
 /// Which reflection the floor shows.
@@ -18,8 +19,13 @@ pub enum Mode {
     None,
     /// Perfect full-resolution planar mirror with stencil (figure 11; the paper's baseline).
     Mirror,
-    /// The paper's glossy reflection (figure 14), or the analytic variant.
+    /// The glossy reflection of glossy-reflect in the model of the settings: GGX, or the
+    /// paper's (figure 14) with its planes or the analytic variant.
     Glossy,
+    /// Baseline: a sharp full-resolution mirror times the exact Fresnel factor of each pixel's
+    /// view ray (the peers' composite, no blur), what a GGX floor tends to as its roughness
+    /// goes to 0.
+    MirrorFresnel,
     /// Peer: full-resolution mirror and a separable Gaussian (Babylon.js; docs/peers.md).
     GaussFullres,
     /// Peer: half-resolution mirror, Kawase blur, depth-driven mix (drei; docs/peers.md).
@@ -29,25 +35,52 @@ pub enum Mode {
 }
 
 impl Mode {
-    /// `none`, `mirror` or `glossy`.
+    /// Every mode, in the order of the CLI's list.
+    pub const ALL: [Mode; 7] = [
+        Mode::None,
+        Mode::Mirror,
+        Mode::Glossy,
+        Mode::MirrorFresnel,
+        Mode::GaussFullres,
+        Mode::KawaseDepth,
+        Mode::Accum16,
+    ];
+
+    /// `none`, `mirror`, `glossy`, `mirror-fresnel`, `gauss-fullres`, `kawase-depth` or
+    /// `accum-16`.
     pub fn name(self) -> &'static str {
         match self {
             Mode::None => "none",
             Mode::Mirror => "mirror",
             Mode::Glossy => "glossy",
+            Mode::MirrorFresnel => "mirror-fresnel",
             Mode::GaussFullres => "gauss-fullres",
             Mode::KawaseDepth => "kawase-depth",
             Mode::Accum16 => "accum-16",
         }
     }
 
-    /// The peer technique of this mode, if it is one.
+    /// The peer technique of this mode, if it is one (`mirror-fresnel` runs gauss-fullres
+    /// without blur, see [`peer_settings`](Self::peer_settings)).
     pub fn peer(self) -> Option<PeerTechnique> {
         match self {
-            Mode::GaussFullres => Some(PeerTechnique::GaussFullres),
+            Mode::MirrorFresnel | Mode::GaussFullres => Some(PeerTechnique::GaussFullres),
             Mode::KawaseDepth => Some(PeerTechnique::KawaseDepth),
             Mode::Accum16 => Some(PeerTechnique::Accum16),
             Mode::None | Mode::Mirror | Mode::Glossy => None,
+        }
+    }
+
+    /// The settings a peer mode runs with: the user's, except for `mirror-fresnel`, which is
+    /// gauss-fullres with a zero lobe (its Gaussian passes copy) and the Fresnel factor on.
+    pub fn peer_settings(self, settings: &GlossySettings) -> GlossySettings {
+        match self {
+            Mode::MirrorFresnel => GlossySettings {
+                alpha_deg: 0.0,
+                fresnel: true,
+                ..*settings
+            },
+            _ => *settings,
         }
     }
 }
@@ -55,17 +88,13 @@ impl Mode {
 impl std::str::FromStr for Mode {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "none" => Ok(Mode::None),
-            "mirror" => Ok(Mode::Mirror),
-            "glossy" => Ok(Mode::Glossy),
-            "gauss-fullres" => Ok(Mode::GaussFullres),
-            "kawase-depth" => Ok(Mode::KawaseDepth),
-            "accum-16" => Ok(Mode::Accum16),
-            other => Err(format!(
-                "unknown mode `{other}` (expected none, mirror, glossy, gauss-fullres, kawase-depth or accum-16)"
-            )),
-        }
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Self::ALL.iter().map(|m| m.name()).collect();
+                format!("unknown mode `{s}` (expected one of {})", names.join(", "))
+            })
     }
 }
 
@@ -257,8 +286,9 @@ impl Renderer {
             Mode::None => None,
             Mode::Mirror => Some(GlossySettings::perfect_mirror()),
             Mode::Glossy => Some(options.glossy),
-            Mode::GaussFullres | Mode::KawaseDepth | Mode::Accum16 => None,
+            Mode::MirrorFresnel | Mode::GaussFullres | Mode::KawaseDepth | Mode::Accum16 => None,
         };
+        let peer_settings = options.mode.peer_settings(&options.glossy);
         let peer = match (options.mode.peer(), plane) {
             (Some(technique), Some(plane)) if options.debug != DebugView::StencilMask => {
                 let inputs = PeerInputs {
@@ -266,7 +296,7 @@ impl Renderer {
                     camera: *camera,
                     plane,
                     output_size: size,
-                    settings: &options.glossy,
+                    settings: &peer_settings,
                     clip_method: self.pipelines.clip_method(),
                 };
                 // Validate before recording anything, like the glossy path.
@@ -407,15 +437,7 @@ impl Renderer {
             );
             let pipelines = &self.pipelines;
             let view_bind_group = &self.reflected_view.1;
-            let settings = self.reflection.settings();
-            let recorded: Vec<ReflectionPass> = ReflectionPass::ALL
-                .into_iter()
-                .filter(|pass| match pass {
-                    ReflectionPass::Attenuation => settings.attenuation != Attenuation::Off,
-                    ReflectionPass::Blur => settings.blur,
-                    ReflectionPass::Reflected | ReflectionPass::Composite => true,
-                })
-                .collect();
+            let recorded = self.reflection.recorded_passes();
             let timestamps = timer.and_then(|t| t.reflector_timestamps(&recorded));
             self.reflection.record(
                 &self.reflector,

@@ -1,6 +1,7 @@
-//! Golden images of the three modes, compared with FLIP against references committed under
-//! `tests/golden/`. On failure the actual image and the FLIP map go to
-//! `target/golden-failures/`. Re-bless only deliberately: `UPDATE_GOLDEN=1 cargo test --test golden`.
+//! Golden images of the three modes (the paper model for glossy) and of the GGX model,
+//! compared with FLIP against references committed under `tests/golden/`. On failure the
+//! actual image and the FLIP map go to `target/golden-failures/`. Re-bless only deliberately,
+//! one test at a time: `UPDATE_GOLDEN=1 cargo test --test golden NAME`.
 
 mod common;
 
@@ -78,4 +79,27 @@ fn golden_glossy() {
         ..RenderOptions::default()
     };
     check("paper-glossy", &options, 0.03);
+}
+
+/// The GGX model (docs/ggx.md) at a near-smooth and a rough floor: the two resolutions
+/// (half and quarter) and both ends of the footprint. Same determinism as above; the
+/// filter's trilinear fetches make a different rasteriser differ a little more than the
+/// paper's 4x4 blur, as much as the mirror does.
+fn ggx(roughness: f32) -> RenderOptions {
+    RenderOptions {
+        mode: Mode::Glossy,
+        floor_texture: false,
+        glossy: glossy_reflect::GlossySettings::ggx(roughness),
+        ..RenderOptions::default()
+    }
+}
+
+#[test]
+fn golden_ggx_smooth() {
+    check("paper-ggx-0.02", &ggx(0.02), 0.04);
+}
+
+#[test]
+fn golden_ggx_rough() {
+    check("paper-ggx-0.2", &ggx(0.2), 0.04);
 }

@@ -3,7 +3,7 @@
 
 use crate::camera::Camera;
 use crate::planes_overlay::Segment;
-use glossy_reflect::{Attenuation, PlaneOrientation, MAX_PLANES};
+use glossy_reflect::{Attenuation, GlossySettings, PlaneOrientation, ReflectionModel, MAX_PLANES};
 use glossy_renderer::{DebugView, FrameReport, Mode, RenderOptions};
 use std::collections::VecDeque;
 
@@ -234,7 +234,7 @@ fn reflection_section(ui: &mut egui::Ui, settings: &mut Settings) {
     let options = &mut settings.options;
     ui.horizontal(|ui| {
         ui.label("mode");
-        for mode in [Mode::None, Mode::Mirror, Mode::Glossy] {
+        for mode in [Mode::None, Mode::Mirror, Mode::Glossy, Mode::MirrorFresnel] {
             ui.selectable_value(&mut options.mode, mode, mode.name());
         }
     });
@@ -245,6 +245,18 @@ fn reflection_section(ui: &mut egui::Ui, settings: &mut Settings) {
         }
     });
     ui.add_enabled_ui(options.mode == Mode::Glossy, |ui| {
+        ui.horizontal(|ui| {
+            ui.label("model");
+            for model in ReflectionModel::ALL {
+                ui.selectable_value(&mut options.glossy.model, model, model.name());
+            }
+        });
+    });
+    if options.mode == Mode::Glossy && options.glossy.model == ReflectionModel::Ggx {
+        ggx_section(ui, &mut options.glossy);
+    }
+    let paper = options.mode == Mode::Glossy && options.glossy.model == ReflectionModel::Paper;
+    ui.add_enabled_ui(paper, |ui| {
         ui.horizontal(|ui| {
             ui.label("attenuation");
             ui.selectable_value(&mut settings.attenuation, AttenuationKind::Planes, "planes");
@@ -291,6 +303,44 @@ fn reflection_section(ui: &mut egui::Ui, settings: &mut Settings) {
     });
     ui.checkbox(&mut options.floor_texture, "floor texture");
     ui.checkbox(&mut options.lit, "lit");
+}
+
+/// The GGX model's material: roughness (GGX alpha, glTF's perceptual roughness squared; a
+/// logarithmic slider, so that the near-mirror range gets room), metalness, eta, the reflection
+/// resolution and the footprint debug colours. Ranges are those GlossySettings::validate
+/// accepts.
+fn ggx_section(ui: &mut egui::Ui, glossy: &mut GlossySettings) {
+    let material = &mut glossy.ggx;
+    ui.add(
+        egui::Slider::new(&mut material.roughness, 0.0..=1.0)
+            .max_decimals(3)
+            .logarithmic(true)
+            .smallest_positive(1e-3)
+            .text("roughness α (GGX)"),
+    );
+    ui.add(egui::Slider::new(&mut material.metallic, 0.0..=1.0).text("metallic"));
+    ui.add(egui::Slider::new(&mut glossy.ior, 1.01..=3.0).text("η"));
+    let mut auto = material.reflection_scale.is_none();
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut auto, "resolution follows roughness");
+        if auto {
+            ui.label(format!(
+                "({})",
+                glossy_reflect::ggx_reflection_scale(material.roughness)
+            ));
+        }
+    });
+    if auto {
+        material.reflection_scale = None;
+    } else {
+        let mut scale = material.reflection_scale.unwrap_or(0.25);
+        ui.add(egui::Slider::new(&mut scale, 0.05..=1.0).text("reflection scale"));
+        material.reflection_scale = Some(scale);
+    }
+    ui.checkbox(
+        &mut material.debug_footprint,
+        "footprint colours (R along, G across, B ratio)",
+    );
 }
 
 fn debug_section(ui: &mut egui::Ui, settings: &mut Settings) {

@@ -1,0 +1,292 @@
+//! The GGX model's GPU half (docs/ggx.md): the coverage-premultiplied mip chain of the
+//! reflection, and the filter that gathers a GGX lobe from it per texel, scaled by the lobe's
+//! directional albedo. The lobe's numbers come from [`glossy_optics::GgxTable`], recomputed only
+//! when the roughness or the index of refraction changes.
+
+use crate::view::{CameraView, ReflectedView, ReflectorPlane};
+use crate::{shaders, GgxMaterial, ReflectError};
+use glam::Mat4;
+use glossy_optics::{GgxTable, GGX_ALONG_TAPS, GGX_THETA_BINS};
+
+/// vec4s per table row in ggx_filter.wgsl: along quantiles 0..3, 4..7, then (albedo, albedo
+/// without Fresnel, across sigma, along sigma).
+const ROW_VEC4S: usize = 3;
+const _: () = assert!(GGX_ALONG_TAPS == 8, "ggx_filter.wgsl unpacks 8 along taps");
+
+/// Keep in sync with `GgxUniforms` in ggx_filter.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct GgxUniforms {
+    world_from_clip: [[f32; 4]; 4],
+    reflected_world_from_clip: [[f32; 4]; 4],
+    clip_from_world: [[f32; 4]; 4],
+    reflected_from_world: [[f32; 4]; 4],
+    plane: [f32; 4],
+    eye_world: [f32; 4],
+    target_size: [f32; 4],
+    params: [f32; 4],
+    metal_color: [f32; 4],
+}
+const _: () = assert!(size_of::<GgxUniforms>() == 336);
+
+/// Keep in sync with `GgxTableUniforms` in ggx_filter.wgsl (THETA_BINS rows of ROW_VEC4S).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct GgxTableUniforms {
+    rows: [[f32; 4]; GGX_THETA_BINS * ROW_VEC4S],
+}
+const _: () = assert!(size_of::<GgxTableUniforms>() == 64 * 3 * 16);
+
+impl GgxTableUniforms {
+    fn pack(table: &GgxTable) -> Self {
+        let mut rows = [[0.0; 4]; GGX_THETA_BINS * ROW_VEC4S];
+        for (j, row) in table.rows.iter().take(GGX_THETA_BINS).enumerate() {
+            let a = row.along_rad.map(|v| v as f32);
+            rows[j * ROW_VEC4S] = [a[0], a[1], a[2], a[3]];
+            rows[j * ROW_VEC4S + 1] = [a[4], a[5], a[6], a[7]];
+            rows[j * ROW_VEC4S + 2] = [
+                row.albedo as f32,
+                row.albedo_no_fresnel as f32,
+                row.across_sigma_rad as f32,
+                row.along_sigma_rad as f32,
+            ];
+        }
+        Self { rows }
+    }
+}
+
+/// Most mip levels of the reflection chain: level 7 of a quarter-resolution 1280x1024 buffer
+/// is 2x2 texels, wider than any lobe the table describes.
+pub const MAX_MIP_LEVELS: u32 = 8;
+
+/// Mip levels of the reflection chain for a buffer of `size`.
+pub(crate) fn mip_levels(size: [u32; 2]) -> u32 {
+    (32 - size[0].max(size[1]).max(1).leading_zeros()).min(MAX_MIP_LEVELS)
+}
+
+/// The immutable GPU objects of the model.
+#[derive(Debug)]
+pub(crate) struct GgxPipelines {
+    pub(crate) filter_layout: wgpu::BindGroupLayout,
+    /// The rough floor's filter.
+    pub(crate) filter_pipeline: wgpu::RenderPipeline,
+    /// Roughness 0: the sharp mirror times the Fresnel factor (no taps).
+    pub(crate) sharp_pipeline: wgpu::RenderPipeline,
+    /// The footprint debug colours.
+    pub(crate) footprint_pipeline: wgpu::RenderPipeline,
+    pub(crate) downsample_pipeline: wgpu::RenderPipeline,
+    pub(crate) trilinear: wgpu::Sampler,
+}
+
+impl GgxPipelines {
+    /// The filter pipeline for `material`.
+    pub(crate) fn filter_for(&self, material: &GgxMaterial) -> &wgpu::RenderPipeline {
+        if material.debug_footprint {
+            &self.footprint_pipeline
+        } else if material.roughness == 0.0 {
+            &self.sharp_pipeline
+        } else {
+            &self.filter_pipeline
+        }
+    }
+
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        sampled_layout: &wgpu::BindGroupLayout,
+        color_format: wgpu::TextureFormat,
+    ) -> Self {
+        let fragment = wgpu::ShaderStages::FRAGMENT;
+        let uniform = |binding: u32, size: usize| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: fragment,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(size as u64),
+            },
+            count: None,
+        };
+        let texture = |binding: u32, filterable: bool| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: fragment,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let filter_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("glossy ggx filter"),
+            entries: &[
+                uniform(0, size_of::<GgxUniforms>()),
+                uniform(1, size_of::<GgxTableUniforms>()),
+                texture(2, true),
+                texture(3, false),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
+                    visibility: fragment,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("glossy ggx filter"),
+            source: wgpu::ShaderSource::Wgsl(shaders::GGX_FILTER.into()),
+        });
+        // One pipeline per entry point rather than a uniform switch: a software rasteriser
+        // (lavapipe) pays for both sides of a branch it cannot prove uniform.
+        let filter = |label: &str, entry: &str| {
+            crate::reflector::fullscreen_pipeline_from(
+                device,
+                label,
+                &filter_layout,
+                &module,
+                entry,
+                color_format,
+                None,
+                None,
+            )
+        };
+        let filter_pipeline = filter("glossy ggx filter", "fs_main");
+        let sharp_pipeline = filter("glossy ggx sharp mirror", "fs_sharp");
+        let footprint_pipeline = filter("glossy ggx footprint colours", "fs_footprint");
+        let downsample_pipeline = crate::reflector::fullscreen_pipeline(
+            device,
+            "glossy ggx mip chain",
+            sampled_layout,
+            shaders::DOWNSAMPLE,
+            color_format,
+            None,
+            None,
+        );
+        let trilinear = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("glossy trilinear clamp"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
+        Self {
+            filter_layout,
+            filter_pipeline,
+            sharp_pipeline,
+            footprint_pipeline,
+            downsample_pipeline,
+            trilinear,
+        }
+    }
+}
+
+/// The model's per-frame buffers and its cached lobe table.
+#[derive(Debug)]
+pub(crate) struct GgxFrame {
+    pub(crate) uniforms: wgpu::Buffer,
+    pub(crate) table: wgpu::Buffer,
+    /// (roughness, ior) of the table in `table`, as bits so the key compares exactly.
+    table_key: Option<(u32, u32)>,
+}
+
+/// What the frame learnt from [`GgxFrame::prepare`].
+pub(crate) struct GgxPrepared {
+    /// CPU time of the table in milliseconds when it was recomputed this frame.
+    pub(crate) table_ms: Option<f64>,
+}
+
+/// Inputs of [`GgxFrame::prepare`].
+pub(crate) struct GgxInputs<'a> {
+    pub(crate) camera: &'a CameraView,
+    pub(crate) view: &'a ReflectedView,
+    pub(crate) plane: &'a ReflectorPlane,
+    pub(crate) material: &'a GgxMaterial,
+    pub(crate) ior: f32,
+    pub(crate) size: [u32; 2],
+}
+
+fn mat(m: Mat4) -> [[f32; 4]; 4] {
+    m.to_cols_array_2d()
+}
+
+impl GgxFrame {
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
+        let buffer = |label: &str, size: usize| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        Self {
+            uniforms: buffer("glossy ggx uniforms", size_of::<GgxUniforms>()),
+            table: buffer("glossy ggx lobe table", size_of::<GgxTableUniforms>()),
+            table_key: None,
+        }
+    }
+
+    /// Recomputes the lobe table when roughness or ior changed and uploads this frame's uniforms.
+    pub(crate) fn prepare(
+        &mut self,
+        queue: &wgpu::Queue,
+        inputs: &GgxInputs<'_>,
+    ) -> Result<GgxPrepared, ReflectError> {
+        let material = inputs.material;
+        let key = (material.roughness.to_bits(), inputs.ior.to_bits());
+        let mut table_ms = None;
+        if self.table_key != Some(key) {
+            let start = std::time::Instant::now();
+            let table = GgxTable::compute(f64::from(material.roughness), f64::from(inputs.ior))?;
+            table_ms = Some(start.elapsed().as_secs_f64() * 1e3);
+            queue.write_buffer(
+                &self.table,
+                0,
+                bytemuck::bytes_of(&GgxTableUniforms::pack(&table)),
+            );
+            self.table_key = Some(key);
+        }
+        let camera = inputs.camera;
+        let perspective = camera.clip_from_view.w_axis.w.abs() < 0.5;
+        let size = inputs.size.map(|v| v as f32);
+        let levels = mip_levels(inputs.size);
+        let uniforms = GgxUniforms {
+            world_from_clip: mat(camera.clip_from_world().inverse()),
+            reflected_world_from_clip: mat(inputs.view.clip_from_world.inverse()),
+            clip_from_world: mat(camera.clip_from_world()),
+            reflected_from_world: mat(inputs.view.reflected_from_world),
+            plane: inputs.plane.as_vec4().to_array(),
+            eye_world: inputs
+                .view
+                .eye_world
+                .extend(if perspective { 1.0 } else { 0.0 })
+                .to_array(),
+            target_size: [size[0], size[1], 1.0 / size[0], 1.0 / size[1]],
+            params: [material.metallic, (levels - 1) as f32, 0.0, 0.0],
+            metal_color: [
+                material.metal_color[0],
+                material.metal_color[1],
+                material.metal_color[2],
+                0.0,
+            ],
+        };
+        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        Ok(GgxPrepared { table_ms })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mip_levels_follow_the_larger_side() {
+        assert_eq!(mip_levels([1, 1]), 1);
+        assert_eq!(mip_levels([2, 1]), 2);
+        assert_eq!(mip_levels([320, 256]), 8);
+        assert_eq!(mip_levels([64, 48]), 7);
+        assert_eq!(mip_levels([1280, 1024]), MAX_MIP_LEVELS);
+    }
+}

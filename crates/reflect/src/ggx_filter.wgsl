@@ -1,0 +1,310 @@
+// The GGX model's filter (docs/ggx.md): for every texel of the reflection buffer, the light a
+// single-scatter GGX lobe of the floor gathers from the mirrored scene.
+//
+// Per texel: the true view ray meets the floor at P under the incidence angle theta; the
+// reflection's depth gives the reflected point Q and its distance L from P. A lobe direction
+// that deviates by an angle delta from the mirror direction reaches a point delta * L away from Q,
+// which the eye sees delta * L / (D + L) away on screen (D: eye to P): the projection below
+// measures that offset exactly, per texel, for both axes of the lobe. Taps are placed at the
+// quantiles of the lobe's along-streak (plane of incidence) distribution from the GgxTable of
+// glossy-optics, each read from the coverage-premultiplied mip chain at the level whose box
+// matches the lobe's across-streak width and the spacing between taps. Each tap is gated by its
+// own depth: content nearer to the floor than the centre's is seen sharply, so its lobe does not
+// reach this far and its weight falls with the ratio of the two footprints (no halos at contacts).
+// The result is scaled by the directional albedo E(theta, a): Fresnel and masking, no height fade.
+
+// Keep in sync with `GgxUniforms` in ggx.rs.
+struct GgxUniforms {
+    // Main camera, clip to world: the eye ray of every texel (orthographic cameras too).
+    world_from_clip: mat4x4<f32>,
+    // Mirrored camera, clip to un-mirrored world: reflection depth to the reflected point Q.
+    reflected_world_from_clip: mat4x4<f32>,
+    // Main camera, world to clip: projects mirrored points to reflection texels.
+    clip_from_world: mat4x4<f32>,
+    // Mirror about the reflector plane.
+    reflected_from_world: mat4x4<f32>,
+    // Reflector plane: normal (towards the eye), offset.
+    plane: vec4<f32>,
+    // xyz: eye position, w: 1 for a perspective camera, 0 for an orthographic one (no eye
+    // distance: the footprint is delta * L).
+    eye_world: vec4<f32>,
+    // xy: reflection buffer size in texels, zw: its inverse.
+    target_size: vec4<f32>,
+    // x: metallic, y: highest mip level, zw: unused.
+    params: vec4<f32>,
+    // rgb: the metal's reflectance (glTF base colour), linear.
+    metal_color: vec4<f32>,
+}
+
+// Keep in sync with GGX_THETA_BINS, GGX_ALONG_TAPS and `GgxTableUniforms` in ggx.rs. Row j holds
+// theta_j = j / (THETA_BINS - 1) * pi / 2 in three vec4: the along quantiles 0..3, 4..7, and
+// (albedo, albedo without Fresnel, across sigma, along sigma); angles in radians.
+const THETA_BINS: u32 = 64u;
+const ALONG_TAPS: u32 = 8u;
+const ROW_VEC4S: u32 = 3u;
+const HALF_PI: f32 = 1.5707963;
+// Texels of mip level L per lobe sigma: a level-L texel averages a box of W = 2^L texels
+// (variance W^2 / 12) and bilinear interpolation between its centres adds a tent of half-width
+// W (variance W^2 / 6), so one fetch at level L blurs with sigma W / 2.
+const LOD_WIDTH_PER_SIGMA: f32 = 2.0;
+// sqrt(12): the width of the box with a given standard deviation (the footprint debug colours
+// show box widths).
+const BOX_FROM_SIGMA: f32 = 3.4641016;
+// Angle (radians) by which the footprint's projection is differentiated.
+const PROBE_RAD: f32 = 0.01;
+
+struct GgxTableUniforms {
+    rows: array<vec4<f32>, 192>,
+}
+
+@group(0) @binding(0) var<uniform> u: GgxUniforms;
+@group(0) @binding(1) var<uniform> table: GgxTableUniforms;
+@group(0) @binding(2) var reflection: texture_2d<f32>;
+// Bound as unfilterable float: GLSL cannot textureLoad depth textures, and WebGPU allows depth
+// formats in unfilterable-float bindings.
+@group(0) @binding(3) var reflection_depth: texture_2d<f32>;
+@group(0) @binding(4) var trilinear: sampler;
+
+struct LobeRow {
+    along: array<f32, 8>,
+    albedo: f32,
+    albedo_no_fresnel: f32,
+    across_sigma: f32,
+    along_sigma: f32,
+}
+
+@vertex
+fn vs_main(@builtin(vertex_index) vertex_index: u32) -> @builtin(position) vec4<f32> {
+    // One triangle covering the viewport.
+    let uv = vec2<f32>(f32((vertex_index << 1u) & 2u), f32(vertex_index & 2u));
+    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+}
+
+fn lobe_row(theta: f32) -> LobeRow {
+    let f = clamp(theta / HALF_PI, 0.0, 1.0) * f32(THETA_BINS - 1u);
+    let i0 = min(u32(floor(f)), THETA_BINS - 1u);
+    let i1 = min(i0 + 1u, THETA_BINS - 1u);
+    let t = f - f32(i0);
+    let a0 = mix(table.rows[i0 * ROW_VEC4S], table.rows[i1 * ROW_VEC4S], t);
+    let a1 = mix(table.rows[i0 * ROW_VEC4S + 1u], table.rows[i1 * ROW_VEC4S + 1u], t);
+    let e = mix(table.rows[i0 * ROW_VEC4S + 2u], table.rows[i1 * ROW_VEC4S + 2u], t);
+    var row: LobeRow;
+    row.along = array<f32, 8>(a0.x, a0.y, a0.z, a0.w, a1.x, a1.y, a1.z, a1.w);
+    row.albedo = e.x;
+    row.albedo_no_fresnel = e.y;
+    row.across_sigma = e.z;
+    row.along_sigma = e.w;
+    return row;
+}
+
+fn unproject(world_from_clip: mat4x4<f32>, ndc: vec2<f32>, depth: f32) -> vec3<f32> {
+    let h = world_from_clip * vec4<f32>(ndc, depth, 1.0);
+    return h.xyz / h.w;
+}
+
+fn ndc_of(uv: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0);
+}
+
+// Reflection texel coordinates (not rounded) of a mirrored world point.
+fn texel_of(p: vec3<f32>) -> vec2<f32> {
+    let clip = u.clip_from_world * vec4<f32>(p, 1.0);
+    let ndc = clip.xy / clip.w;
+    return vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * u.target_size.xy;
+}
+
+struct FloorHit {
+    ok: bool,
+    point: vec3<f32>,
+    dir: vec3<f32>,
+    // Distance from the eye to the floor point (large for orthographic cameras).
+    eye_distance: f32,
+}
+
+// Where the eye ray through `uv` meets the reflector.
+fn floor_hit(uv: vec2<f32>) -> FloorHit {
+    let ndc = ndc_of(uv);
+    let near = unproject(u.world_from_clip, ndc, 0.0);
+    let far = unproject(u.world_from_clip, ndc, 1.0);
+    var hit: FloorHit;
+    hit.dir = normalize(far - near);
+    let n = u.plane.xyz;
+    let along = dot(n, hit.dir);
+    hit.ok = along < -1e-6;
+    let t = -(dot(n, near) + u.plane.w) / min(along, -1e-6);
+    hit.point = near + hit.dir * t;
+    hit.eye_distance = 1e9;
+    if u.eye_world.w > 0.5 {
+        hit.eye_distance = distance(u.eye_world.xyz, hit.point);
+    }
+    return hit;
+}
+
+// Depth beyond which a reflection texel holds no geometry (cleared to 1): the oblique near
+// plane skews the far plane, so such depths do not unproject to a usable point.
+const EMPTY_DEPTH: f32 = 0.999999;
+// Distance (m) standing in for the reflected point of an empty texel: far enough that the lobe's
+// footprint there is its angular width, as for a sky at infinity.
+const EMPTY_DISTANCE_M: f32 = 1000.0;
+
+struct Reflected {
+    // The reflected point, mirrored: where the eye sees it through the floor.
+    mirrored: vec3<f32>,
+    // Distance L from the floor point to the reflected point.
+    distance: f32,
+    // L / (D + L): the factor that maps a lobe angle to an angle seen from the eye (L for an
+    // orthographic camera, where D is infinite and only ratios of it are used).
+    scale: f32,
+}
+
+fn reflected_at(texel: vec2<i32>, uv: vec2<f32>, hit: FloorHit) -> Reflected {
+    let depth = textureLoad(reflection_depth, texel, 0).r;
+    var r: Reflected;
+    if depth >= EMPTY_DEPTH {
+        r.distance = EMPTY_DISTANCE_M;
+        r.mirrored = hit.point + hit.dir * EMPTY_DISTANCE_M;
+    } else {
+        let q = unproject(u.reflected_world_from_clip, ndc_of(uv), depth);
+        r.distance = distance(q, hit.point);
+        r.mirrored = (u.reflected_from_world * vec4<f32>(q, 1.0)).xyz;
+    }
+    r.scale = r.distance / (hit.eye_distance + r.distance);
+    if u.eye_world.w < 0.5 {
+        r.scale = r.distance;
+    }
+    return r;
+}
+
+fn texel_index(uv: vec2<f32>) -> vec2<i32> {
+    let size = vec2<i32>(u.target_size.xy);
+    return clamp(vec2<i32>(floor(uv * u.target_size.xy)), vec2<i32>(0), size - 1);
+}
+
+
+// What every entry point needs about its texel.
+struct Texel {
+    ok: bool,
+    uv: vec2<f32>,
+    hit: FloorHit,
+    row: LobeRow,
+    centre: Reflected,
+    // Texels per radian of lobe angle along the streak (a vector) and across it (a length).
+    along: vec2<f32>,
+    across: f32,
+}
+
+fn texel_at(frag: vec4<f32>) -> Texel {
+    var t: Texel;
+    t.uv = frag.xy * u.target_size.zw;
+    t.hit = floor_hit(t.uv);
+    t.ok = t.hit.ok;
+    let n = u.plane.xyz;
+    let cos_theta = clamp(-dot(n, t.hit.dir), 0.0, 1.0);
+    t.row = lobe_row(acos(cos_theta));
+    t.centre = reflected_at(vec2<i32>(frag.xy), t.uv, t.hit);
+    // The lobe's two axes at the mirrored point: `up` lies in the plane of incidence (a lobe
+    // direction with more elevation reaches a point further along -up), `side` across it.
+    let up = normalize(n - dot(n, t.hit.dir) * t.hit.dir);
+    let side = normalize(cross(t.hit.dir, n));
+    let q = t.centre.mirrored;
+    let l = t.centre.distance;
+    let s0 = texel_of(q);
+    t.along = (texel_of(q - up * (PROBE_RAD * l)) - s0) / PROBE_RAD;
+    t.across = length(texel_of(q + side * (PROBE_RAD * l)) - s0) / PROBE_RAD;
+    return t;
+}
+
+fn energy(row: LobeRow) -> vec3<f32> {
+    let metal = row.albedo_no_fresnel * u.metal_color.rgb;
+    return mix(vec3<f32>(row.albedo), metal, u.params.x);
+}
+
+// Most samples per along-streak stratum: the strata in the lobe's tails are wider than its
+// across-streak width, and one isotropic mip fetch per stratum would blur them sideways as much
+// as along; several fetches at the across width's level keep the streak narrow.
+const MAX_SUBTAPS: u32 = 4u;
+
+// The width of stratum k of the along distribution: the distance between the midpoints to its
+// neighbouring quantiles (at the ends, one full gap).
+fn stratum_width(row: ptr<function, LobeRow>, k: u32) -> f32 {
+    if k == 0u {
+        return (*row).along[1] - (*row).along[0];
+    }
+    if k == ALONG_TAPS - 1u {
+        return (*row).along[ALONG_TAPS - 1u] - (*row).along[ALONG_TAPS - 2u];
+    }
+    return 0.5 * ((*row).along[k + 1u] - (*row).along[k - 1u]);
+}
+
+// The rough floor: each stratum of the lobe's along-streak distribution (equal energy, from the
+// table's quantiles) is covered by a few fetches of the mip level that matches the lobe's
+// across-streak width, gated by the depth at the stratum's centre and scaled by the energy.
+@fragment
+fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let t = texel_at(frag);
+    if !t.ok {
+        return vec4<f32>(0.0);
+    }
+    var row = t.row;
+    let along_len = length(t.along);
+    // The across-streak blur as the width of a level-L texel (see LOD_WIDTH_PER_SIGMA).
+    let across_box = max(LOD_WIDTH_PER_SIGMA * row.across_sigma * t.across, 1.0);
+    var sum = vec4<f32>(0.0);
+    var weight = 0.0;
+    let max_lod = u.params.y;
+    for (var k = 0u; k < ALONG_TAPS; k++) {
+        let width = stratum_width(&row, k);
+        let width_texels = width * along_len;
+        let subtaps = u32(clamp(ceil(width_texels / across_box), 1.0, f32(MAX_SUBTAPS)));
+        let lod = clamp(log2(max(across_box, width_texels / f32(subtaps))), 0.0, max_lod);
+        let centre_uv = t.uv + row.along[k] * t.along * u.target_size.zw;
+        // Gate by the depth at the stratum's centre: where the content there is seen with a
+        // smaller footprint than this texel's, its lobe does not spread this far.
+        let tap_hit = floor_hit(centre_uv);
+        let tap = reflected_at(texel_index(centre_uv), centre_uv, tap_hit);
+        var gate = clamp(tap.scale / max(t.centre.scale, 1e-6), 0.0, 1.0);
+        if !tap_hit.ok {
+            gate = 0.0;
+        }
+        var stratum = vec4<f32>(0.0);
+        for (var j = 0u; j < subtaps; j++) {
+            let delta = row.along[k] + width * ((f32(j) + 0.5) / f32(subtaps) - 0.5);
+            let uv = t.uv + delta * t.along * u.target_size.zw;
+            stratum += textureSampleLevel(reflection, trilinear, uv, lod);
+        }
+        sum += gate / f32(subtaps) * stratum;
+        weight += gate;
+    }
+    var color = sum / max(weight, 1e-6);
+    if weight < 1e-3 {
+        color = textureSampleLevel(reflection, trilinear, t.uv, 0.0);
+    }
+    return vec4<f32>(color.rgb * energy(row), color.a);
+}
+
+// The smooth floor (roughness 0): the sharp mirror times the Fresnel factor of the view ray.
+@fragment
+fn fs_sharp(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let uv = frag.xy * u.target_size.zw;
+    let hit = floor_hit(uv);
+    if !hit.ok {
+        return vec4<f32>(0.0);
+    }
+    let row = lobe_row(acos(clamp(-dot(u.plane.xyz, hit.dir), 0.0, 1.0)));
+    let color = textureLoad(reflection, vec2<i32>(frag.xy), 0);
+    return vec4<f32>(color.rgb * energy(row), color.a);
+}
+
+// Footprint debug colours: red = along-streak box width, green = across (in texels, 16 =
+// full), blue = anisotropy along / across (16 = full).
+@fragment
+fn fs_footprint(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let t = texel_at(frag);
+    if !t.ok {
+        return vec4<f32>(0.0);
+    }
+    let along_box = BOX_FROM_SIGMA * t.row.along_sigma * length(t.along);
+    let across_box = BOX_FROM_SIGMA * t.row.across_sigma * t.across;
+    let anisotropy = along_box / max(across_box, 1e-3);
+    return vec4<f32>(along_box / 16.0, across_box / 16.0, anisotropy / 16.0, 1.0);
+}
