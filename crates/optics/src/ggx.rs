@@ -12,7 +12,8 @@
 //!
 //! All of it is one deterministic quadrature over the distribution of visible normals (VNDF, Heitz 2018):
 //! with VNDF sampling the estimator of `f_r cos / pdf` reduces to `F(o.m) G1(o)`, which is bounded by 1,
-//! so a small stratified grid already gives errors far below 1 % (measured in `docs/ggx.md`).
+//! so a few thousand low-discrepancy points per bin already give errors far below 1 % (measured in
+//! `docs/ggx.md`).
 //! [`ggx_albedo_brute_force`] is an independent Monte Carlo oracle (direct BRDF evaluation, no microfacet
 //! sampling) for the tests. Conventions: `z` is the floor normal, the eye direction `i` lies in the `x-z`
 //! plane at `theta` from `z`, `y` is perpendicular to the plane of incidence.
@@ -30,10 +31,10 @@ pub const GGX_THETA_BINS: usize = 64;
 /// distribution.
 pub const GGX_ALONG_TAPS: usize = 8;
 
-/// Side of the stratified `(u1, u2)` grid used per incidence bin by [`GgxTable::compute`]
-/// (`GGX_GRID^2` VNDF samples per bin). Chosen from the measured convergence in `docs/ggx.md`: albedo
-/// error below 1e-4 relative and quantile error below 1 % of the IQR, at a few ms per table in release.
-pub const GGX_GRID: usize = 48;
+/// Low-discrepancy `(u1, u2)` points per incidence bin used by [`GgxTable::compute`] (VNDF samples per
+/// bin). Chosen from the measured convergence in `docs/ggx.md` (albedo error ~1e-4 relative, taps and
+/// sigmas within about 1 %, at a few ms per table in release).
+pub const GGX_SAMPLES_PER_BIN: usize = 1024;
 
 /// How far below `pi/2` the last bin is evaluated: at exactly grazing incidence `cos_i = 0` and the BRDF
 /// normalisation `1 / cos_i` is singular (the albedo itself stays finite, but the sampling frame does not).
@@ -82,22 +83,27 @@ impl GgxTable {
     /// index of refraction `ior` (finite, `> 1`).
     ///
     /// `alpha == 0` is exact: `albedo = F(theta)`, `albedo_no_fresnel = 1`, all angles 0. Otherwise each
-    /// bin integrates over a `GGX_GRID x GGX_GRID` stratified midpoint grid in the unit square mapped
-    /// through VNDF sampling (Heitz 2018), so the result is deterministic (no RNG state).
+    /// bin integrates over [`GGX_SAMPLES_PER_BIN`] points of a stratified golden-ratio lattice in the
+    /// unit square mapped through VNDF sampling (Heitz 2018), so the result is deterministic (no RNG
+    /// state).
     ///
     /// Errors: [`OpticsError::InvalidRoughness`] for NaN, negative or `> 1` alpha,
     /// [`OpticsError::InvalidIor`] for a non-finite or `<= 1` index of refraction.
     pub fn compute(alpha: f64, ior: f64) -> Result<Self, OpticsError> {
-        Self::compute_with_grid(alpha, ior, GGX_GRID)
+        Self::compute_with_samples(alpha, ior, GGX_SAMPLES_PER_BIN)
     }
 
-    /// [`GgxTable::compute`] with a chosen grid side (`grid^2` samples per bin, `grid >= 2`); the
-    /// convergence study and the tests use it to measure the error of the default [`GGX_GRID`].
-    pub fn compute_with_grid(alpha: f64, ior: f64, grid: usize) -> Result<Self, OpticsError> {
+    /// [`GgxTable::compute`] with a chosen number of points per bin (at least 4); the convergence study
+    /// and the tests use it to measure the error of the default [`GGX_SAMPLES_PER_BIN`].
+    pub fn compute_with_samples(
+        alpha: f64,
+        ior: f64,
+        samples_per_bin: usize,
+    ) -> Result<Self, OpticsError> {
         validate(alpha, ior)?;
-        let grid = grid.max(2);
-        let disk = DiskGrid::new(grid);
-        let mut scratch = Scratch::with_capacity(grid * grid);
+        let n = samples_per_bin.max(4);
+        let disk = DiskGrid::new(n);
+        let mut scratch = Scratch::with_capacity(n);
         let rows = (0..GGX_THETA_BINS)
             .map(|j| {
                 let theta_rad = bin_theta(j);
@@ -221,37 +227,64 @@ fn smith_g1(alpha: f64, cos_v: f64) -> f64 {
     2.0 / (1.0 + (1.0 + a2t2).sqrt())
 }
 
-/// The stratified points of the unit square, already mapped to the unit disk (`t1 = r cos phi`,
+/// The stratified points of the unit square (radially warped, see [`RADIAL_WARP`]), already mapped to
+/// the unit disk (`t1 = r cos phi`,
 /// `t2 = r sin phi`, `r = sqrt(u1)`, `phi = 2 pi u2`) and with `sqrt(1 - t1^2)`: the part of Heitz's VNDF
 /// sampling that does not depend on the view, computed once per table instead of once per bin.
 struct DiskGrid {
     t1: Vec<f64>,
     t2: Vec<f64>,
     root: Vec<f64>,
+    /// Quadrature weight of each point (`du1/dv` of the radial warp below).
+    weight: Vec<f64>,
 }
 
+/// Exponent of the radial warp `u1 = 1 - (1 - v)^p` of the lattice (`v` at the strata midpoints).
+/// The VNDF maps `u1 -> 1` to the steep facets of GGX's heavy tail, and those are the ones that reflect
+/// below the horizon: at normal incidence and a = 0.1 the whole 1 % masking loss comes from the last
+/// 1 % of `u1`, which an unwarped 32 x 32 grid never reaches (measured: 1.2 % albedo error, against
+/// 2e-4 with the warp). With `p = 3` the outermost point sits at `1 - u1 = (1/2n)^3`.
+const RADIAL_WARP: i32 = 3;
+
 impl DiskGrid {
-    fn new(grid: usize) -> Self {
-        let n = grid * grid;
-        let (mut t1, mut t2, mut root) = (
+    fn new(samples: usize) -> Self {
+        let n = samples;
+        let (mut t1, mut t2, mut root, mut weight) = (
+            Vec::with_capacity(n),
             Vec::with_capacity(n),
             Vec::with_capacity(n),
             Vec::with_capacity(n),
         );
-        for a in 0..grid {
-            let r = ((a as f64 + 0.5) / grid as f64).sqrt();
-            for b in 0..grid {
-                let phi = 2.0 * PI * (b as f64 + 0.5) / grid as f64;
-                let (s, c) = phi.sin_cos();
-                let x = r * c;
-                t1.push(x);
-                t2.push(r * s);
-                root.push((1.0 - x * x).max(0.0).sqrt());
-            }
+        for k in 0..n {
+            // Golden-ratio rank-1 lattice: v at the midpoints of n equal strata, u2 = frac((k + 1/2) / phi).
+            // Unlike a square grid, every point has its own radius, so a quantity that depends on the
+            // radius only (the along angle at normal incidence does) still gets n distinct values and
+            // its quantiles resolve to 1/n instead of 1/sqrt(n).
+            let v = (k as f64 + 0.5) / n as f64;
+            let u2 = ((k as f64 + 0.5) * INV_GOLDEN).fract();
+            let u1 = 1.0 - (1.0 - v).powi(RADIAL_WARP);
+            weight.push(RADIAL_WARP as f64 * (1.0 - v).powi(RADIAL_WARP - 1));
+            let r = u1.sqrt();
+            // Only the half disk t1 >= 0 (phi in (-pi/2, pi/2)): T1 is the y axis, and the lobe is
+            // mirror-symmetric in y, so the other half repeats every along value and weight with o.y
+            // negated. Sampling one half with n points is as accurate as the whole disk with 2n.
+            let (s, c) = (PI * (u2 - 0.5)).sin_cos();
+            let x = r * c;
+            t1.push(x);
+            t2.push(r * s);
+            root.push((1.0 - x * x).max(0.0).sqrt());
         }
-        Self { t1, t2, root }
+        Self {
+            t1,
+            t2,
+            root,
+            weight,
+        }
     }
 }
+
+/// `1 / phi`, the golden ratio's inverse: the most irrational rotation, hence the most even lattice.
+const INV_GOLDEN: f64 = 0.618_033_988_749_894_8;
 
 /// Reused per-bin buffers of (value, weight) pairs for the weighted quantiles.
 struct Scratch {
@@ -273,22 +306,21 @@ fn lobe_row(theta: f64, alpha: f64, ior: f64, disk: &DiskGrid, s: &mut Scratch) 
     let (sin_i, cos_i) = theta.sin_cos();
     let wi = [sin_i, 0.0, cos_i];
     let mirror_elevation = FRAC_PI_2 - theta;
-
     // Heitz 2018, section 4: the view in the hemisphere configuration (stretched by alpha), and the
     // orthonormal basis (T1, T2) around it. The view lies in the x-z plane, so Vh.y = 0.
     let vh = normalize([alpha * wi[0], 0.0, wi[2]]);
-    let (t1_dir, t2_dir) = if vh[0] > 0.0 {
-        // T1 = (-Vh.y, Vh.x, 0) / |.| = (0, 1, 0); T2 = Vh x T1 = (-Vh.z, 0, Vh.x).
-        ([0.0, 1.0, 0.0], [-vh[2], 0.0, vh[0]])
-    } else {
-        ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    };
+    // T1 = (-Vh.y, Vh.x, 0) / |.| = (0, 1, 0); T2 = Vh x T1 = (-Vh.z, 0, Vh.x). At normal incidence
+    // Heitz picks T1 = x; any tangent frame is valid there (the VNDF is rotation-symmetric), and keeping
+    // T1 = y keeps the half-disk symmetry argument of `DiskGrid` true at every theta.
+    let (t1_dir, t2_dir) = ([0.0, 1.0, 0.0], [-vh[2], 0.0, vh[0]]);
     let blend = 0.5 * (1.0 + vh[2]);
 
     s.along.clear();
     s.across.clear();
-    let (mut sum_f, mut sum_nf) = (0.0, 0.0);
+    let (mut sum_f, mut sum_nf, mut sum_w) = (0.0, 0.0, 0.0);
     for k in 0..disk.t1.len() {
+        let dens = disk.weight[k];
+        sum_w += dens;
         let t1 = disk.t1[k];
         // Warp the disk's lower half so that the projected-area density of visible normals is matched.
         let t2 = (1.0 - blend) * disk.root[k] + blend * disk.t2[k];
@@ -316,33 +348,36 @@ fn lobe_row(theta: f64, alpha: f64, ior: f64, disk: &DiskGrid, s: &mut Scratch) 
         if g1o <= 0.0 {
             continue;
         }
-        let w = fresnel_dielectric(i_dot_m, ior) * g1o;
+        let w = dens * fresnel_dielectric(i_dot_m, ior) * g1o;
         sum_f += w;
-        sum_nf += g1o;
-        s.along
-            .push((o[2].clamp(-1.0, 1.0).asin() - mirror_elevation, w));
-        s.across.push((o[1].clamp(-1.0, 1.0).asin(), w));
+        sum_nf += dens * g1o;
+        // Quantiles commute with the monotone asin, so the distributions are kept in o.z and o.y and
+        // only the ten quantiles are converted (two asin per sample were a third of the time).
+        s.along.push((o[2], w));
+        s.across.push((o[1].abs(), w));
     }
-    let n = disk.t1.len() as f64;
     // G1(i) is already inside the VNDF's normalisation (D_i(m) = G1(i) max(0, i.m) D(m) / cos_i
-    // integrates to 1 over m), so E is the plain mean of F G1(o) over the grid.
-    let albedo = sum_f / n;
-    let albedo_no_fresnel = sum_nf / n;
+    // integrates to 1 over m), so E is the weighted mean of F G1(o) over the points. Dividing by the sum
+    // of the weights instead of N^2 makes the rule exact for a constant integrand.
+    let albedo = sum_f / sum_w;
+    let albedo_no_fresnel = sum_nf / sum_w;
 
     sort_by_value(&mut s.along);
     sort_by_value(&mut s.across);
+    let angle = |v: &[(f64, f64)], q: f64| weighted_quantile(v, q).clamp(-1.0, 1.0).asin();
+    let along = |q: f64| angle(&s.along, q) - mirror_elevation;
     let mut along_rad = [0.0; GGX_ALONG_TAPS];
     for (k, v) in along_rad.iter_mut().enumerate() {
-        *v = weighted_quantile(&s.along, (k as f64 + 0.5) / GGX_ALONG_TAPS as f64);
+        *v = along((k as f64 + 0.5) / GGX_ALONG_TAPS as f64);
     }
-    let iqr = |v: &[(f64, f64)]| weighted_quantile(v, 0.75) - weighted_quantile(v, 0.25);
     GgxRow {
         theta_rad: theta,
         albedo,
         albedo_no_fresnel,
         along_rad,
-        across_sigma_rad: iqr(&s.across) / IQR_PER_SIGMA,
-        along_sigma_rad: iqr(&s.along) / IQR_PER_SIGMA,
+        // Symmetric in y: the quartiles of asin(o.y) are -+ the median of asin|o.y|.
+        across_sigma_rad: 2.0 * angle(&s.across, 0.5) / IQR_PER_SIGMA,
+        along_sigma_rad: (along(0.75) - along(0.25)) / IQR_PER_SIGMA,
     }
 }
 
@@ -358,7 +393,7 @@ fn sort_by_value(v: &mut [(f64, f64)]) {
 /// Quantile `q` of a weighted sample sorted by value. Each sample's weight is centred on its value
 /// (cumulative weight at sample `i` = weights before it + half its own), and the quantile is linearly
 /// interpolated between neighbouring samples: a smooth estimate instead of a step function, so the
-/// quantiles of a stratified grid converge quickly and move continuously with `theta` and `alpha`.
+/// quantiles of a stratified point set converge quickly and move continuously with `theta` and `alpha`.
 pub(crate) fn weighted_quantile(sorted: &[(f64, f64)], q: f64) -> f64 {
     let total: f64 = sorted.iter().map(|p| p.1).sum();
     if sorted.is_empty() || total <= 0.0 {
@@ -404,13 +439,13 @@ impl SplitMix64 {
 }
 
 /// Share of the oracle's samples drawn uniformly over the whole upper hemisphere; the rest are uniform
-/// in a cap around the mirror direction. The hemisphere part keeps the estimator unbiased everywhere
-/// (the mixture pdf is positive on the whole hemisphere); the cap only reduces the variance.
+/// in an ellipse around the mirror direction. The hemisphere part keeps the estimator unbiased everywhere
+/// (the mixture pdf is positive on the whole hemisphere); the ellipse only reduces the variance.
 const ORACLE_HEMISPHERE_SHARE: f64 = 0.25;
-/// Half-angle of the oracle's cap in units of alpha (capped at pi/2). 10 alpha covers slopes up to about
-/// 5 alpha, i.e. all but about 4 % of the GGX slope distribution; the heavy tail beyond comes from the
-/// hemisphere part.
-const ORACLE_CAP_PER_ALPHA: f64 = 10.0;
+/// Along-streak half-width of the oracle's ellipse (tangent of the angle from the mirror direction) in
+/// units of alpha, capped at 3 (72 deg). 10 alpha covers slopes up to about 5 alpha, i.e. all but about
+/// 4 % of the GGX slope distribution; the heavy tail beyond comes from the hemisphere part.
+const ORACLE_ELLIPSE_PER_ALPHA: f64 = 10.0;
 
 /// One weighted sample of the oracle: the outgoing direction and `f_r cos_o / pdf(o)` (read by the
 /// lobe-shape tests, which weight the oracle's directions).
@@ -450,9 +485,13 @@ pub(crate) fn brute_force_visit(
     // Frame around the mirror direction r: r, an in-plane tangent, and y.
     let r = [-sin_i, 0.0, cos_i];
     let t = [cos_i, 0.0, sin_i];
-    let cap = (ORACLE_CAP_PER_ALPHA * alpha).min(FRAC_PI_2);
-    let cap_cos = cap.cos();
-    let cap_solid_angle = 2.0 * PI * (1.0 - cap_cos);
+    // An ellipse in the plane tangent to r (gnomonic: o = normalize(r + x t + z y)), narrower across by
+    // max(cos theta, 3a): the across spread shrinks like cos theta and saturates at O(a^2), so an
+    // isotropic cap would be almost empty at grazing angles (measured: 1.1 % standard error at 89 deg,
+    // a = 0.02, with 4e6 samples).
+    let ell_t = (ORACLE_ELLIPSE_PER_ALPHA * alpha).min(3.0);
+    let ell_y = ell_t * cos_i.max(3.0 * alpha).min(1.0);
+    let ell_area = PI * ell_t * ell_y;
     let hemi_pdf = 1.0 / (2.0 * PI);
 
     // The oracle's own D and G1, in the tan-theta / Lambda form (Walter et al. 2007), not the
@@ -486,22 +525,30 @@ pub(crate) fn brute_force_visit(
             let phi = 2.0 * PI * u2;
             [s * phi.cos(), s * phi.sin(), z]
         } else {
-            // Uniform in the cap: cos(angle to r) uniform in [cos cap, 1].
-            let c = 1.0 - u1 * (1.0 - cap_cos);
-            let s = (1.0 - c * c).max(0.0).sqrt();
-            let phi = 2.0 * PI * u2;
-            let (sp, cp) = phi.sin_cos();
-            [c * r[0] + s * cp * t[0], s * sp, c * r[2] + s * cp * t[2]]
+            // Uniform in the ellipse.
+            let rad = u1.sqrt();
+            let (sp, cp) = (2.0 * PI * u2).sin_cos();
+            let (x, z) = (rad * cp * ell_t, rad * sp * ell_y);
+            normalize([r[0] + x * t[0], z, r[2] + x * t[2]])
         };
         let mut weight = 0.0;
         if o[2] > 0.0 {
-            let in_cap = o[0] * r[0] + o[1] * r[1] + o[2] * r[2] >= cap_cos;
-            let pdf = ORACLE_HEMISPHERE_SHARE * hemi_pdf
-                + if in_cap {
-                    (1.0 - ORACLE_HEMISPHERE_SHARE) / cap_solid_angle
+            // The ellipse's density in solid angle: uniform 1/area in the tangent plane times the
+            // gnomonic Jacobian 1/(o.r)^3; zero outside the ellipse and behind the tangent plane.
+            let o_dot_r = o[0] * r[0] + o[2] * r[2];
+            let ell_pdf = if o_dot_r > 0.0 {
+                let x = (o[0] * t[0] + o[2] * t[2]) / o_dot_r;
+                let z = o[1] / o_dot_r;
+                if (x / ell_t).powi(2) + (z / ell_y).powi(2) <= 1.0 {
+                    1.0 / (ell_area * o_dot_r.powi(3))
                 } else {
                     0.0
-                };
+                }
+            } else {
+                0.0
+            };
+            let pdf =
+                ORACLE_HEMISPHERE_SHARE * hemi_pdf + (1.0 - ORACLE_HEMISPHERE_SHARE) * ell_pdf;
             let h = normalize([wi[0] + o[0], wi[1] + o[1], wi[2] + o[2]]);
             let i_dot_h = wi[0] * h[0] + wi[2] * h[2];
             let f = if fresnel {
@@ -526,11 +573,12 @@ pub(crate) fn brute_force_visit(
 /// An independent Monte Carlo estimate of the directional albedo `E` (the tests' oracle).
 ///
 /// Brute force over outgoing directions: a seeded splitmix64 draws `o` uniformly over the upper
-/// hemisphere (a quarter of the samples) or uniformly in a cap of half-angle `min(10 alpha, pi/2)`
-/// around the mirror direction (the rest), and the BRDF `F D G1(i) G1(o) / (4 cos_i cos_o)` is
-/// evaluated directly, divided by the mixture pdf. The cap is only variance reduction: pure hemisphere
-/// sampling would need ~10^8 samples for 1 % at `alpha = 0.02`. Nothing here shares code with the
-/// VNDF quadrature of [`GgxTable::compute`] except [`fresnel_dielectric`].
+/// hemisphere (a quarter of the samples) or uniformly in an ellipse around the mirror direction (the
+/// rest; in the tangent plane, half-widths `min(10 alpha, 3)` along and that times
+/// `max(cos theta, 3 alpha)` across), and the BRDF `F D G1(i) G1(o) / (4 cos_i cos_o)` is evaluated
+/// directly, divided by the mixture pdf. The ellipse is only variance reduction: pure hemisphere
+/// sampling would need ~10^8 samples for 1 % at `alpha = 0.02`. Nothing here shares code with the VNDF
+/// quadrature of [`GgxTable::compute`] except [`fresnel_dielectric`].
 ///
 /// `fresnel = false` sets `F := 1`. `alpha == 0` returns the exact mirror value. Invalid input (alpha
 /// outside `[0, 1]`, bad `ior`, `theta_rad` outside `[0, pi/2]`, NaN, `samples == 0`) returns NaN.

@@ -27,5 +27,5 @@ pub use fresnel::fresnel_dielectric;
 pub use geometry::{floor_point_m, incidence_cos, relative_blur_radius, MIN_DISTANCE_M};
 pub use ggx::{
     ggx_albedo_brute_force, ggx_alpha_from_perceptual, perceptual_from_ggx_alpha, GgxRow, GgxTable,
-    GGX_ALONG_TAPS, GGX_GRID, GGX_THETA_BINS,
+    GGX_ALONG_TAPS, GGX_SAMPLES_PER_BIN, GGX_THETA_BINS,
 };
