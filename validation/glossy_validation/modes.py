@@ -37,6 +37,8 @@ class Capabilities:
     bench_modes: frozenset[str]
     #: `--reflection-scale` exists (the paper model's buffer scale; ggx may or may not use it).
     has_reflection_scale: bool = False
+    #: `--metallic` exists (ggx; a glTF floor's own metallicFactor is its default).
+    has_metallic: bool = False
 
     @staticmethod
     def from_help(render_help: str, bench_help: str = "") -> "Capabilities":
@@ -50,7 +52,8 @@ class Capabilities:
                 modes.add(m)
         bench = {m for m in ALL_MODES if re.search(rf"(?<![\w-]){re.escape(m)}(?![\w-])", bench_help)}
         return Capabilities(frozenset(modes), has_model, frozenset(bench),
-                            bool(re.search(r"--reflection-scale\b", render_help)))
+                            bool(re.search(r"--reflection-scale\b", render_help)),
+                            bool(re.search(r"--metallic\b", render_help)))
 
     @staticmethod
     def probe(binary: str) -> "Capabilities":
@@ -80,8 +83,10 @@ def flags(mode: str, params: dict, caps: Capabilities) -> list[str]:
     if mode == MIRROR_FRESNEL:
         return ["--mode", "mirror-fresnel", *(["--ior", fmt(params["ior"])] if "ior" in params else [])]
     if mode == GGX:
+        # The reference is a dielectric: a glTF floor's own metallicFactor must not apply.
+        metal = ["--metallic", "0"] if caps.has_metallic else []
         return ["--mode", "glossy", *model("ggx"), "--roughness", fmt(params["roughness"]),
-                "--ior", fmt(params.get("ior", 1.5)), *scale]
+                "--ior", fmt(params.get("ior", 1.5)), *metal, *scale]
     if mode in PAPER_MODES:
         paper = ["--alpha-deg", fmt(params["alpha_deg"]), "--fade-rate", fmt(params["fade_rate"])]
         if mode == "glossy-analytic":
@@ -90,23 +95,57 @@ def flags(mode: str, params: dict, caps: Capabilities) -> list[str]:
             att = ["--attenuation", "planes", "--planes", mode.split("-")[1]]
         return ["--mode", "glossy", *model("paper"), *att, *paper, *scale]
     if mode in PEER_MODES:
+        # Fresnel is on by default: only `off` is spelled out.
         return ["--mode", mode, "--alpha-deg", fmt(params["alpha_deg"]),
-                "--fresnel", "on" if params.get("fresnel", True) else "off"]
+                *([] if params.get("fresnel", True) else ["--fresnel", "off"])]
     raise ValueError(f"unknown mode {mode!r}")
 
 
-def bench_flags(mode: str, params: dict, caps: Capabilities) -> list[str]:
-    """The material flags of `flags` without `--mode`, `--attenuation`, `--planes` (which
-    `glossy bench --modes` sets per mode) and without `--model` where bench has no such flag."""
+def bench_flags(mode: str, params: dict, caps: Capabilities) -> dict[str, str]:
+    """The material flags of `flags` as {flag: value}, without `--mode`, `--model`,
+    `--attenuation`, `--planes` (which each of `glossy bench --modes` sets itself)."""
     f = flags(mode, params, caps)
-    out, i = [], 0
-    while i < len(f):
-        if f[i] in ("--mode", "--attenuation", "--planes"):
-            i += 2
-            continue
-        out.append(f[i])
-        i += 1
+    out = {}
+    for i in range(0, len(f), 2):
+        if f[i] not in ("--mode", "--model", "--attenuation", "--planes"):
+            out[f[i]] = f[i + 1]
     return out
+
+
+#: The flags each mode's picture depends on (absent: the CLI's default).
+SENSITIVE = {
+    MIRROR: set(),
+    MIRROR_FRESNEL: {"--ior"},
+    GGX: {"--roughness", "--ior", "--metallic", "--reflection-scale"},
+    **{m: {"--alpha-deg", "--fade-rate", "--fresnel", "--ior", "--reflection-scale"} for m in PAPER_MODES},
+    **{m: {"--alpha-deg", "--fresnel", "--ior"} for m in PEER_MODES},
+}
+
+
+#: CLI defaults of flags that modes may spell out: a missing flag means this value.
+DEFAULTS = {"--ior": "1.5", "--fresnel": "on"}
+
+
+def merge_bench_groups(items: list[tuple[str, object, dict[str, str]]]) -> list[tuple[dict[str, str], list]]:
+    """Groups `(mode, item, bench flags)` into as few `glossy bench` runs as the flags allow: an
+    item joins the first group where every member, itself included, still gets exactly its own
+    value (or the default) for each flag its mode depends on (SENSITIVE), and no mode twice."""
+    groups: list[tuple[dict[str, str], list]] = []
+    for mode, item, fl in items:
+        for gflags, members in groups:
+            if any(m == mode for m, _, _ in members):
+                continue
+            if any(k in gflags and gflags[k] != v for k, v in fl.items()):
+                continue
+            combined = {**gflags, **fl}
+            if all(combined.get(k, DEFAULTS.get(k)) == mfl.get(k, DEFAULTS.get(k)) for m, _, mfl in [*members, (mode, item, fl)]
+                   for k in SENSITIVE.get(m, set())):
+                gflags.update(fl)
+                members.append((mode, item, fl))
+                break
+        else:
+            groups.append((dict(fl), [(mode, item, fl)]))
+    return [(g, [it for _, it, _ in members]) for g, members in groups]
 
 
 def params_key(params: dict) -> str:

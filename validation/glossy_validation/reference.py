@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import time
 from pathlib import Path
 
 import numpy as np
@@ -216,20 +217,67 @@ def cache_key(export: Export, ggx_alpha: float, spp: int, seed: int) -> str:
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:24]
 
 
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _take_lock(lock: Path) -> bool:
+    """Creates `lock` holding our pid; False while another live process holds it (a lock of a
+    process that is gone is taken over)."""
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                holder = int(lock.read_text().strip() or "0")
+            except (OSError, ValueError):
+                holder = 0
+            if holder and holder != os.getpid() and _pid_alive(holder):
+                return False
+            lock.unlink(missing_ok=True)
+            continue
+        with os.fdopen(fd, "w") as f:
+            f.write(str(os.getpid()))
+        return True
+    return False
+
+
 def reference(
-    export: Export, ggx_alpha: float, spp: int, seed: int, cache_dir: Path
-) -> tuple[np.ndarray, bool]:
-    """The reference as sRGB in [0, 1], from the cache when present. Returns (image, cached)."""
+    export: Export, ggx_alpha: float, spp: int, seed: int, cache_dir: Path, wait: bool = True
+) -> tuple[np.ndarray | None, bool]:
+    """The reference as sRGB in [0, 1], from the cache when present. Returns (image, cached).
+
+    Several runs may share a cache: the one rendering a reference holds `KEY.lock`; the others
+    wait for its result (or, with `wait=False`, return `(None, False)` at once, to come back
+    later)."""
     cache_dir = Path(cache_dir)
     cache_dir.mkdir(parents=True, exist_ok=True)
     path = cache_dir / f"ref-{cache_key(export, ggx_alpha, spp, seed)}.npy"
-    if path.exists():
-        try:
+    lock = path.with_suffix(".lock")
+    while True:
+        if path.exists():
+            try:
+                return np.load(path), True
+            except (OSError, ValueError):
+                path.unlink(missing_ok=True)
+        if _take_lock(lock):
+            break
+        if not wait:
+            return None, False
+        time.sleep(2.0)
+    try:
+        if path.exists():
             return np.load(path), True
-        except (OSError, ValueError):
-            path.unlink(missing_ok=True)
-    srgb = linear_to_srgb(render_linear(export, ggx_alpha, spp, seed)).astype(np.float32)
-    tmp = path.with_suffix(f".{os.getpid()}.partial.npy")
-    np.save(tmp, srgb)
-    os.replace(tmp, path)
-    return srgb, False
+        srgb = linear_to_srgb(render_linear(export, ggx_alpha, spp, seed)).astype(np.float32)
+        tmp = path.with_suffix(f".{os.getpid()}.partial.npy")
+        np.save(tmp, srgb)
+        os.replace(tmp, path)
+        return srgb, False
+    finally:
+        lock.unlink(missing_ok=True)

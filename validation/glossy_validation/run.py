@@ -217,16 +217,25 @@ def main(argv: list[str] | None = None) -> int:
                 raise ValueError(f"view {v.name}: the floor is not in view (empty stencil mask)")
             log(f"view {v.name}: exported, floor covers {masks[v.name].mean():.1%} of the image")
 
-        refs: dict[tuple[str, float], np.ndarray] = {}
-        for v in views:
-            for a in cfg.ggx_alphas:
-                img, cached = reference.reference(exports[v.name], a, cfg.spp, cfg.seeds[0], cache)
-                refs[(v.name, a)] = img
-                log(f"reference {v.name} ggx {a:g}: {'cached' if cached else 'rendered'}")
+        # References: first those nobody else is rendering (another run may share the cache),
+        # then wait for the rest.
+        a_noise = 0.05 if 0.05 in cfg.ggx_alphas else cfg.ggx_alphas[-1]
+        wanted = [(v.name, a, cfg.seeds[0]) for v in views for a in cfg.ggx_alphas]
+        wanted.append((CALIBRATION_VIEW, a_noise, cfg.seeds[1]))
+        got: dict[tuple[str, float, int], np.ndarray] = {}
+        for wait in (False, True):
+            for key in wanted:
+                if key in got:
+                    continue
+                vname, a, seed = key
+                img, cached = reference.reference(exports[vname], a, cfg.spp, seed, cache, wait=wait)
+                if img is not None:
+                    got[key] = img
+                    log(f"reference {vname} ggx {a:g} seed {seed}: {'cached' if cached else 'rendered'}")
+        refs = {(v, a): got[(v, a, sd)] for v, a, sd in wanted[:-1]}
+        other = got[wanted[-1]]
 
         # Noise floor: the same reference with another seed.
-        a_noise = 0.05 if 0.05 in cfg.ggx_alphas else cfg.ggx_alphas[-1]
-        other, cached = reference.reference(exports[CALIBRATION_VIEW], a_noise, cfg.spp, cfg.seeds[1], cache)
         err = compare.flip_map(refs[(CALIBRATION_VIEW, a_noise)], other)
         noise = {
             "view": CALIBRATION_VIEW,
@@ -447,7 +456,7 @@ def pareto_configs(caps: modes.Capabilities, ggx_scales: bool) -> list[dict]:
         if m in caps.modes and m in caps.bench_modes:
             cs.append({"label": m, "mode": m, "extra": {}, "settings": "calibrated" if m in PEER_MODES else "default"})
     if GGX in caps.modes and GGX in caps.bench_modes and ggx_scales:
-        for s in (1.0, 0.5, 0.25):
+        for s in (1.0, 0.5):  # its default at GGX 0.05 and 0.1 is 0.25
             cs.append({"label": f"ggx scale {s:g}", "mode": GGX, "extra": {"reflection_scale": s},
                        "settings": f"--reflection-scale {s:g}"})
     return cs
@@ -483,15 +492,17 @@ def run_pareto(glossy, caps, cases, views, cfg, params_for, ours, prefetch, floo
         c["cases"] = len(fl)
     # Frame time: one bench run per distinct flag set and alpha, each with the mirror, so each
     # mode's ratio to the mirror of its own run is known.
-    groups: dict[tuple, list[dict]] = {}
-    for c in configs:
-        for a in alphas:
-            p = {**params_for(c["mode"], "paper", a), **c["extra"]}
-            fl = tuple(modes.bench_flags(c["mode"], p, caps))
-            groups.setdefault((a, fl), []).append(c)
+    groups = []
+    for a in alphas:
+        # A mode appears once per bench run: configurations of the same mode (ggx at several
+        # scales) go to different runs.
+        items = [(c["mode"], c, modes.bench_flags(c["mode"], {**params_for(c["mode"], CALIBRATION_VIEW, a), **c["extra"]}, caps))
+                 for c in configs]
+        for fl, cs in modes.merge_bench_groups(items):
+            groups.append((a, [x for k, v in fl.items() for x in (k, v)], cs))
     bench_runs = []
     adapter = "?"
-    for (a, fl), cs in groups.items():
+    for a, fl, cs in groups:
         names = list(dict.fromkeys([MIRROR, *[c["mode"] for c in cs]]))
         jpath = work / f"bench-{len(bench_runs)}.json"
         glossy.run(["bench", "--size", BENCH_SIZE, "--frames", str(frames), "--warmup", "2",

@@ -166,8 +166,9 @@ def test_flags_of_each_mode():
     assert modes.flags("kawase-depth", {"alpha_deg": 3.0, "fresnel": False}, new) == [
         "--mode", "kawase-depth", "--alpha-deg", "3", "--fresnel", "off"]
     assert modes.flags("mirror", {}, new) == ["--mode", "mirror"]
-    assert modes.bench_flags("glossy-64", {"alpha_deg": 1, "fade_rate": 2, "reflection_scale": 0.5}, new) == [
-        "--model", "paper", "--alpha-deg", "1", "--fade-rate", "2", "--reflection-scale", "0.5"]
+    assert modes.bench_flags("glossy-64", {"alpha_deg": 1, "fade_rate": 2, "reflection_scale": 0.5}, new) == {
+        "--alpha-deg": "1", "--fade-rate": "2", "--reflection-scale": "0.5"}
+    assert modes.flags("accum-16", {"alpha_deg": 3.0, "fresnel": True}, new) == ["--mode", "accum-16", "--alpha-deg", "3"]
     with pytest.raises(ValueError):
         modes.flags("nope", {}, new)
     assert modes.params_key({"alpha_deg": 2.0, "fresnel": True}) != modes.params_key({"alpha_deg": 2.0, "fresnel": False})
@@ -226,3 +227,28 @@ def test_pareto_plot_writes_a_png(tmp_path):
     pareto.front(pts)
     pareto.plot(pts, tmp_path / "p.png", "test")
     assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_bench_groups_share_runs_only_where_no_mode_sees_another_value():
+    caps = modes.Capabilities.from_help(NEW_HELP + " --metallic")
+    a = 0.05
+    items = [
+        ("mirror", "mirror", modes.bench_flags("mirror", {}, caps)),
+        ("mirror-fresnel", "mf", modes.bench_flags("mirror-fresnel", {"ior": 1.5}, caps)),
+        ("ggx", "ggx", modes.bench_flags("ggx", {"roughness": a, "ior": 1.5}, caps)),
+        ("glossy-64", "g64", modes.bench_flags("glossy-64", {"alpha_deg": 2.86, "fade_rate": 8}, caps)),
+        ("glossy-128", "g128", modes.bench_flags("glossy-128", {"alpha_deg": 2.86, "fade_rate": 8}, caps)),
+        ("gauss-fullres", "gauss", modes.bench_flags("gauss-fullres", {"alpha_deg": 4.0, "fresnel": True}, caps)),
+        ("accum-16", "accum", modes.bench_flags("accum-16", {"alpha_deg": 2.86, "fresnel": False}, caps)),
+        ("kawase-depth", "kawase", modes.bench_flags("kawase-depth", {"alpha_deg": 2.86, "fresnel": True}, caps)),
+        ("ggx", "ggx scale 1", modes.bench_flags("ggx", {"roughness": a, "ior": 1.5, "reflection_scale": 1.0}, caps)),
+    ]
+    groups = modes.merge_bench_groups(items)
+    members = [m for _, m in groups]
+    # mirror, mirror-fresnel, ggx and the paper's modes share one run; kawase-depth's blur equals
+    # the paper's alpha_deg and its Fresnel is on, so it joins too; gauss (another blur) cannot.
+    assert members[0] == ["mirror", "mf", "ggx", "g64", "g128", "kawase"]
+    assert ["gauss", "ggx scale 1"] in members      # no shared sensitive flag differs
+    assert ["accum"] in members                    # Fresnel off would switch it off for the paper's modes
+    flags0 = groups[0][0]
+    assert flags0["--roughness"] == "0.05" and flags0["--alpha-deg"] == "2.86" and "--fresnel" not in flags0
