@@ -222,7 +222,7 @@ fn energy(row: LobeRow) -> vec3<f32> {
 // Most samples per along-streak stratum: the strata in the lobe's tails are wider than its
 // across-streak width, and one isotropic mip fetch per stratum would blur them sideways as much
 // as along; several fetches at the across width's level keep the streak narrow.
-const MAX_SUBTAPS: u32 = 4u;
+const MAX_SUBTAPS: u32 = 8u;
 
 // The width of stratum k of the along distribution: the distance between the midpoints to its
 // neighbouring quantiles (at the ends, one full gap).
@@ -238,7 +238,8 @@ fn stratum_width(row: ptr<function, LobeRow>, k: u32) -> f32 {
 
 // The rough floor: each stratum of the lobe's along-streak distribution (equal energy, from the
 // table's quantiles) is covered by a few fetches of the mip level that matches the lobe's
-// across-streak width, gated by the depth at the stratum's centre and scaled by the energy.
+// across-streak width, weighted by the depth at the stratum's centre (scatter as gather) and
+// scaled by the energy.
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let t = texel_at(frag);
@@ -255,17 +256,24 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     for (var k = 0u; k < ALONG_TAPS; k++) {
         let width = stratum_width(&row, k);
         let width_texels = width * along_len;
-        let subtaps = u32(clamp(ceil(width_texels / across_box), 1.0, f32(MAX_SUBTAPS)));
-        let lod = clamp(log2(max(across_box, width_texels / f32(subtaps))), 0.0, max_lod);
         let centre_uv = t.uv + row.along[k] * t.along * u.target_size.zw;
-        // Gate by the depth at the stratum's centre: where the content there is seen with a
-        // smaller footprint than this texel's, its lobe does not spread this far.
+        // Scatter as gather, by the depth at the stratum's centre: content seen with a smaller
+        // footprint than this texel's (ratio rho < 1: nearer to the floor) spreads its light
+        // over a lobe rho times as wide on screen, so it is fetched sharper across and weighted
+        // by that narrower lobe's density at this offset, relative to the one the strata
+        // sample (a Gaussian of the lobe's along sigma): (1 / rho) exp(-delta^2 (1/rho^2 - 1)
+        // / (2 sigma^2)). Farther content (rho > 1) keeps this texel's lobe.
         let tap_hit = floor_hit(centre_uv);
         let tap = reflected_at(texel_index(centre_uv), centre_uv, tap_hit);
-        var gate = clamp(tap.scale / max(t.centre.scale, 1e-6), 0.0, 1.0);
+        let rho = clamp(tap.scale / max(t.centre.scale, 1e-6), 1e-3, 1.0);
+        let z = row.along[k] / max(row.along_sigma, 1e-6);
+        var gate = exp(-0.5 * z * z * (1.0 / (rho * rho) - 1.0)) / rho;
         if !tap_hit.ok {
             gate = 0.0;
         }
+        let tap_across = max(across_box * rho, 1.0);
+        let subtaps = u32(clamp(ceil(width_texels / tap_across), 1.0, f32(MAX_SUBTAPS)));
+        let lod = clamp(log2(max(tap_across, width_texels / f32(subtaps))), 0.0, max_lod);
         var stratum = vec4<f32>(0.0);
         for (var j = 0u; j < subtaps; j++) {
             let delta = row.along[k] + width * ((f32(j) + 0.5) / f32(subtaps) - 0.5);
