@@ -182,6 +182,10 @@ pub struct SceneArgs {
     /// glTF files: sRGB colour `r,g,b` (each in [0, 1]) of a ground plane that --plane adds.
     #[arg(long, default_value = "0.12,0.12,0.13", value_parser = parse_color)]
     pub floor_color: [f32; 3],
+    /// glTF files: let buffer and image URIs name files outside the file's folder and its
+    /// subfolders (absolute paths, `..`, symlinks leading out). Only for trusted files.
+    #[arg(long)]
+    pub allow_outside_uris: bool,
     /// Tessellation of the cathedral: 1 is the paper's 40,250 triangles, roughly proportional.
     #[arg(long, default_value_t = 1.0, value_parser = parse_detail)]
     pub detail: f32,

@@ -53,6 +53,7 @@ pub fn load_scene(args: &SceneArgs) -> Result<Scene> {
     let options = GltfOptions {
         scene: args.gltf_scene,
         limits: SceneLimits::default(),
+        allow_outside_uris: args.allow_outside_uris,
     };
     // The error names the file and the problem.
     let loaded = glossy_scene::gltf::load(path, &options)?;

@@ -223,3 +223,59 @@ fn an_object_on_the_ground_plane_touches_its_reflection() {
         "the red run ends at row {last}, the contact is at {contact_row}: no reflection below it"
     );
 }
+
+/// Containment through the command line: the shared Box with its buffer moved out of the
+/// glTF file's folder and the URI rewritten to reach it (`../outside/Box0.bin`, and the same
+/// spelled `%2e%2e`), and with an absolute URI. `render` and `export` each end with one
+/// `error:` line naming the URI and write nothing; `--allow-outside-uris` renders it.
+#[test]
+fn uris_escaping_the_folder_are_refused_unless_allowed() {
+    let Some(shared) = shared() else { return };
+    let dir = temp_dir("gltf_containment");
+    let box_dir = shared.join("objects/Box/glTF");
+    let json = std::fs::read_to_string(box_dir.join("Box.gltf")).unwrap();
+    let model = dir.join("model");
+    let outside = dir.join("outside");
+    std::fs::create_dir_all(&model).unwrap();
+    std::fs::create_dir_all(&outside).unwrap();
+    std::fs::copy(box_dir.join("Box0.bin"), outside.join("Box0.bin")).unwrap();
+    let absolute = outside.join("Box0.bin").display().to_string();
+    for uri in ["../outside/Box0.bin", "%2e%2e/outside/Box0.bin", &absolute] {
+        let scene = model.join("escape.gltf");
+        std::fs::write(&scene, json.replace("\"Box0.bin\"", &format!("\"{uri}\""))).unwrap();
+        let (output, out) = render(&dir, "escape", &scene, &[]);
+        let lines = stderr_lines(&output);
+        assert!(!output.status.success(), "{uri}: {lines:?}");
+        let errors: Vec<_> = lines.iter().filter(|l| l.starts_with("error: ")).collect();
+        assert_eq!(errors.len(), 1, "{uri}: {lines:?}");
+        assert!(
+            errors[0].contains(&format!("`{uri}`")) && errors[0].contains("outside"),
+            "{uri}: {}",
+            errors[0]
+        );
+        assert!(!out.exists(), "{uri}: a PNG was written");
+        let export_dir = dir.join("export");
+        let output = glossy(&[
+            "export",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--out-dir",
+            export_dir.to_str().unwrap(),
+        ]);
+        let lines = stderr_lines(&output);
+        assert!(!output.status.success(), "export {uri}: {lines:?}");
+        assert_eq!(
+            lines.iter().filter(|l| l.starts_with("error: ")).count(),
+            1,
+            "export {uri}: {lines:?}"
+        );
+        assert!(!export_dir.exists(), "export {uri}: a folder was written");
+        let (output, out) = render(&dir, "allowed", &scene, &["--allow-outside-uris"]);
+        assert!(
+            output.status.success(),
+            "{uri} with --allow-outside-uris: {:?}",
+            stderr_lines(&output)
+        );
+        assert!(out.exists());
+    }
+}

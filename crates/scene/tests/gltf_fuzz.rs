@@ -128,6 +128,7 @@ fn mutated_files_never_panic() {
             max_total_bytes: 256 << 20,
             ..SceneLimits::default()
         },
+        allow_outside_uris: false,
     };
     // Mutation panics would print a backtrace each; the test reports them instead.
     std::panic::set_hook(Box::new(|_| {}));

@@ -14,8 +14,35 @@ use std::path::{Path, PathBuf};
 pub(super) enum UriError {
     /// Reading a file failed.
     Io(PathBuf, std::io::Error),
+    /// The URI names a file outside the glTF file's folder (absolute, or escaping it through
+    /// `..` or a symlink) and outside URIs are not allowed; the reason says which.
+    Outside(String),
     /// The URI itself is unusable.
     Other(String),
+}
+
+impl UriError {
+    /// The importer's error for this URI failure; `other` wraps [`UriError::Other`].
+    pub(super) fn into_gltf(
+        self,
+        file: &Path,
+        uri: &str,
+        other: impl FnOnce(String) -> GltfError,
+    ) -> GltfError {
+        match self {
+            UriError::Io(what, source) => GltfError::Io {
+                file: file.to_path_buf(),
+                what,
+                source,
+            },
+            UriError::Outside(reason) => GltfError::OutsideFolder {
+                file: file.to_path_buf(),
+                uri: uri.to_owned(),
+                reason,
+            },
+            UriError::Other(reason) => other(reason),
+        }
+    }
 }
 
 /// The buffers of one document, loaded on first use.
@@ -26,6 +53,8 @@ pub(super) struct Data<'a> {
     blob: Option<&'a [u8]>,
     buffers: Vec<Option<Cow<'a, [u8]>>>,
     limits: &'a SceneLimits,
+    /// Whether URIs may name files outside `base_dir` (trusted pipelines only).
+    allow_outside: bool,
 }
 
 impl<'a> Data<'a> {
@@ -35,6 +64,7 @@ impl<'a> Data<'a> {
         base_dir: &'a Path,
         blob: Option<&'a [u8]>,
         limits: &'a SceneLimits,
+        allow_outside: bool,
     ) -> Self {
         Self {
             root,
@@ -43,6 +73,7 @@ impl<'a> Data<'a> {
             blob,
             buffers: vec![None; root.buffers.len()],
             limits,
+            allow_outside,
         }
     }
 
@@ -55,7 +86,9 @@ impl<'a> Data<'a> {
     }
 
     /// Reads a URI relative to the glTF file: a `data:` URI with base64 payload or a relative
-    /// (percent-encoded) path. Other schemes (http, file) are refused.
+    /// (percent-encoded) path. Other schemes (http, file) are refused, and so (unless
+    /// `allow_outside`) is any path that does not stay inside the glTF file's folder; see
+    /// [`contained_path`].
     pub(super) fn read_uri(&self, uri: &str) -> Result<Vec<u8>, UriError> {
         if let Some(rest) = uri.strip_prefix("data:") {
             let (_, payload) = rest
@@ -83,7 +116,12 @@ impl<'a> Data<'a> {
                 )));
             }
         }
-        let path = self.base_dir.join(percent_decode(uri));
+        let decoded = percent_decode(uri);
+        let path = if self.allow_outside {
+            self.base_dir.join(&decoded)
+        } else {
+            contained_path(self.base_dir, &decoded)?
+        };
         let metadata = std::fs::metadata(&path).map_err(|e| UriError::Io(path.clone(), e))?;
         if !metadata.is_file() {
             return Err(UriError::Other(format!(
@@ -112,13 +150,8 @@ impl<'a> Data<'a> {
                 None => Cow::Borrowed(self.blob.ok_or_else(|| {
                     self.buffer_error(index, "has no uri and the file has no GLB BIN chunk")
                 })?),
-                Some(uri) => Cow::Owned(self.read_uri(uri).map_err(|e| match e {
-                    UriError::Io(what, source) => GltfError::Io {
-                        file: self.file.to_path_buf(),
-                        what,
-                        source,
-                    },
-                    UriError::Other(reason) => self.buffer_error(index, reason),
+                Some(uri) => Cow::Owned(self.read_uri(uri).map_err(|e| {
+                    e.into_gltf(self.file, uri, |reason| self.buffer_error(index, reason))
                 })?),
             };
             let declared = buffer.byte_length.0;
@@ -407,6 +440,60 @@ fn convert_f32(bytes: &[u8], component: ComponentType, normalized: bool) -> f32 
             }
         }
         ComponentType::U32 => u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]) as f32,
+    }
+}
+
+/// `decoded` (a percent-decoded relative URI) resolved against `base_dir`, if it stays inside
+/// `base_dir` or a subfolder of it; else why not.
+///
+/// Two checks, because each misses what the other catches: first lexically (absolute paths,
+/// drive or UNC prefixes, and `..` components climbing above the folder are refused before
+/// the file system is touched, so the refusal does not depend on what exists outside), then
+/// after [`std::fs::canonicalize`] of both folder and target (symlinks, including a symlinked
+/// subfolder, that lead outside). A target that does not exist passes to the caller, whose
+/// read then names it as missing.
+fn contained_path(base_dir: &Path, decoded: &str) -> Result<PathBuf, UriError> {
+    use std::path::Component;
+    let relative = Path::new(decoded);
+    let mut depth = 0usize;
+    for component in relative.components() {
+        match component {
+            Component::Prefix(_) | Component::RootDir => {
+                return Err(UriError::Outside("it is an absolute path".into()));
+            }
+            Component::ParentDir => {
+                depth = depth.checked_sub(1).ok_or_else(|| {
+                    UriError::Outside(
+                        "its `..` components climb above the glTF file's folder".into(),
+                    )
+                })?;
+            }
+            Component::Normal(_) => depth += 1,
+            Component::CurDir => {}
+        }
+    }
+    // Windows reads a backslash as a separator too: a leading one is a rooted path there.
+    if decoded.starts_with('\\') {
+        return Err(UriError::Outside("it is an absolute path".into()));
+    }
+    let base_dir = if base_dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        base_dir
+    };
+    let path = base_dir.join(relative);
+    let Ok(target) = std::fs::canonicalize(&path) else {
+        return Ok(path);
+    };
+    let folder =
+        std::fs::canonicalize(base_dir).map_err(|e| UriError::Io(base_dir.to_path_buf(), e))?;
+    if target.starts_with(&folder) {
+        Ok(target)
+    } else {
+        Err(UriError::Outside(format!(
+            "it resolves (through a symlink) to `{}`",
+            target.display()
+        )))
     }
 }
 

@@ -18,6 +18,23 @@ pub enum GltfError {
         source: std::io::Error,
     },
 
+    /// A buffer or image URI names a file outside the glTF file's folder and its subfolders
+    /// (an absolute path, `..` components climbing above it, also percent-encoded as
+    /// `%2e%2e`, or a symlink leading out of it), and [`super::GltfOptions::allow_outside_uris`]
+    /// is off.
+    #[error(
+        "{}: URI `{uri}` is outside the glTF file's folder ({reason}); only files in that folder and its subfolders are read unless outside URIs are allowed (glossy: --allow-outside-uris)",
+        file.display()
+    )]
+    OutsideFolder {
+        /// The glTF file being loaded.
+        file: PathBuf,
+        /// The URI as the file spells it (still percent-encoded).
+        uri: String,
+        /// Why it is outside: absolute, climbing with `..`, or where a symlink leads.
+        reason: String,
+    },
+
     /// A binary glTF (.glb) container is malformed: bad magic, version, lengths or chunks.
     #[error("{}: invalid GLB container: {reason}", file.display())]
     Glb {

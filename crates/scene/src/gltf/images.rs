@@ -29,14 +29,9 @@ pub(super) fn load_image(
         .get(index)
         .ok_or_else(|| error("does not exist".into()))?;
     let bytes: Vec<u8> = match (&image.uri, image.buffer_view) {
-        (Some(uri), _) => data.read_uri(uri).map_err(|e| match e {
-            UriError::Io(what, source) => GltfError::Io {
-                file: file.to_path_buf(),
-                what,
-                source,
-            },
-            UriError::Other(reason) => error(reason),
-        })?,
+        (Some(uri), _) => data
+            .read_uri(uri)
+            .map_err(|e: UriError| e.into_gltf(file, uri, error))?,
         (None, Some(view)) => data.view(view.value())?.0.to_vec(),
         (None, None) => return Err(error("has neither a uri nor a bufferView".into())),
     };

@@ -12,6 +12,12 @@
 //! replaced by face normals, non-triangle primitives skipped. Unsupported extensions that the
 //! file only *uses* give a warning; an unsupported extension it *requires* is an error.
 //!
+//! Containment: buffer and image URIs (percent-decoded, so `a%20b.bin` names `a b.bin`) are
+//! read only from the glTF file's folder and its subfolders, judged after `..` and symlinks
+//! are resolved; an absolute path, an escape by `..` (also spelled `%2e%2e`) or a symlink
+//! leading out is [`GltfError::OutsideFolder`] unless [`GltfOptions::allow_outside_uris`]
+//! says the file is trusted. `data:` URIs and GLB chunks are unaffected.
+//!
 //! Warnings come back as data in [`Loaded::warnings`]; errors as [`GltfError`], each naming the
 //! file and the problem. Nothing here panics on malformed input: every offset, count and index
 //! from the file is checked where it is followed (the `gltf` crate provides the JSON types;
@@ -41,6 +47,10 @@ pub struct GltfOptions {
     pub scene: Option<usize>,
     /// Size limits enforced while loading.
     pub limits: SceneLimits,
+    /// Let buffer and image URIs name files outside the glTF file's folder (absolute paths,
+    /// `..`, symlinks leading out). Off by default: a downloaded file must not pull local
+    /// files into what glossy renders or exports; trusted asset pipelines turn it on.
+    pub allow_outside_uris: bool,
 }
 
 /// A loaded file: the scene (without reflector) and what was repaired or ignored on the way.
@@ -53,7 +63,8 @@ pub struct Loaded {
 }
 
 /// Loads a `.gltf` or `.glb` file; buffers and images it references are resolved relative to
-/// its folder.
+/// its folder, and (unless [`GltfOptions::allow_outside_uris`]) must lie inside it or its
+/// subfolders after `..` and symlinks are resolved.
 pub fn load(path: &Path, options: &GltfOptions) -> Result<Loaded, GltfError> {
     let io = |source| GltfError::Io {
         file: path.to_path_buf(),
@@ -176,7 +187,14 @@ pub fn load_bytes(
     }
 
     let limits = options.limits;
-    let data = data::Data::new(&root, file, base_dir, blob, &limits);
+    let data = data::Data::new(
+        &root,
+        file,
+        base_dir,
+        blob,
+        &limits,
+        options.allow_outside_uris,
+    );
     let mut builder = build::Builder::new(&root, data, file, &limits);
     builder.check_cycles()?;
     builder.add_nodes(scene_index.unwrap_or(0), &roots)?;
@@ -505,6 +523,7 @@ mod tests {
                 max_triangles: 1,
                 ..SceneLimits::default()
             },
+            ..GltfOptions::default()
         };
         // Two instances of the one-triangle mesh.
         let json = triangle_gltf("", r#"{"mesh":0,"children":[1]},{"mesh":0}"#);
