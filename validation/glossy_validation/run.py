@@ -392,9 +392,6 @@ def main(argv: list[str] | None = None) -> int:
 
         targets = evaluate_targets(cases, noise)
         pareto_section = None
-        if do_pareto:
-            pareto_section = run_pareto(glossy, caps, cases, views, cfg, params_for, ours, prefetch, floor_flips,
-                                        args.bench_frames, out, work, log)
         report = {
             "config": {"size": [w, h], "spp": cfg.spp, "views": [v.name for v in views],
                        "scenes": sorted({v.scene for v in views}),
@@ -427,6 +424,20 @@ def main(argv: list[str] | None = None) -> int:
         }
         write_atomic(out / "report.json", json.dumps(report, indent=2) + "\n")
         write_atomic(out / "report.md", markdown(report))
+        if do_pareto:
+            log(f"wrote {out / 'report.json'}; the Pareto plot's renders and bench runs follow")
+            try:
+                report["pareto"] = run_pareto(glossy, caps, cases, views, cfg, params_for, ours, prefetch,
+                                              floor_flips, args.bench_frames, out, work, log)
+            except (RuntimeError, ValueError, OSError, KeyError) as e:
+                report["pareto"] = {"error": str(e)}
+                log(f"pareto failed: {e}")
+            report["renders"] = glossy.renders
+            report["seconds"] = time.time() - t0
+            write_atomic(out / "report.json", json.dumps(report, indent=2) + "\n")
+            write_atomic(out / "report.md", markdown(report))
+            if "error" in report["pareto"]:
+                return 1
         log(f"wrote {out / 'report.json'}, {out / 'report.md'} and {len(cases)} pictures "
             f"({glossy.renders} glossy runs, {glossy.render_s:.0f} s of them)")
         return 0
@@ -502,15 +513,25 @@ def run_pareto(glossy, caps, cases, views, cfg, params_for, ours, prefetch, floo
             groups.append((a, [x for k, v in fl.items() for x in (k, v)], cs))
     bench_runs = []
     adapter = "?"
+    clock: list[str] = []  # [] = bench's default (GPU timestamps where the adapter has them)
     for a, fl, cs in groups:
         names = list(dict.fromkeys([MIRROR, *[c["mode"] for c in cs]]))
         jpath = work / f"bench-{len(bench_runs)}.json"
-        glossy.run(["bench", "--size", BENCH_SIZE, "--frames", str(frames), "--warmup", "2",
-                    "--modes", ",".join(names), *fl, "--json", str(jpath)])
+        cmd = ["bench", "--size", BENCH_SIZE, "--frames", str(frames), "--warmup", "2",
+               "--modes", ",".join(names), *fl, "--json", str(jpath)]
+        try:
+            glossy.run(cmd + clock)
+        except RuntimeError as e:
+            if clock or bench_runs:
+                raise
+            # One clock for every run: where the GPU clock fails, time all of them on the CPU.
+            log(f"bench failed on its default clock, every bench run uses --clock cpu: {e}")
+            clock = ["--clock", "cpu"]
+            glossy.run(cmd + clock)
         rep = json.loads(jpath.read_text())
         adapter = rep.get("adapter", adapter)
         ms = {m["name"]: m for m in rep["modes"]}
-        bench_runs.append({"ggx_alpha": a, "flags": list(fl), "modes": names,
+        bench_runs.append({"ggx_alpha": a, "flags": list(fl), "modes": names, "clock": rep.get("clock"),
                            "frame_ms_median": {k: v["frame_ms_median"] for k, v in ms.items()}})
         for c in cs:
             c.setdefault("bench", []).append({"ggx_alpha": a, "frame_ms": ms[c["mode"]]["frame_ms_median"],
@@ -530,6 +551,7 @@ def run_pareto(glossy, caps, cases, views, cfg, params_for, ours, prefetch, floo
     (out / "pareto.md").write_text(pareto.to_markdown(points, alphas, BENCH_SIZE, adapter))
     log("pareto front: " + ", ".join(p.label for p in fr))
     return {"alphas": alphas, "bench_size": BENCH_SIZE, "frames": frames, "warmup": 2, "adapter": adapter,
+            "clock": bench_runs[0]["clock"] if bench_runs else None,
             "points": [{k: getattr(p, k) for k in pareto.COLUMNS} | {"bench": p.bench} for p in points],
             "front": [p.label for p in fr], "bench_runs": bench_runs,
             "files": ["pareto.png", "pareto.csv", "pareto.md"]}
@@ -692,7 +714,9 @@ def markdown(r: dict) -> str:
             lines.append(f"| {g['peer']} | {g['ggx_alpha']:g} | " + " | ".join(
                 f"{_fmt(cell.get((d, True)), '.3f')} / {_fmt(cell.get((d, False)), '.3f')}" for d in grid) + " |")
         lines.append("")
-    if r.get("pareto"):
+    if r.get("pareto") and "error" in r["pareto"]:
+        lines += ["## Pareto", "", f"Failed: {r['pareto']['error']}", ""]
+    elif r.get("pareto"):
         p = r["pareto"]
         lines += ["## Pareto: floor FLIP against frame time", "", f"Front: {', '.join(p['front'])}.", "",
                   "| configuration | frame ms | x mirror | floor FLIP | front |", "|---|---:|---:|---:|:---:|"]
