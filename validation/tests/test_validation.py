@@ -172,3 +172,56 @@ def test_floor_flip_on_the_cropped_rows_equals_the_full_maps():
     mask[60:, :] = True
     full = compare.mean_flip(compare.flip_map(ref, test), mask)
     assert compare.floor_flip(ref, test, mask) == pytest.approx(full, abs=1e-6)
+
+
+def _ggx_albedo_mc(theta_deg: float, a: float, n: int = 400_000, ior: float = 1.5) -> float:
+    """Directional albedo of the GGX dielectric lobe (exact Fresnel, separable Smith masking),
+    by Monte Carlo over NDF-sampled microfacet normals, independent of Mitsuba."""
+    rng = np.random.default_rng(7)
+
+    def fresnel(c):
+        c = np.clip(c, 0.0, 1.0)
+        ct = np.sqrt(np.maximum(0.0, 1.0 - (1.0 - c * c) / ior**2))
+        rs, rp = (c - ior * ct) / (c + ior * ct), (ior * c - ct) / (ior * c + ct)
+        return 0.5 * (rs * rs + rp * rp)
+
+    def g1(c):
+        c = np.clip(c, 1e-9, 1.0)
+        return 2.0 / (1.0 + np.sqrt(1.0 + a * a * (1.0 - c * c) / (c * c)))
+
+    t = math.radians(theta_deg)
+    i = np.array([math.sin(t), 0.0, math.cos(t)])
+    u1, u2 = rng.random(n), rng.random(n)
+    tm, ph = np.arctan(a * np.sqrt(u1 / (1.0 - u1))), 2.0 * np.pi * u2
+    m = np.stack([np.sin(tm) * np.cos(ph), np.sin(tm) * np.sin(ph), np.cos(tm)], axis=1)
+    im = m @ i
+    o_z = 2.0 * im * m[:, 2] - i[2]
+    ok = (im > 0) & (o_z > 0)
+    w = np.where(ok, fresnel(im) * g1(i[2]) * g1(o_z) * im / (i[2] * m[:, 2]), 0.0)
+    return float(w.mean())
+
+
+def test_the_reference_floor_reflects_the_ggx_albedo(tmp_path):
+    """Under a white environment the reference floor's radiance is the lobe's directional albedo
+    E(theta, a): at grazing angles far below Fresnel (GGX 0.2 at 80 degrees: 0.42 F), which is
+    the energy loss the modes are measured against."""
+    pytest.importorskip("mitsuba")
+    from glossy_validation import reference
+
+    write_tiny_export(tmp_path / "e")
+    doc = json.loads((tmp_path / "e/scene.json").read_text())
+    doc["background_linear_rgb"] = [1.0, 1.0, 1.0]
+    doc["meshes"] = [m for m in doc["meshes"] if m["is_floor"]]
+    (tmp_path / "e/scene.json").write_text(json.dumps(doc))
+    e = export.load(tmp_path / "e")
+    cam = e.camera
+    w, h = e.size
+    tan_half = math.tan(math.radians(cam["fov_y_deg"]) / 2)
+    pitch = math.atan2(cam["eye"][1] - cam["target"][1], -cam["target"][2])
+    for a in (0.05, 0.2):
+        img = reference.render_linear(e, a, spp=128, seed=1)
+        for row in (22, 28):
+            below = pitch + math.atan((row + 0.5 - h / 2) / (h / 2) * tan_half)
+            theta = 90.0 - math.degrees(below)
+            got = float(img[row, w // 2 - 4:w // 2 + 4].mean())
+            assert got == pytest.approx(_ggx_albedo_mc(theta, a), rel=0.04), (a, row, theta)
