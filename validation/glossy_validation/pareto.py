@@ -6,6 +6,11 @@ with that alpha's parameters (ggx: `--roughness`; the paper's modes: mapping.py;
 calibration table). Its frame time is `glossy bench --size 1280x1024` median on this machine,
 also at those alphas (the mean of the medians; a peer's blur and ggx's resolution follow the
 roughness), every configuration in the same run of the validation.
+
+The machine is shared, so the load changes between bench runs (the mirror's median moved 2x
+between two runs a minute apart). Every bench run therefore times the mirror too, and the plotted
+frame time is a configuration's ratio to the mirror of its own run times the median of all the
+mirror medians (`frame_ms`); the plain median is kept as `frame_ms_raw`.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ class Point:
     frame_ms: float
     flip_floor: float
     ratio_to_mirror: float | None = None
+    frame_ms_raw: float | None = None
     cases: int = 0
     on_front: bool = False
     bench: list = field(default_factory=list)
@@ -40,7 +46,52 @@ def front(points: list[Point]) -> list[Point]:
     return sorted((p for p in points if p.on_front), key=lambda p: (p.frame_ms, p.flip_floor))
 
 
-COLUMNS = ["label", "mode", "settings", "frame_ms", "ratio_to_mirror", "flip_floor", "cases", "on_front"]
+COLUMNS = ["label", "mode", "settings", "frame_ms", "frame_ms_raw", "ratio_to_mirror", "flip_floor", "cases", "on_front"]
+
+
+def from_bench(label: str, mode: str, settings: str, flip_floor: float, cases: int, bench: list[dict],
+               mirror_ms: float) -> Point:
+    """A point from its bench entries (`frame_ms`, `mirror_ms` of each run), normalised by the
+    mirror: `frame_ms` = mean ratio to its run's mirror x `mirror_ms`."""
+    ratio = sum(b["frame_ms"] / b["mirror_ms"] for b in bench) / len(bench)
+    raw = sum(b["frame_ms"] for b in bench) / len(bench)
+    return Point(label, mode, settings, ratio * mirror_ms, flip_floor, ratio, raw, cases, bench=bench)
+
+
+def mirror_median(points_bench: list[list[dict]]) -> float:
+    """Median of the mirror's medians over every bench run (each run counted once)."""
+    runs = {}
+    for bench in points_bench:
+        for b in bench:
+            runs[(b.get("run"), b["ggx_alpha"], b["mirror_ms"])] = b["mirror_ms"]
+    xs = sorted(runs.values())
+    n = len(xs)
+    return xs[n // 2] if n % 2 else 0.5 * (xs[n // 2 - 1] + xs[n // 2])
+
+
+def replot(report_path, out_dir) -> list[Point]:
+    """Rebuilds the points of a report.json's `pareto` section (normalised as above) and writes
+    pareto.png, .csv and .md into `out_dir`."""
+    import json
+    from pathlib import Path
+
+    r = json.loads(Path(report_path).read_text())
+    p = r["pareto"]
+    m = mirror_median([x["bench"] for x in p["points"]])
+    pts = [from_bench(x["label"], x["mode"], x["settings"], x["flip_floor"], x["cases"], x["bench"], m)
+           for x in p["points"]]
+    front(pts)
+    out = Path(out_dir)
+    plot(pts, out / "pareto.png", title_of(p, r["config"]))
+    (out / "pareto.csv").write_text(to_csv(pts))
+    (out / "pareto.md").write_text(to_markdown(pts, p["alphas"], p["bench_size"], p["adapter"], p.get("clock")))
+    return pts
+
+
+def title_of(p: dict, config: dict) -> str:
+    return (f"floor FLIP vs Mitsuba (mean over {len(config['views'])} views x GGX "
+            f"{', '.join(f'{a:g}' for a in p['alphas'])}, {config['size'][0]}x{config['size'][1]}) "
+            f"against frame time ({p['bench_size']}, {p['adapter']}, {p.get('clock') or 'default'} clock)")
 
 
 def to_csv(points: list[Point]) -> str:
@@ -53,17 +104,19 @@ def to_csv(points: list[Point]) -> str:
     return buf.getvalue()
 
 
-def to_markdown(points: list[Point], alphas: list[float], size: str, adapter: str) -> str:
+def to_markdown(points: list[Point], alphas: list[float], size: str, adapter: str, clock: str | None = None) -> str:
     lines = [
         f"Floor FLIP: mean over the cases at GGX {', '.join(f'{a:g}' for a in alphas)}; frame time: "
-        f"`glossy bench --size {size}` median on {adapter}, mean over those alphas.",
+        f"`glossy bench --size {size}` median on {adapter} ({clock or 'default'} clock), ratio to the mirror "
+        "of the same bench run times the median mirror, mean over those alphas; raw: the plain median.",
         "",
-        "| configuration | frame ms | x mirror | floor FLIP | cases | Pareto front |",
-        "|---|---:|---:|---:|---:|:---:|",
+        "| configuration | frame ms | raw ms | x mirror | floor FLIP | cases | Pareto front |",
+        "|---|---:|---:|---:|---:|---:|:---:|",
     ]
     for p in sorted(points, key=lambda p: p.frame_ms):
         r = "-" if p.ratio_to_mirror is None else f"{p.ratio_to_mirror:.3f}"
-        lines.append(f"| {p.label} | {p.frame_ms:.1f} | {r} | {p.flip_floor:.4f} | {p.cases} | "
+        raw = "-" if p.frame_ms_raw is None else f"{p.frame_ms_raw:.1f}"
+        lines.append(f"| {p.label} | {p.frame_ms:.1f} | {raw} | {r} | {p.flip_floor:.4f} | {p.cases} | "
                      f"{'yes' if p.on_front else ''} |")
     return "\n".join(lines) + "\n"
 
@@ -95,7 +148,7 @@ def plot(points: list[Point], path, title: str) -> None:
                    edgecolor="black" if p.on_front else "none", zorder=3)
         ax.annotate(p.label, (p.frame_ms, p.flip_floor), textcoords="offset points", xytext=(6, 4),
                     fontsize=8, zorder=4)
-    ax.set_xlabel("median frame time, ms (glossy bench, 1280x1024)")
+    ax.set_xlabel("frame time, ms (glossy bench 1280x1024 median, normalised by the mirror of each bench run)")
     ax.set_ylabel("mean floor FLIP against Mitsuba (lower is better)")
     ax.set_title(title, fontsize=10)
     ax.set_ylim(bottom=0)
@@ -104,3 +157,11 @@ def plot(points: list[Point], path, title: str) -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+if __name__ == "__main__":
+    import sys
+
+    for pt in replot(sys.argv[1], sys.argv[2]):
+        print(f"{pt.label}: {pt.frame_ms:.1f} ms, x{pt.ratio_to_mirror:.3f} mirror, FLIP {pt.flip_floor:.4f}"
+              f"{' (front)' if pt.on_front else ''}")

@@ -534,21 +534,19 @@ def run_pareto(glossy, caps, cases, views, cfg, params_for, ours, prefetch, floo
         bench_runs.append({"ggx_alpha": a, "flags": list(fl), "modes": names, "clock": rep.get("clock"),
                            "frame_ms_median": {k: v["frame_ms_median"] for k, v in ms.items()}})
         for c in cs:
-            c.setdefault("bench", []).append({"ggx_alpha": a, "frame_ms": ms[c["mode"]]["frame_ms_median"],
+            c.setdefault("bench", []).append({"run": len(bench_runs) - 1, "ggx_alpha": a,
+                                              "frame_ms": ms[c["mode"]]["frame_ms_median"],
                                               "mirror_ms": ms[MIRROR]["frame_ms_median"]})
         log(f"bench ggx {a:g} {' '.join(fl)}: " + ", ".join(f"{k} {v['frame_ms_median']:.1f} ms" for k, v in ms.items()))
-    points = []
-    for c in configs:
-        b = c["bench"]
-        ms = float(np.mean([x["frame_ms"] for x in b]))
-        ratio = float(np.mean([x["frame_ms"] / x["mirror_ms"] for x in b]))
-        points.append(pareto.Point(c["label"], c["mode"], c["settings"], ms, c["flip_floor"], ratio, c["cases"], bench=b))
+    m = pareto.mirror_median([c["bench"] for c in configs])
+    points = [pareto.from_bench(c["label"], c["mode"], c["settings"], c["flip_floor"], c["cases"], c["bench"], m)
+              for c in configs]
     fr = pareto.front(points)
-    title = (f"glossy vs Mitsuba: floor FLIP (mean over {len(views)} views x GGX "
-             f"{', '.join(f'{a:g}' for a in alphas)}) against frame time ({BENCH_SIZE}, {adapter})")
-    pareto.plot(points, out / "pareto.png", title)
+    clock_name = bench_runs[0]["clock"] if bench_runs else None
+    section = {"alphas": alphas, "bench_size": BENCH_SIZE, "adapter": adapter, "clock": clock_name}
+    pareto.plot(points, out / "pareto.png", pareto.title_of(section, {"views": [v.name for v in views], "size": cfg.size}))
     (out / "pareto.csv").write_text(pareto.to_csv(points))
-    (out / "pareto.md").write_text(pareto.to_markdown(points, alphas, BENCH_SIZE, adapter))
+    (out / "pareto.md").write_text(pareto.to_markdown(points, alphas, BENCH_SIZE, adapter, clock_name))
     log("pareto front: " + ", ".join(p.label for p in fr))
     return {"alphas": alphas, "bench_size": BENCH_SIZE, "frames": frames, "warmup": 2, "adapter": adapter,
             "clock": bench_runs[0]["clock"] if bench_runs else None,
@@ -723,6 +721,8 @@ def markdown(r: dict) -> str:
         for pt in sorted(p["points"], key=lambda x: x["frame_ms"]):
             lines.append(f"| {pt['label']} | {pt['frame_ms']:.1f} | {_fmt(pt['ratio_to_mirror'], '.3f')} | "
                          f"{pt['flip_floor']:.4f} | {'yes' if pt['on_front'] else ''} |")
+        lines += ["", f"Frame time: ratio to the mirror of the same bench run times the median mirror "
+                      f"({p.get('clock') or 'default'} clock)."]
         lines += ["", "Plot: `pareto.png`.", ""]
     lines += ["Pictures (ours | Mitsuba | FLIP) are in `pictures/`.", ""]
     return "\n".join(lines)

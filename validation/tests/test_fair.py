@@ -252,3 +252,14 @@ def test_bench_groups_share_runs_only_where_no_mode_sees_another_value():
     assert ["accum"] in members                    # Fresnel off would switch it off for the paper's modes
     flags0 = groups[0][0]
     assert flags0["--roughness"] == "0.05" and flags0["--alpha-deg"] == "2.86" and "--fresnel" not in flags0
+
+
+def test_frame_times_are_normalised_by_the_mirror_of_their_bench_run():
+    # Two bench runs, the second on a machine twice as loaded: the mirror took 2x as long.
+    a = [{"run": 0, "ggx_alpha": 0.05, "frame_ms": 15.0, "mirror_ms": 10.0}]
+    b = [{"run": 1, "ggx_alpha": 0.05, "frame_ms": 24.0, "mirror_ms": 20.0}]
+    m = pareto.mirror_median([a, b, a])
+    assert m == 15.0
+    pa, pb = pareto.from_bench("a", "ggx", "", 0.1, 2, a, m), pareto.from_bench("b", "accum-16", "", 0.2, 2, b, m)
+    assert pa.ratio_to_mirror == 1.5 and pa.frame_ms == 22.5 and pa.frame_ms_raw == 15.0
+    assert pb.ratio_to_mirror == 1.2 and pb.frame_ms == pytest.approx(18.0)
