@@ -90,7 +90,7 @@ def replot(report_path, out_dir) -> list[Point]:
 
 def title_of(p: dict, config: dict) -> str:
     return (f"floor FLIP vs Mitsuba (mean over {len(config['views'])} views x GGX "
-            f"{', '.join(f'{a:g}' for a in p['alphas'])}, {config['size'][0]}x{config['size'][1]}) "
+            f"{', '.join(f'{a:g}' for a in p['alphas'])}, {config['size'][0]}x{config['size'][1]})\n"
             f"against frame time ({p['bench_size']}, {p['adapter']}, {p.get('clock') or 'default'} clock)")
 
 
@@ -142,15 +142,17 @@ def plot(points: list[Point], path, title: str) -> None:
             xs.append(p.frame_ms)
             ys.append(p.flip_floor)
         ax.plot(xs, ys, "-", color="#d62728", alpha=0.35, lw=6, zorder=1, label="Pareto front")
-    for p in points:
+    # Labels alternate above and below in order of frame time, so neighbours do not overlap.
+    for i, p in enumerate(sorted(points, key=lambda q: q.frame_ms)):
         c = colours.get(p.mode, "#17becf")
         ax.scatter(p.frame_ms, p.flip_floor, s=70 if p.on_front else 40, color=c,
                    edgecolor="black" if p.on_front else "none", zorder=3)
-        ax.annotate(p.label, (p.frame_ms, p.flip_floor), textcoords="offset points", xytext=(6, 4),
-                    fontsize=8, zorder=4)
-    ax.set_xlabel("frame time, ms (glossy bench 1280x1024 median, normalised by the mirror of each bench run)")
+        ax.annotate(p.label + (" (front)" if p.on_front else ""), (p.frame_ms, p.flip_floor),
+                    textcoords="offset points", xytext=(5, 7 if i % 2 == 0 else -12), fontsize=8, zorder=4)
+    ax.set_xscale("log")
+    ax.set_xlabel("frame time, ms, log scale (glossy bench 1280x1024 median, normalised by the mirror of each bench run)")
     ax.set_ylabel("mean floor FLIP against Mitsuba (lower is better)")
-    ax.set_title(title, fontsize=10)
+    ax.set_title(title, fontsize=9, wrap=True)
     ax.set_ylim(bottom=0)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper right")
