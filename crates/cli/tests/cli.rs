@@ -37,7 +37,13 @@ fn render_writes_a_png_and_stats() {
         assert!(json.get(key).is_some(), "stats lack `{key}`: {json}");
     }
     assert_eq!(json["mode"], "glossy");
-    assert_eq!(json["planes"], 64);
+    // The default model is GGX at the polished-stone roughness: no attenuation planes.
+    assert_eq!(json["model"], "ggx");
+    assert!(
+        (json["roughness"].as_f64().unwrap() - 0.05).abs() < 1e-6,
+        "{json}"
+    );
+    assert_eq!(json["planes"], 0);
     let scene = json["triangles_scene"].as_u64().unwrap();
     let drawn = json["triangles_drawn"].as_u64().unwrap();
     assert!(drawn > scene && drawn < 2 * scene, "{drawn} vs {scene}");

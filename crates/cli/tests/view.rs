@@ -345,7 +345,10 @@ fn plane_lines_are_drawn_over_the_scene() {
     for (name, extra) in [("plain", None), ("lines", Some("--plane-lines"))] {
         let shot = dir.join(format!("{name}.png"));
         let shot_arg = shot.to_str().unwrap().to_owned();
+        // The planes belong to the paper model (the GGX model, the default, has none).
         let mut args = vec![
+            "--model",
+            "paper",
             "--size",
             "480x320",
             "--frames",

@@ -854,17 +854,20 @@ impl ReflectionFrame {
         let last = targets.mip_chain.len() - 1;
         for (i, (level, source)) in targets.mip_chain.iter().enumerate() {
             // One timed span over all levels: the first pass writes its beginning, the last
-            // its end.
-            let timestamp_writes = timestamps.as_ref().map(|t| {
-                let mut writes = t.writes(ReflectionPass::MipChain);
-                if i != 0 {
-                    writes.beginning_of_pass_write_index = None;
-                }
-                if i != last {
-                    writes.end_of_pass_write_index = None;
-                }
-                writes
-            });
+            // its end, the ones between write nothing (wgpu refuses a write with neither index).
+            let timestamp_writes = timestamps
+                .as_ref()
+                .filter(|_| i == 0 || i == last)
+                .map(|t| {
+                    let mut writes = t.writes(ReflectionPass::MipChain);
+                    if i != 0 {
+                        writes.beginning_of_pass_write_index = None;
+                    }
+                    if i != last {
+                        writes.end_of_pass_write_index = None;
+                    }
+                    writes
+                });
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("glossy ggx mip level"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
