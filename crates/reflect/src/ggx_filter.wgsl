@@ -7,10 +7,11 @@
 // which the eye sees delta * L / (D + L) away on screen (D: eye to P): the projection below
 // measures that offset exactly, per texel, for both axes of the lobe. Taps are placed at the
 // quantiles of the lobe's along-streak (plane of incidence) distribution from the GgxTable of
-// glossy-optics, each read from the coverage-premultiplied mip chain at the level whose box
-// matches the lobe's across-streak width and the spacing between taps. Each tap is gated by its
-// own depth: content nearer to the floor than the centre's is seen sharply, so its lobe does not
-// reach this far and its weight falls with the ratio of the two footprints (no halos at contacts).
+// glossy-optics: each of its 8 equal-energy strata is covered by up to 8 fetches from the
+// coverage-premultiplied mip chain, at the level whose blur matches the lobe's across-streak
+// width. Each stratum is weighted by the depth at its centre (scatter as gather): content nearer
+// to the floor than the centre's is seen with a narrower lobe, so it is fetched sharper and
+// weighted by that lobe's density at this offset (no halos at contacts, see fs_main).
 // The result is scaled by the directional albedo E(theta, a): Fresnel and masking, no height fade.
 
 // Keep in sync with `GgxUniforms` in ggx.rs.
