@@ -10,8 +10,17 @@ wasting the refracted fraction of the samples. What remains is exactly the refle
 quantity glossy's `--floor-texture off` renders. The background is a constant environment of
 the export's background colour, as glossy clears to it.
 
-The path integrator runs with max_depth 2: camera -> floor -> emitter is the longest path that
-carries light here, because every other surface is black.
+Light is gathered by BSDF sampling only (Mitsuba's `direct` integrator with no emitter samples):
+camera -> floor -> emitter is the longest path that carries light here, because every other
+surface is black. Emitter sampling must stay off: Mitsuba's area emitter samples a textured
+radiance through the texture's [0, 1] UV square and the mesh's UV parameterisation, so on tiled
+meshes (UVs beyond [0, 1], as the cathedral's walls) it reaches only a sliver of the emitter while
+multiple importance sampling still trusts its pdf. With the `path` integrator that made a GGX 0.2
+floor 50 to 100 times too dark where it reflects distant tiled walls (0.0003 against 0.033 at the
+`paper` view's bottom centre), and every rough reference of rounds 1 and 2 was wrong by that.
+BSDF sampling alone is unbiased, agrees with `path` where the emitters are untextured
+(tests/test_reference.py), and for a smooth floor is what `path` did anyway (a delta lobe takes
+no emitter samples).
 """
 
 from __future__ import annotations
@@ -33,6 +42,10 @@ _LLVM_CANDIDATES = (
 )
 
 _variant: str | None = None
+
+#: Camera -> floor -> emitter by BSDF sampling only; see the module's docs for why emitter
+#: sampling is off.
+INTEGRATOR = {"type": "direct", "emitter_samples": 0, "bsdf_samples": 1}
 
 
 def init_mitsuba(prefer: str = "llvm_ad_rgb") -> str:
@@ -130,7 +143,7 @@ def scene_dict(export: Export, ggx_alpha: float, spp: int, seed: int) -> dict:
     w, h = export.size
     d: dict = {
         "type": "scene",
-        "integrator": {"type": "path", "max_depth": 2},
+        "integrator": INTEGRATOR,
         "sensor": {
             "type": "perspective",
             "fov_axis": "y",
@@ -212,7 +225,7 @@ def cache_key(export: Export, ggx_alpha: float, spp: int, seed: int) -> str:
         "ggx_alpha": round(float(ggx_alpha), 6),
         "spp": int(spp),
         "seed": int(seed),
-        "integrator": "path/max_depth=2/box/plastic-floor",
+        "integrator": "direct/bsdf-only/box/plastic-floor",
     }
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:24]
 

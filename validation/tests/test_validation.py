@@ -225,3 +225,39 @@ def test_the_reference_floor_reflects_the_ggx_albedo(tmp_path):
             theta = 90.0 - math.degrees(below)
             got = float(img[row, w // 2 - 4:w // 2 + 4].mean())
             assert got == pytest.approx(_ggx_albedo_mc(theta, a), rel=0.04), (a, row, theta)
+
+
+def test_a_tiled_texture_reflects_as_its_constant_colour(tmp_path):
+    """A rough floor reflects a wall whose texture is one flat colour tiled eight times (UVs
+    beyond [0, 1], as the cathedral's) exactly as it reflects the same wall untextured. Mitsuba's
+    emitter sampling of textured area lights reaches only UVs inside [0, 1]; with it on, the
+    tiled wall's reflection came out about 50 times too dark (module docs of reference.py)."""
+    pytest.importorskip("mitsuba")
+    from glossy_validation import reference
+
+    def render(tiled: bool) -> np.ndarray:
+        root = tmp_path / ("tiled" if tiled else "flat")
+        write_tiny_export(root)
+        doc = json.loads((root / "scene.json").read_text())
+        if tiled:
+            flat = np.full((4, 4, 3), 0.8, dtype=np.float32)
+            reference.write_png_srgb(root / "textures/wall.png", reference.linear_to_srgb(flat))
+            doc["materials"][1]["texture"] = "textures/wall.png"
+            doc["materials"][1]["base_color_factor"] = [1, 1, 1, 1]
+            # UVs 0..8 across the wall: eight tiles each way.
+            wall = root / "meshes/001-wall.ply"
+            data = bytearray(wall.read_bytes())
+            start = data.index(b"end_header\n") + len(b"end_header\n")
+            for i in range(4):
+                off = start + i * 32 + 24
+                u, v = struct.unpack_from("<2f", data, off)
+                struct.pack_into("<2f", data, off, u * 8, v * 8)
+            wall.write_bytes(bytes(data))
+        (root / "scene.json").write_text(json.dumps(doc))
+        return reference.render_linear(export.load(root), 0.2, spp=64, seed=1)
+
+    flat, tiled = render(False), render(True)
+    floor = (slice(20, 32), slice(12, 36))
+    ref = float(flat[floor].mean())
+    assert ref > 1e-3
+    assert float(tiled[floor].mean()) == pytest.approx(ref, rel=0.05)
