@@ -176,6 +176,56 @@ fn reflected_at(texel: vec2<i32>, uv: vec2<f32>, hit: FloorHit) -> Reflected {
     return r;
 }
 
+// Heights above the reflector of points given in clip space, for the taps: a tap needs only its
+// reflected point's height, since the eye, the floor point and the mirrored point lie on one
+// line, so L / (D + L) = h_q / (h_eye + h_q) without finding either point.
+struct Heights {
+    // plane * M and the w row of M: the height of M * v is dot(num, v) / dot(den, v).
+    main_num: vec4<f32>,
+    main_den: vec4<f32>,
+    reflected_num: vec4<f32>,
+    reflected_den: vec4<f32>,
+    eye: f32,
+}
+
+fn heights() -> Heights {
+    var h: Heights;
+    h.main_num = u.plane * u.world_from_clip;
+    h.main_den = vec4<f32>(0.0, 0.0, 0.0, 1.0) * u.world_from_clip;
+    h.reflected_num = u.plane * u.reflected_world_from_clip;
+    h.reflected_den = vec4<f32>(0.0, 0.0, 0.0, 1.0) * u.reflected_world_from_clip;
+    h.eye = dot(u.plane.xyz, u.eye_world.xyz) + u.plane.w;
+    return h;
+}
+
+// Whether the eye ray through `uv` descends to the reflector: the far end of the ray lies lower
+// than its near end.
+fn descends(h: Heights, uv: vec2<f32>) -> bool {
+    let near = vec4<f32>(ndc_of(uv), 0.0, 1.0);
+    let far = vec4<f32>(ndc_of(uv), 1.0, 1.0);
+    return dot(h.main_num, far) / dot(h.main_den, far) < dot(h.main_num, near) / dot(h.main_den, near) - 1e-6;
+}
+
+// The footprint scale (see `Reflected::scale`) of the reflection texel under `uv`, from its
+// depth alone. `cos_theta` is the incidence of the eye rays of an orthographic camera, where
+// the scale is L = h_q / cos(theta).
+fn tap_scale(h: Heights, uv: vec2<f32>, cos_theta: f32) -> f32 {
+    let depth = textureLoad(reflection_depth, texel_index(uv), 0).r;
+    if u.eye_world.w < 0.5 {
+        if depth >= EMPTY_DEPTH {
+            return EMPTY_DISTANCE_M;
+        }
+        let v = vec4<f32>(ndc_of(uv), depth, 1.0);
+        return max(dot(h.reflected_num, v) / dot(h.reflected_den, v), 0.0) / max(cos_theta, 1e-3);
+    }
+    if depth >= EMPTY_DEPTH {
+        return 1.0;
+    }
+    let v = vec4<f32>(ndc_of(uv), depth, 1.0);
+    let h_q = max(dot(h.reflected_num, v) / dot(h.reflected_den, v), 0.0);
+    return h_q / max(h.eye + h_q, 1e-6);
+}
+
 fn texel_index(uv: vec2<f32>) -> vec2<i32> {
     let size = vec2<i32>(u.target_size.xy);
     return clamp(vec2<i32>(floor(uv * u.target_size.xy)), vec2<i32>(0), size - 1);
@@ -224,6 +274,9 @@ fn energy(row: LobeRow) -> vec3<f32> {
 // across-streak width, and one isotropic mip fetch per stratum would blur them sideways as much
 // as along; several fetches at the across width's level keep the streak narrow.
 const MAX_SUBTAPS: u32 = 8u;
+// Along-streak span (texels) of the whole lobe below which one fetch of the texel itself is the
+// lobe: the strata would all land in it.
+const SHARP_SPAN_TEXELS: f32 = 0.5;
 
 // The width of stratum k of the along distribution: the distance between the midpoints to its
 // neighbouring quantiles (at the ends, one full gap).
@@ -251,6 +304,14 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let along_len = length(t.along);
     // The across-streak blur as the width of a level-L texel (see LOD_WIDTH_PER_SIGMA).
     let across_box = max(LOD_WIDTH_PER_SIGMA * row.across_sigma * t.across, 1.0);
+    let span_texels = (row.along[ALONG_TAPS - 1u] - row.along[0]) * along_len;
+    if span_texels < SHARP_SPAN_TEXELS && across_box <= 1.0 {
+        // The whole lobe falls inside one texel (a smooth floor, or content touching it).
+        let color = textureLoad(reflection, vec2<i32>(frag.xy), 0);
+        return vec4<f32>(color.rgb * energy(row), color.a);
+    }
+    let h = heights();
+    let cos_theta = clamp(-dot(u.plane.xyz, t.hit.dir), 0.0, 1.0);
     var sum = vec4<f32>(0.0);
     var weight = 0.0;
     let max_lod = u.params.y;
@@ -264,12 +325,10 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         // by that narrower lobe's density at this offset, relative to the one the strata
         // sample (a Gaussian of the lobe's along sigma): (1 / rho) exp(-delta^2 (1/rho^2 - 1)
         // / (2 sigma^2)). Farther content (rho > 1) keeps this texel's lobe.
-        let tap_hit = floor_hit(centre_uv);
-        let tap = reflected_at(texel_index(centre_uv), centre_uv, tap_hit);
-        let rho = clamp(tap.scale / max(t.centre.scale, 1e-6), 1e-3, 1.0);
+        let rho = clamp(tap_scale(h, centre_uv, cos_theta) / max(t.centre.scale, 1e-6), 1e-3, 1.0);
         let z = row.along[k] / max(row.along_sigma, 1e-6);
         var gate = exp(-0.5 * z * z * (1.0 / (rho * rho) - 1.0)) / rho;
-        if !tap_hit.ok {
+        if !descends(h, centre_uv) {
             gate = 0.0;
         }
         let tap_across = max(across_box * rho, 1.0);
