@@ -273,7 +273,7 @@ fn energy(row: LobeRow) -> vec3<f32> {
 // Most samples per along-streak stratum: the strata in the lobe's tails are wider than its
 // across-streak width, and one isotropic mip fetch per stratum would blur them sideways as much
 // as along; several fetches at the across width's level keep the streak narrow.
-const MAX_SUBTAPS: u32 = 8u;
+const MAX_SUBTAPS: u32 = 4u;
 // Along-streak span (texels) of the whole lobe below which one fetch of the texel itself is the
 // lobe: the strata would all land in it.
 const SHARP_SPAN_TEXELS: f32 = 0.5;
