@@ -1,6 +1,6 @@
-// One level of the GGX model's filtered chain (docs/ggx.md, "Filtering"): a 2x2 box of the level
-// above, one bilinear fetch at the centre of each 2x2 block. The reflection is premultiplied by
-// coverage (alpha), so averaging colour and alpha together keeps holes from darkening the chain.
+// One level of the GGX model's filtered chain (docs/ggx.md, "Filtering"): the box of the level
+// above under each texel, as four bilinear fetches. The reflection is premultiplied by coverage
+// (alpha), so averaging colour and alpha together keeps holes from darkening the chain.
 
 @group(0) @binding(1) var source: texture_2d<f32>;
 @group(0) @binding(2) var linear_clamp: sampler;
@@ -14,9 +14,17 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32) -> @builtin(position) vec4<
 
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let source_size = vec2<f32>(textureDimensions(source));
-    // Wgpu's mip sizes are max(1, floor(size / 2)): texel x of this level covers source texels
-    // 2x and 2x + 1, whose shared corner is at (2x + 1) / source_size.
-    let uv = (floor(frag.xy) * 2.0 + 1.0) / source_size;
-    return textureSampleLevel(source, linear_clamp, uv, 0.0);
+    // Wgpu's mip sizes are max(1, floor(size / 2)), and the filter samples every level by the
+    // same normalised coordinates, so a texel must average what lies under it in those: for an
+    // odd size that is 2 + 1/floor(size / 2) source texels, not the 2x2 block at 2x (which
+    // drifts by a texel per level towards the far edge: 20% of the width at level 4 of a
+    // 60-texel side). Four fetches a quarter texel from the centre are that box for even sizes
+    // (each lands on a source texel centre) and its bilinear approximation for odd ones.
+    let size = max(floor(vec2<f32>(textureDimensions(source)) / 2.0), vec2<f32>(1.0));
+    let centre = frag.xy / size;
+    let q = 0.25 / size;
+    return 0.25 * (textureSampleLevel(source, linear_clamp, centre + vec2<f32>(-q.x, -q.y), 0.0)
+        + textureSampleLevel(source, linear_clamp, centre + vec2<f32>(q.x, -q.y), 0.0)
+        + textureSampleLevel(source, linear_clamp, centre + vec2<f32>(-q.x, q.y), 0.0)
+        + textureSampleLevel(source, linear_clamp, centre + vec2<f32>(q.x, q.y), 0.0));
 }
