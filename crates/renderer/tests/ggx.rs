@@ -205,3 +205,49 @@ fn a_box_on_the_floor_has_no_halo_at_its_contact() {
         }
     }
 }
+
+#[test]
+fn odd_sized_reflections_stay_in_place() {
+    // Two bright posts standing symmetrically about the camera's axis, far enough that the
+    // rough floor fetches deep mip levels: the reflection must stay left-right symmetric. At
+    // 300x228 the quarter-resolution reflection is 75x57, odd at every level, where a mip chain
+    // of plain 2x2 blocks shifts its content towards the left edge by a texel per level.
+    let posts = [
+        (
+            Vec3::new(-3.0, 0.0, -12.0),
+            Vec3::new(-2.0, 4.0, -11.0),
+            [1.0, 0.9, 0.7],
+        ),
+        (
+            Vec3::new(2.0, 0.0, -12.0),
+            Vec3::new(3.0, 4.0, -11.0),
+            [1.0, 0.9, 0.7],
+        ),
+    ];
+    let view = view(Vec3::new(0.0, 1.5, 0.0), Vec3::new(0.0, 0.5, -12.0));
+    let scene = box_scene(&posts, vec![view.clone()]);
+    let size = [300, 228];
+    let (image, report) = render(&scene, &view, size, &ggx(0.2));
+    assert_eq!(report.reflection.unwrap().reflection_size, [75, 57]);
+    let horizon_row = project(&view, size, Vec3::new(0.0, 1.5, -1e4))[1].ceil() as u32;
+    let (mut total, mut asymmetry) = (0.0, 0.0);
+    for y in horizon_row..size[1] {
+        for x in 0..size[0] / 2 {
+            let (left, right) = (
+                luminance(&image, x, y),
+                luminance(&image, size[0] - 1 - x, y),
+            );
+            total += (left + right) as f64;
+            asymmetry += (left - right).abs() as f64;
+        }
+    }
+    let ratio = asymmetry / total.max(1e-9);
+    eprintln!("reflection asymmetry {ratio:.4} of its light");
+    assert!(total > 50.0, "the posts barely reflect: {total}");
+    // Symmetric content renders symmetric up to rasterisation (0.0003 measured); the drifting
+    // chain gave 0.069.
+    assert!(
+        ratio < 0.02,
+        "the reflection is lopsided: {ratio:.4} of its light"
+    );
+}
