@@ -24,6 +24,7 @@ pub(crate) struct GgxUniforms {
     plane: [f32; 4],
     eye_world: [f32; 4],
     target_size: [f32; 4],
+    /// Metallic, highest mip level, index of refraction, unused.
     params: [f32; 4],
     metal_color: [f32; 4],
 }
@@ -264,7 +265,7 @@ impl GgxFrame {
                 .extend(if perspective { 1.0 } else { 0.0 })
                 .to_array(),
             target_size: [size[0], size[1], 1.0 / size[0], 1.0 / size[1]],
-            params: [material.metallic, (levels - 1) as f32, 0.0, 0.0],
+            params: [material.metallic, (levels - 1) as f32, inputs.ior, 0.0],
             metal_color: [
                 material.metal_color[0],
                 material.metal_color[1],

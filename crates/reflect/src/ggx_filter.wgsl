@@ -31,7 +31,7 @@ struct GgxUniforms {
     eye_world: vec4<f32>,
     // xy: reflection buffer size in texels, zw: its inverse.
     target_size: vec4<f32>,
-    // x: metallic, y: highest mip level, zw: unused.
+    // x: metallic, y: highest mip level, z: the floor's index of refraction, w: unused.
     params: vec4<f32>,
     // rgb: the metal's reflectance (glTF base colour), linear.
     metal_color: vec4<f32>,
@@ -350,7 +350,21 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     return vec4<f32>(color.rgb * energy(row), color.a);
 }
 
-// The smooth floor (roughness 0): the sharp mirror times the Fresnel factor of the view ray.
+// Exact unpolarised Fresnel reflectance of a dielectric seen from air (as in analytic.wgsl).
+fn fresnel_dielectric(cos_i_in: f32, ior: f32) -> f32 {
+    let cos_i = clamp(cos_i_in, 0.0, 1.0);
+    let sin_t2 = (1.0 - cos_i * cos_i) / (ior * ior);
+    if sin_t2 >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = sqrt(1.0 - sin_t2);
+    let rs = (cos_i - ior * cos_t) / (cos_i + ior * cos_t);
+    let rp = (cos_t - ior * cos_i) / (cos_t + ior * cos_i);
+    return 0.5 * (rs * rs + rp * rp);
+}
+
+// The smooth floor (roughness 0): the sharp mirror times the exact Fresnel factor of the view
+// ray (a smooth lobe's albedo is F itself, so no table interpolation), or the metal's colour.
 @fragment
 fn fs_sharp(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let uv = frag.xy * u.target_size.zw;
@@ -358,9 +372,9 @@ fn fs_sharp(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     if !hit.ok {
         return vec4<f32>(0.0);
     }
-    let row = lobe_row(acos(clamp(-dot(u.plane.xyz, hit.dir), 0.0, 1.0)));
+    let f = fresnel_dielectric(-dot(u.plane.xyz, hit.dir), u.params.z);
     let color = textureLoad(reflection, vec2<i32>(frag.xy), 0);
-    return vec4<f32>(color.rgb * energy(row), color.a);
+    return vec4<f32>(color.rgb * mix(vec3<f32>(f), u.metal_color.rgb, u.params.x), color.a);
 }
 
 // Footprint debug colours: red = along-streak box width, green = across (in texels, 16 =
