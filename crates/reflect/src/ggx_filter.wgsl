@@ -198,12 +198,35 @@ fn heights() -> Heights {
     return h;
 }
 
-// Whether the eye ray through `uv` descends to the reflector: the far end of the ray lies lower
-// than its near end.
-fn descends(h: Heights, uv: vec2<f32>) -> bool {
+// Negative where the eye ray through `uv` descends to the reflector (its far end lies lower
+// than its near end), positive above the horizon: height(far) - height(near) times the two
+// points' w, which are positive and, for a camera without an oblique projection, constant
+// across the image, so this is affine in `uv` and its zero is the horizon line.
+fn horizon(h: Heights, uv: vec2<f32>) -> f32 {
     let near = vec4<f32>(ndc_of(uv), 0.0, 1.0);
     let far = vec4<f32>(ndc_of(uv), 1.0, 1.0);
-    return dot(h.main_num, far) / dot(h.main_den, far) < dot(h.main_num, near) / dot(h.main_den, near) - 1e-6;
+    return dot(h.main_num, far) * dot(h.main_den, near) - dot(h.main_num, near) * dot(h.main_den, far);
+}
+
+// The range of lobe offsets (radians, along the streak) whose taps stay on the floor's side of
+// the horizon, a texel and a half short of it. The streak's screen direction is linearised at
+// the mirror direction; towards the horizon the true mapping saturates (directions nearer to
+// the horizontal reach ever farther content, seen ever nearer to the horizon), so a tap the
+// line would put beyond it belongs just below it: taps are clamped there, not dropped.
+fn floor_side(h: Heights, t: Texel, along_len: f32) -> vec2<f32> {
+    let g0 = horizon(h, t.uv);
+    let slope = horizon(h, t.uv + t.along * u.target_size.zw) - g0;
+    var range = vec2<f32>(-1e9, 1e9);
+    if abs(slope) > 1e-12 {
+        let crossing = -g0 / slope;
+        let margin = 1.5 / max(along_len, 1e-6);
+        if slope > 0.0 {
+            range.y = max(crossing - margin, 0.0);
+        } else {
+            range.x = min(crossing + margin, 0.0);
+        }
+    }
+    return range;
 }
 
 // The footprint scale (see `Reflected::scale`) of the reflection texel under `uv`, from its
@@ -312,13 +335,14 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     }
     let h = heights();
     let cos_theta = clamp(-dot(u.plane.xyz, t.hit.dir), 0.0, 1.0);
+    let side = floor_side(h, t, along_len);
     var sum = vec4<f32>(0.0);
     var weight = 0.0;
     let max_lod = u.params.y;
     for (var k = 0u; k < ALONG_TAPS; k++) {
         let width = stratum_width(&row, k);
         let width_texels = width * along_len;
-        let centre_uv = t.uv + row.along[k] * t.along * u.target_size.zw;
+        let centre_uv = t.uv + clamp(row.along[k], side.x, side.y) * t.along * u.target_size.zw;
         // Scatter as gather, by the depth at the stratum's centre: content seen with a smaller
         // footprint than this texel's (ratio rho < 1: nearer to the floor) spreads its light
         // over a lobe rho times as wide on screen, so it is fetched sharper across and weighted
@@ -328,15 +352,12 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         let rho = clamp(tap_scale(h, centre_uv, cos_theta) / max(t.centre.scale, 1e-6), 1e-3, 1.0);
         let z = row.along[k] / max(row.along_sigma, 1e-6);
         var gate = exp(-0.5 * z * z * (1.0 / (rho * rho) - 1.0)) / rho;
-        if !descends(h, centre_uv) {
-            gate = 0.0;
-        }
         let tap_across = max(across_box * rho, 1.0);
         let subtaps = u32(clamp(ceil(width_texels / tap_across), 1.0, f32(MAX_SUBTAPS)));
         let lod = clamp(log2(max(tap_across, width_texels / f32(subtaps))), 0.0, max_lod);
         var stratum = vec4<f32>(0.0);
         for (var j = 0u; j < subtaps; j++) {
-            let delta = row.along[k] + width * ((f32(j) + 0.5) / f32(subtaps) - 0.5);
+            let delta = clamp(row.along[k] + width * ((f32(j) + 0.5) / f32(subtaps) - 0.5), side.x, side.y);
             let uv = t.uv + delta * t.along * u.target_size.zw;
             stratum += textureSampleLevel(reflection, trilinear, uv, lod);
         }
