@@ -19,7 +19,7 @@ multiple importance sampling still trusts its pdf. With the `path` integrator th
 floor 50 to 100 times too dark where it reflects distant tiled walls (0.0003 against 0.033 at the
 `paper` view's bottom centre), and every rough reference of rounds 1 and 2 was wrong by that.
 BSDF sampling alone is unbiased, agrees with `path` where the emitters are untextured
-(tests/test_reference.py), and for a smooth floor is what `path` did anyway (a delta lobe takes
+(tests/test_validation.py), and for a smooth floor is what `path` did anyway (a delta lobe takes
 no emitter samples).
 """
 
