@@ -33,10 +33,10 @@ fn prepare(c: &mut Criterion) {
     };
     let reflector = match GlossyReflector::new(
         &device,
-        &ReflectorDescriptor {
-            output_format: wgpu::TextureFormat::Rgba8UnormSrgb,
-            depth_stencil_format: wgpu::TextureFormat::Depth24PlusStencil8,
-        },
+        &ReflectorDescriptor::new(
+            wgpu::TextureFormat::Rgba8UnormSrgb,
+            wgpu::TextureFormat::Depth24PlusStencil8,
+        ),
     ) {
         Ok(reflector) => reflector,
         Err(error) => {
@@ -78,14 +78,20 @@ fn prepare(c: &mut Criterion) {
             clip_method: ClipMethod::ClipDistance,
         };
         c.bench_function(&format!("prepare/{name}, walking (fit cached)"), |b| {
-            b.iter(|| frame.prepare(&device, &queue, &reflector, &inputs(1.65)))
+            b.iter(|| {
+                frame
+                    .prepare(&device, &queue, &reflector, &inputs(1.65))
+                    .map(|prepared| prepared.stats())
+            })
         });
         let mut step = 0u32;
         c.bench_function(&format!("prepare/{name}, eye height changing"), |b| {
             b.iter(|| {
                 step = step.wrapping_add(1);
                 let height = 1.5 + 0.3 * ((step % 64) as f32 / 64.0);
-                frame.prepare(&device, &queue, &reflector, &inputs(height))
+                frame
+                    .prepare(&device, &queue, &reflector, &inputs(height))
+                    .map(|prepared| prepared.stats())
             })
         });
     }

@@ -1,40 +1,103 @@
 //! A minimal headless wgpu program with a glossy floor from `glossy_reflect`.
 //!
 //! ```text
-//! cargo run -p glossy-reflect --example minimal_floor -- [OUT.png]
+//! cargo run -p glossy-reflect --example minimal_floor -- [OUT.png] [--size WxH]
+//!     [--msaa 1|4] [--mask stencil|depth] [--reflector on|off] [--sky]
 //! ```
 //!
 //! It opens its own device (no window), draws a dark checkered 20 x 20 m floor and three
 //! coloured boxes with a shader of its own (`minimal_floor.wgsl`), and adds the boxes' glossy
 //! reflection to the floor. The steps are the ones the crate documentation describes:
 //!
-//! 1. the main pass, where every pipeline uses [`scene_stencil_state`] and the floor is drawn
-//!    with [`REFLECTOR_STENCIL_REFERENCE`], so the depth-stencil buffer ends up holding the
-//!    floor's visible pixels as a mask;
-//! 2. [`ReflectionFrame::prepare`], which returns the mirrored camera ([`ReflectedView`]);
-//! 3. [`ReflectionFrame::record`], whose closure draws the boxes (not the floor) once more with
-//!    that camera, into the reflector's reduced-resolution buffer; the crate then fades, blurs
-//!    and composites it into the mask;
-//! 4. a read-back of the colour target into a PNG (default `minimal_floor.png`).
+//! 1. the main pass, where every pipeline uses [`StencilMask::scene_state`] and the floor is
+//!    drawn with the mask's reference, so the depth-stencil buffer ends up holding the floor's
+//!    visible pixels as a mask (with `--mask depth` the pipelines leave the stencil alone and
+//!    the composite finds the floor in the depth buffer);
+//! 2. [`ReflectionFrame::prepare`], which returns the prepared frame with the mirrored camera
+//!    ([`PreparedFrame::view`]);
+//! 3. [`PreparedFrame::record`], whose closure draws the boxes (not the floor) once more with
+//!    that camera, into the reflector's reduced-resolution buffer; the crate then filters it
+//!    and composites it into the mask (resolving the multisampled target with `--msaa 4`);
+//! 4. a read-back of the colour target into a PNG (default `minimal_floor.png`, 960x540).
+//!
+//! `--reflector off` skips steps 2 and 3; `--sky` reflects an opaque white sky instead of the
+//! boxes, so that the composite adds the floor mask's coverage (what the crate's MSAA test
+//! measures). The device is opened the way the crate documentation recommends, debug labels
+//! included: in a debug build on Mesa 22's lavapipe this is the configuration that used to
+//! segfault.
 //!
 //! Geometry below the floor is clipped in the mirrored pass with hardware clip distances where
 //! the device has `CLIP_DISTANCES`, otherwise with the oblique near plane the crate builds into
 //! the mirrored projection ([`ClipMethod::for_device`]).
 
-use anyhow::{anyhow, Context};
+use anyhow::{anyhow, bail, Context};
 use glam::Vec3;
 use glossy_reflect::{
-    scene_stencil_state, CameraView, ClipMethod, FrameInputs, GlossyReflector, GlossySettings,
-    ReflectedView, ReflectionFrame, ReflectorDescriptor, ReflectorPlane, REFLECTION_DEPTH_FORMAT,
-    REFLECTOR_STENCIL_REFERENCE,
+    CameraView, ClipMethod, CompositeTarget, FloorMask, FrameInputs, GlossyReflector,
+    GlossySettings, ReflectionFrame, ReflectorDescriptor, ReflectorPlane, StencilMask,
+    REFLECTION_DEPTH_FORMAT,
 };
 use wgpu::util::DeviceExt;
 
-const EXTENT: wgpu::Extent3d = wgpu::Extent3d {
-    width: 960,
-    height: 540,
-    depth_or_array_layers: 1,
-};
+/// What the command line asks for.
+#[derive(Clone)]
+pub struct Options {
+    /// Where the PNG goes.
+    pub out: String,
+    /// Image size in pixels.
+    pub size: [u32; 2],
+    /// MSAA sample count of the main pass (1 or 4).
+    pub msaa: u32,
+    /// How the composite finds the floor.
+    pub mask: FloorMask,
+    /// Draw the reflection at all.
+    pub reflector: bool,
+    /// Reflect an opaque white sky instead of the boxes.
+    pub sky: bool,
+}
+
+impl Options {
+    fn parse() -> anyhow::Result<Self> {
+        let mut options = Options {
+            out: "minimal_floor.png".into(),
+            size: [960, 540],
+            msaa: 1,
+            mask: FloorMask::default(),
+            reflector: true,
+            sky: false,
+        };
+        let mut args = std::env::args().skip(1);
+        while let Some(arg) = args.next() {
+            let mut value = || args.next().with_context(|| format!("{arg} needs a value"));
+            match arg.as_str() {
+                "--size" => {
+                    let v = value()?;
+                    let (w, h) = v.split_once('x').with_context(|| format!("size `{v}`"))?;
+                    options.size = [w.parse()?, h.parse()?];
+                }
+                "--msaa" => options.msaa = value()?.parse()?,
+                "--mask" => {
+                    options.mask = match value()?.as_str() {
+                        "stencil" => FloorMask::default(),
+                        "depth" => FloorMask::DEPTH,
+                        other => bail!("unknown mask `{other}` (expected stencil or depth)"),
+                    }
+                }
+                "--reflector" => {
+                    options.reflector = match value()?.as_str() {
+                        "on" => true,
+                        "off" => false,
+                        other => bail!("--reflector `{other}` (expected on or off)"),
+                    }
+                }
+                "--sky" => options.sky = true,
+                flag if flag.starts_with("--") => bail!("unknown flag {flag}"),
+                out => options.out = out.into(),
+            }
+        }
+        Ok(options)
+    }
+}
 const BACKGROUND: wgpu::Color = wgpu::Color {
     r: 0.25,
     g: 0.35,
@@ -66,9 +129,22 @@ struct ViewUniforms {
 }
 
 fn main() -> anyhow::Result<()> {
-    let out = std::env::args()
-        .nth(1)
-        .unwrap_or("minimal_floor.png".into());
+    let options = Options::parse()?;
+    let out = &options.out;
+    let image = render(&options)?;
+    image.save(out).with_context(|| format!("writing {out}"))?;
+    println!("wrote {out}");
+    Ok(())
+}
+
+/// Renders the scene as `options` say (all but `out`) and reads the image back. The crate's
+/// test `minimal_floor` calls this too.
+pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
+    let extent = wgpu::Extent3d {
+        width: options.size[0],
+        height: options.size[1],
+        depth_or_array_layers: 1,
+    };
     let (device, queue) = open_device()?;
     let clip_method = ClipMethod::for_device(&device);
     println!(
@@ -126,17 +202,26 @@ fn main() -> anyhow::Result<()> {
     let reflector = GlossyReflector::new(
         &device,
         &ReflectorDescriptor {
-            output_format: OUTPUT_FORMAT,
-            depth_stencil_format: DEPTH_STENCIL_FORMAT,
+            sample_count: options.msaa,
+            floor_mask: options.mask,
+            ..ReflectorDescriptor::new(OUTPUT_FORMAT, DEPTH_STENCIL_FORMAT)
         },
     )?;
     let mut frame: ReflectionFrame = reflector.create_frame(&device);
+    if options.sky {
+        frame.set_background(wgpu::Color::WHITE);
+    }
+    // The stencil writes of the main pass: the mask's state, or none for the depth mask.
+    let stencil_mask = match options.mask {
+        FloorMask::Stencil(mask) => Some(mask),
+        FloorMask::Depth { .. } => None,
+    };
 
     // Main-pass pipelines write their stencil reference wherever they pass the depth test; the
     // mirrored one targets the reflector's buffers, clips below the floor, and winds clockwise
     // (`ReflectedView::front_face`: a mirror image flips handedness).
     let pipeline = |label: &str, fs: &str, mirrored: bool| {
-        let (vs, format, depth_format, stencil, front_face) = if mirrored {
+        let (vs, format, depth_format, stencil, front_face, samples) = if mirrored {
             let vs = match clip_method {
                 ClipMethod::ClipDistance => "vs_clipped",
                 ClipMethod::ObliqueNearPlane => "vs_main",
@@ -149,15 +234,17 @@ fn main() -> anyhow::Result<()> {
                 REFLECTION_DEPTH_FORMAT,
                 stencil,
                 wgpu::FrontFace::Cw,
+                1,
             )
         } else {
-            let stencil = scene_stencil_state();
+            let stencil = stencil_mask.map_or(wgpu::StencilState::default(), |m| m.scene_state());
             (
                 "vs_main",
                 OUTPUT_FORMAT,
                 DEPTH_STENCIL_FORMAT,
                 stencil,
                 wgpu::FrontFace::Ccw,
+                options.msaa,
             )
         };
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -185,7 +272,10 @@ fn main() -> anyhow::Result<()> {
                 stencil,
                 bias: wgpu::DepthBiasState::default(),
             }),
-            multisample: wgpu::MultisampleState::default(),
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                ..Default::default()
+            },
             fragment: Some(wgpu::FragmentState {
                 module: &module,
                 entry_point: Some(fs),
@@ -200,48 +290,73 @@ fn main() -> anyhow::Result<()> {
     let box_pipeline = pipeline("boxes", "fs_main", false);
     let mirror_pipeline = pipeline("mirrored boxes", "fs_main", true);
 
-    let texture = |label, format, usage| {
+    let texture = |label, format, usage, sample_count| {
         device.create_texture(&wgpu::TextureDescriptor {
             label: Some(label),
-            size: EXTENT,
+            size: extent,
             mip_level_count: 1,
-            sample_count: 1,
+            sample_count,
             dimension: wgpu::TextureDimension::D2,
             format,
             usage,
             view_formats: &[],
         })
     };
-    let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
-    let color = texture("colour", OUTPUT_FORMAT, usage);
+    // With MSAA the main pass draws into a multisampled colour target, and the composite
+    // resolves it into the single-sampled one that is read back.
+    let copied = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+    let color = texture("colour", OUTPUT_FORMAT, copied, 1);
     let color_view = color.create_view(&Default::default());
-    let usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
-    let depth_stencil = texture("depth-stencil", DEPTH_STENCIL_FORMAT, usage);
+    let multisampled = (options.msaa > 1).then(|| {
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        texture("colour multisampled", OUTPUT_FORMAT, usage, options.msaa)
+            .create_view(&Default::default())
+    });
+    // The depth mask samples the depth buffer, so it needs TEXTURE_BINDING and a depth-only view.
+    let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+    let depth_stencil = texture("depth-stencil", DEPTH_STENCIL_FORMAT, usage, options.msaa);
     let depth_stencil_view = depth_stencil.create_view(&Default::default());
+    let depth_only_view = depth_stencil.create_view(&wgpu::TextureViewDescriptor {
+        label: Some("depth only"),
+        aspect: wgpu::TextureAspect::DepthOnly,
+        ..Default::default()
+    });
+    // The main pass draws into the multisampled target when there is one; whoever draws into
+    // it last resolves it.
+    let (main_target, main_resolve) = match &multisampled {
+        Some(view) => (view, (!options.reflector).then_some(&color_view)),
+        None => (&color_view, None),
+    };
 
     // Per frame: the mirrored camera from the real one, and both cameras' uniforms.
     let camera = CameraView::look_at(
         Vec3::new(-1.0, 1.8, 7.0),
         Vec3::new(0.0, 0.6, 0.0),
         50.0,
-        EXTENT.width as f32 / EXTENT.height as f32,
+        extent.width as f32 / extent.height as f32,
         0.1,
         100.0,
     );
     let inputs = FrameInputs {
         camera,
         plane: ReflectorPlane::horizontal(0.0),
-        output_size: [EXTENT.width, EXTENT.height],
+        output_size: options.size,
         settings: &GlossySettings::default(),
         clip_method,
     };
-    let view: ReflectedView = frame.prepare(&device, &queue, &reflector, &inputs)?;
-    debug_assert_eq!(view.front_face, wgpu::FrontFace::Cw);
-    println!("reflection buffer: {:?}", frame.stats().reflection_size);
+    let prepared = match options.reflector {
+        true => Some(frame.prepare(&device, &queue, &reflector, &inputs)?),
+        false => None,
+    };
     let main = uniforms(camera.clip_from_world(), glam::Vec4::ZERO);
     queue.write_buffer(&main_uniforms, 0, bytemuck::bytes_of(&main));
-    let mirrored = uniforms(view.clip_from_world, view.clip_plane_world);
-    queue.write_buffer(&mirror_uniforms, 0, bytemuck::bytes_of(&mirrored));
+    if let Some(prepared) = &prepared {
+        let view = prepared.view();
+        debug_assert_eq!(view.front_face, wgpu::FrontFace::Cw);
+        println!("reflection buffer: {:?}", prepared.stats().reflection_size);
+        let mirrored = uniforms(view.clip_from_world, view.clip_plane_world);
+        queue.write_buffer(&mirror_uniforms, 0, bytemuck::bytes_of(&mirrored));
+    }
 
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
         label: Some("frame"),
@@ -250,9 +365,9 @@ fn main() -> anyhow::Result<()> {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("main scene"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &color_view,
+                view: main_target,
                 depth_slice: None,
-                resolve_target: None,
+                resolve_target: main_resolve,
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(BACKGROUND),
                     store: wgpu::StoreOp::Store,
@@ -278,50 +393,60 @@ fn main() -> anyhow::Result<()> {
         pass.set_vertex_buffer(0, vertex_buffer.slice(..));
         pass.set_index_buffer(index_buffer.slice(..), wgpu::IndexFormat::Uint16);
         pass.set_pipeline(&floor_pipeline);
-        pass.set_stencil_reference(REFLECTOR_STENCIL_REFERENCE);
+        pass.set_stencil_reference(stencil_mask.map_or(0, |m: StencilMask| m.reference));
         pass.draw_indexed(floor, 0, 0..1);
         // Boxes write 0, so where they stand in front of the floor it gets no reflection.
         pass.set_pipeline(&box_pipeline);
         pass.set_stencil_reference(0);
         pass.draw_indexed(boxes.clone(), 0, 0..1);
     }
-    frame.record(
-        &reflector,
-        &mut encoder,
-        &color_view,
-        &depth_stencil_view,
-        &view,
-        None,
-        |pass, _view| {
-            // The floor itself is not drawn: it is the mirror.
+    if let Some(prepared) = &prepared {
+        let target = CompositeTarget {
+            color: main_target,
+            resolve_target: main_resolve.or(multisampled.as_ref().map(|_| &color_view)),
+            depth: match options.mask {
+                FloorMask::Stencil(_) => &depth_stencil_view,
+                FloorMask::Depth { .. } => &depth_only_view,
+            },
+        };
+        prepared.record(&device, &mut encoder, &target, None, |pass, _view| {
+            // The floor itself is not drawn: it is the mirror. With --sky nothing is: the
+            // reflection is the opaque clear colour.
+            if options.sky {
+                return;
+            }
             pass.set_pipeline(&mirror_pipeline);
             pass.set_bind_group(0, &mirror_bind_group, &[]);
             pass.set_vertex_buffer(0, vertex_buffer.slice(..));
             pass.set_index_buffer(index_buffer.slice(..), wgpu::IndexFormat::Uint16);
             pass.draw_indexed(boxes, 0, 0..1);
-        },
-    );
+        });
+    }
 
-    let image = read_back(&device, &queue, encoder, &color)?;
-    image.save(&out).with_context(|| format!("writing {out}"))?;
-    println!("wrote {out}");
-    Ok(())
+    read_back(&device, &queue, encoder, &color)
 }
 
 /// A device on the first Vulkan or GL adapter, with clip distances and 32-bit float blending
 /// and filtering where the adapter has them (the reflector degrades gracefully without).
 fn open_device() -> anyhow::Result<(wgpu::Device, wgpu::Queue)> {
-    let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
-    descriptor.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
-    // Mesa's lavapipe crashes in vkCmdBeginDebugUtilsLabelEXT, so no debug labels unless asked.
-    descriptor.flags = wgpu::InstanceFlags::default().with_env();
-    if std::env::var_os("WGPU_DEBUG").is_none() {
-        descriptor.flags -= wgpu::InstanceFlags::DEBUG;
-    }
-    let instance = wgpu::Instance::new(descriptor);
-    let adapter = pollster::block_on(instance.request_adapter(&Default::default()))
-        .context("no Vulkan or GL adapter")?;
+    let instance = |flags: wgpu::InstanceFlags| {
+        let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
+        descriptor.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
+        descriptor.flags = flags;
+        let instance = wgpu::Instance::new(descriptor);
+        let adapter = pollster::block_on(instance.request_adapter(&Default::default()))
+            .context("no Vulkan or GL adapter");
+        adapter.map(|adapter| (instance, adapter))
+    };
+    let flags = wgpu::InstanceFlags::default().with_env();
+    let (mut _instance, mut adapter) = instance(flags)?;
     let info = adapter.get_info();
+    // Mesa 22's lavapipe crashes in vkCmdBeginDebugUtilsLabelEXT: the reflector leaves its own
+    // debug groups out there, and the crate's documented workaround keeps this program's pass
+    // labels from the driver too (validation stays on).
+    if glossy_reflect::debug_groups_crash(&info) {
+        (_instance, adapter) = instance(flags | wgpu::InstanceFlags::DISCARD_HAL_LABELS)?;
+    }
     println!(
         "adapter: {} ({:?}, {})",
         info.name, info.backend, info.driver
@@ -419,7 +544,7 @@ fn read_back(
     mut encoder: wgpu::CommandEncoder,
     texture: &wgpu::Texture,
 ) -> anyhow::Result<image::RgbaImage> {
-    let (width, height) = (EXTENT.width, EXTENT.height);
+    let [width, height] = [texture.width(), texture.height()];
     // Buffer rows must be multiples of 256 bytes; the padding is dropped below.
     let row = 4 * width;
     let padded =

@@ -4,6 +4,7 @@
 //
 // Keep the formulas in sync with glossy-optics (`attenuation`, `fresnel_dielectric`,
 // `relative_blur_radius`).
+// Vertex stage: the full-screen triangle of fullscreen.wgsl.
 
 // Keep in sync with `AnalyticUniforms` in frame.rs.
 struct AnalyticUniforms {
@@ -25,13 +26,6 @@ struct AnalyticUniforms {
 // Bound as unfilterable float rather than texture_depth_2d: GLSL cannot textureLoad depth
 // textures, and WebGPU allows depth formats in unfilterable-float bindings.
 @group(0) @binding(1) var reflection_depth: texture_2d<f32>;
-
-@vertex
-fn vs_main(@builtin(vertex_index) vertex_index: u32) -> @builtin(position) vec4<f32> {
-    // One triangle covering the viewport.
-    let uv = vec2<f32>(f32((vertex_index << 1u) & 2u), f32(vertex_index & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
-}
 
 // Exact unpolarised Fresnel reflectance of a dielectric seen from air.
 fn fresnel_dielectric(cos_i_in: f32, ior: f32) -> f32 {

@@ -1,16 +1,10 @@
 // One level of the GGX model's filtered chain (docs/ggx.md, "Filtering"): a 2x2 box of the level
 // above, one bilinear fetch at the centre of each 2x2 block. The reflection is premultiplied by
 // coverage (alpha), so averaging colour and alpha together keeps holes from darkening the chain.
+// Vertex stage: the full-screen triangle of fullscreen.wgsl.
 
 @group(0) @binding(1) var source: texture_2d<f32>;
 @group(0) @binding(2) var linear_clamp: sampler;
-
-@vertex
-fn vs_main(@builtin(vertex_index) vertex_index: u32) -> @builtin(position) vec4<f32> {
-    // One triangle covering the viewport.
-    let uv = vec2<f32>(f32((vertex_index << 1u) & 2u), f32(vertex_index & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
-}
 
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {

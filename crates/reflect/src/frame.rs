@@ -1,11 +1,14 @@
 //! Per-frame half of a glossy reflector: the reflection targets, the uniforms, the cached plane
-//! fit, and the `record` methods that encode the passes in the paper's order.
+//! fit; and the [`PreparedFrame`] that [`ReflectionFrame::prepare`] returns, whose `record`
+//! methods encode the passes in the paper's order (recording needs a prepared frame by type,
+//! not by a runtime check).
 
+use crate::fullscreen::{color_pass, read_only_depth_stencil, ColorTarget};
 use crate::ggx::{GgxFrame, GgxInputs};
 use crate::view::{CameraView, ClipMethod, ReflectedView, ReflectorPlane};
 use crate::{
-    Attenuation, GlossyReflector, GlossySettings, ReflectError, ReflectionModel, MAX_PLANES,
-    REFLECTION_DEPTH_FORMAT, REFLECTOR_STENCIL_REFERENCE,
+    Attenuation, FloorMask, GlossyReflector, GlossySettings, ReflectError, ReflectionModel,
+    MAX_PLANES, REFLECTION_DEPTH_FORMAT,
 };
 use glam::{Mat4, Vec3};
 use glossy_optics::{fit_planes, OpticsParams, PlaneFit, PlaneOrientation, FOLD_HEIGHT_M};
@@ -51,6 +54,17 @@ pub(crate) struct CompositeUniforms {
     params: [f32; 4],
 }
 const _: () = assert!(size_of::<CompositeUniforms>() == 16);
+
+/// Keep in sync with `MaskUniforms` in composite.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct MaskUniforms {
+    world_from_clip: [[f32; 4]; 4],
+    plane: [f32; 4],
+    eye_world: [f32; 4],
+    params: [f32; 4],
+}
+const _: () = assert!(size_of::<MaskUniforms>() == 112);
 
 /// One attenuation plane as the vertex shader reads it: slope, height (m), opacity, padding.
 type PlaneInstance = [f32; 4];
@@ -145,6 +159,14 @@ impl ReflectionTargets {
     }
 }
 
+/// The uniform buffers that the targets' bind groups read.
+#[derive(Debug)]
+struct TargetBuffers {
+    analytic: wgpu::Buffer,
+    blur: wgpu::Buffer,
+    composite: wgpu::Buffer,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct FitKey {
     params: OpticsParams,
@@ -154,30 +176,29 @@ struct FitKey {
 }
 
 /// Per-frame state of one reflector: create with [`GlossyReflector::create_frame`], call
-/// [`prepare`](Self::prepare) once a frame, then [`record`](Self::record).
+/// [`prepare`](Self::prepare) once a frame, then [`PreparedFrame::record`] (or its steps) on
+/// what it returns.
 #[derive(Debug)]
 pub struct ReflectionFrame {
     plane_uniforms: wgpu::Buffer,
     plane_instances: wgpu::Buffer,
     planes_bind_group: wgpu::BindGroup,
-    analytic_uniforms: wgpu::Buffer,
-    blur_uniforms: wgpu::Buffer,
-    composite_uniforms: wgpu::Buffer,
-    targets: Option<ReflectionTargets>,
+    buffers: TargetBuffers,
+    mask_uniforms: wgpu::Buffer,
+    targets: ReflectionTargets,
     fit: Option<(FitKey, PlaneFit)>,
     settings: GlossySettings,
     background: wgpu::Color,
     stats: FrameStats,
     placement: Option<AttenuationPlacement>,
     ggx: GgxFrame,
-    prepared: bool,
 }
 
-/// Where [`ReflectionFrame::record`] writes GPU timestamps: the beginning and end of each of
-/// its passes at `first_index + 2 * pass` and `+ 1`, in the order of [`ReflectionPass::ALL`].
+/// Where [`PreparedFrame::record`] writes GPU timestamps: the beginning and end of the `k`-th
+/// pass of [`PreparedFrame::recorded_passes`] at `first_index + 2 k` and `+ 1`.
 #[derive(Clone, Copy, Debug)]
 pub struct PassTimestamps<'a> {
-    /// A timestamp query set with at least `first_index + 2 * ReflectionPass::ALL.len()` queries.
+    /// A timestamp query set with at least `first_index + 2 * recorded_passes().len()` queries.
     pub query_set: &'a wgpu::QuerySet,
     /// Index of the first query to use.
     pub first_index: u32,
@@ -185,7 +206,7 @@ pub struct PassTimestamps<'a> {
 
 /// The passes of a reflection, in recording order. The paper model runs `Reflected`,
 /// `Attenuation`, `Blur`, `Composite`; the GGX model `Reflected`, `MipChain`, `Filter`,
-/// `Composite` ([`ReflectionFrame::recorded_passes`] says which for the prepared settings).
+/// `Composite` ([`PreparedFrame::recorded_passes`] says which for the prepared settings).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ReflectionPass {
     /// The caller's scene, mirrored.
@@ -226,17 +247,6 @@ impl ReflectionPass {
     }
 }
 
-impl PassTimestamps<'_> {
-    fn writes(&self, pass: ReflectionPass) -> wgpu::RenderPassTimestampWrites<'_> {
-        let index = self.first_index + 2 * pass as u32;
-        wgpu::RenderPassTimestampWrites {
-            query_set: self.query_set,
-            beginning_of_pass_write_index: Some(index),
-            end_of_pass_write_index: Some(index + 1),
-        }
-    }
-}
-
 fn uniform_buffer(device: &wgpu::Device, label: &str, size: usize) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
@@ -268,33 +278,39 @@ impl ReflectionFrame {
                 resource: plane_uniforms.as_entire_binding(),
             }],
         });
-        Self {
-            plane_uniforms,
-            plane_instances,
-            planes_bind_group,
-            analytic_uniforms: uniform_buffer(
+        let buffers = TargetBuffers {
+            analytic: uniform_buffer(
                 device,
                 "glossy analytic uniforms",
                 size_of::<AnalyticUniforms>(),
             ),
-            blur_uniforms: uniform_buffer(
-                device,
-                "glossy blur uniforms",
-                size_of::<BlurUniforms>(),
-            ),
-            composite_uniforms: uniform_buffer(
+            blur: uniform_buffer(device, "glossy blur uniforms", size_of::<BlurUniforms>()),
+            composite: uniform_buffer(
                 device,
                 "glossy composite uniforms",
                 size_of::<CompositeUniforms>(),
             ),
-            targets: None,
+        };
+        let ggx = GgxFrame::new(device);
+        // One texel until the first prepare sizes them.
+        let targets = Self::create_targets(device, reflector, [1, 1], &buffers, &ggx);
+        Self {
+            plane_uniforms,
+            plane_instances,
+            planes_bind_group,
+            buffers,
+            targets,
             fit: None,
             settings: GlossySettings::default(),
             background: wgpu::Color::TRANSPARENT,
             stats: FrameStats::default(),
             placement: None,
-            ggx: GgxFrame::new(device),
-            prepared: false,
+            mask_uniforms: uniform_buffer(
+                device,
+                "glossy depth mask uniforms",
+                size_of::<MaskUniforms>(),
+            ),
+            ggx,
         }
     }
 
@@ -306,9 +322,9 @@ impl ReflectionFrame {
         self.background = color;
     }
 
-    /// The current targets (after the first [`prepare`](Self::prepare)).
-    pub fn targets(&self) -> Option<&ReflectionTargets> {
-        self.targets.as_ref()
+    /// The current targets (one texel before the first [`prepare`](Self::prepare)).
+    pub fn targets(&self) -> &ReflectionTargets {
+        &self.targets
     }
 
     /// Statistics of the last prepared frame.
@@ -316,32 +332,10 @@ impl ReflectionFrame {
         self.stats
     }
 
-    /// Settings of the last prepared frame (which passes [`record`](Self::record) runs
-    /// follows from them: [`recorded_passes`](Self::recorded_passes)).
+    /// Settings of the last prepared frame (which passes it records follows from them:
+    /// [`PreparedFrame::recorded_passes`]).
     pub fn settings(&self) -> &GlossySettings {
         &self.settings
-    }
-
-    /// The passes [`record`](Self::record) runs for the prepared settings, in order: for the
-    /// paper model no attenuation pass when it is `Off` and no blur pass without blur; for the
-    /// GGX model no mip chain where its filter reads none (see `records_mip_chain`). Timers size
-    /// their queries from it.
-    pub fn recorded_passes(&self) -> Vec<ReflectionPass> {
-        let settings = &self.settings;
-        let mips = self.records_mip_chain();
-        ReflectionPass::ALL
-            .into_iter()
-            .filter(|pass| match (settings.model, pass) {
-                (_, ReflectionPass::Reflected | ReflectionPass::Composite) => true,
-                (ReflectionModel::Paper, ReflectionPass::Attenuation) => {
-                    settings.attenuation != Attenuation::Off
-                }
-                (ReflectionModel::Paper, ReflectionPass::Blur) => settings.blur,
-                (ReflectionModel::Ggx, ReflectionPass::MipChain) => mips,
-                (ReflectionModel::Ggx, ReflectionPass::Filter) => true,
-                _ => false,
-            })
-            .collect()
     }
 
     /// Where the planes of [`plane_fit`](Self::plane_fit) were placed in the last prepared
@@ -363,15 +357,15 @@ impl ReflectionFrame {
 
     /// Validates the inputs, (re)creates targets for the output size, refits the attenuation
     /// planes when the eye height or a parameter changed, and uploads this frame's uniforms.
-    /// Returns the mirrored view the caller draws its scene with.
-    pub fn prepare(
-        &mut self,
+    /// Returns the prepared frame: the mirrored view the caller draws its scene with
+    /// ([`PreparedFrame::view`]) and the methods that record the passes.
+    pub fn prepare<'a>(
+        &'a mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        reflector: &GlossyReflector,
+        reflector: &'a GlossyReflector,
         inputs: &FrameInputs<'_>,
-    ) -> Result<ReflectedView, ReflectError> {
-        self.prepared = false;
+    ) -> Result<PreparedFrame<'a>, ReflectError> {
         let settings = *inputs.settings;
         settings.validate()?;
         let max = device.limits().max_texture_dimension_2d;
@@ -384,8 +378,8 @@ impl ReflectionFrame {
         let scale = settings.effective_reflection_scale();
         let scaled = |v: u32| ((v as f32 * scale).round() as u32).clamp(1, v);
         let size = [scaled(width), scaled(height)];
-        if self.targets.as_ref().map(|t| t.size) != Some(size) {
-            self.targets = Some(self.create_targets(device, reflector, size));
+        if self.targets.size != size {
+            self.targets = Self::create_targets(device, reflector, size, &self.buffers, &self.ggx);
         }
         let (stats, placement) = match settings.model {
             ReflectionModel::Paper => {
@@ -421,16 +415,40 @@ impl ReflectionFrame {
                 (stats, None)
             }
         };
+        if let FloorMask::Depth {
+            tolerance_m,
+            tolerance_per_m,
+        } = reflector.descriptor.floor_mask
+        {
+            let uniforms = MaskUniforms {
+                world_from_clip: mat(inputs.camera.clip_from_world().inverse()),
+                plane: plane.as_vec4().to_array(),
+                eye_world: view.eye_world.extend(1.0).to_array(),
+                params: [
+                    tolerance_m,
+                    tolerance_per_m,
+                    1.0 / width as f32,
+                    1.0 / height as f32,
+                ],
+            };
+            queue.write_buffer(&self.mask_uniforms, 0, bytemuck::bytes_of(&uniforms));
+        }
         self.settings = settings;
         self.stats = stats;
         self.placement = placement;
-        self.prepared = true;
-        Ok(view)
+        let mut prepared = PreparedFrame {
+            frame: self,
+            reflector,
+            view,
+            recorded: Vec::new(),
+        };
+        prepared.recorded = prepared.list_passes();
+        Ok(prepared)
     }
 
     fn write_composite_uniforms(&self, queue: &wgpu::Queue, shift_uv: [f32; 2], gain: f32) {
         queue.write_buffer(
-            &self.composite_uniforms,
+            &self.buffers.composite,
             0,
             bytemuck::bytes_of(&CompositeUniforms {
                 params: [shift_uv[0], shift_uv[1], gain, 0.0],
@@ -528,12 +546,12 @@ impl ReflectionFrame {
                     ],
                     target_size: [size[0] as f32, size[1] as f32, 0.0, 0.0],
                 };
-                queue.write_buffer(&self.analytic_uniforms, 0, bytemuck::bytes_of(&uniforms));
+                queue.write_buffer(&self.buffers.analytic, 0, bytemuck::bytes_of(&uniforms));
             }
         }
         let texel = [1.0 / size[0] as f32, 1.0 / size[1] as f32];
         queue.write_buffer(
-            &self.blur_uniforms,
+            &self.buffers.blur,
             0,
             bytemuck::bytes_of(&BlurUniforms {
                 texel_uv: [texel[0], texel[1], 0.0, 0.0],
@@ -550,10 +568,11 @@ impl ReflectionFrame {
     }
 
     fn create_targets(
-        &self,
         device: &wgpu::Device,
         reflector: &GlossyReflector,
         size: [u32; 2],
+        buffers: &TargetBuffers,
+        ggx_frame: &GgxFrame,
     ) -> ReflectionTargets {
         let texture = |label: &str, format: wgpu::TextureFormat, mip_level_count: u32| {
             device.create_texture(&wgpu::TextureDescriptor {
@@ -617,7 +636,7 @@ impl ReflectionFrame {
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
-                    resource: self.analytic_uniforms.as_entire_binding(),
+                    resource: buffers.analytic.as_entire_binding(),
                 },
                 wgpu::BindGroupEntry {
                     binding: 1,
@@ -628,7 +647,7 @@ impl ReflectionFrame {
         let mip_chain = (1..levels)
             .map(|level| {
                 let source = level_view(level - 1);
-                let bind_group = sampled("glossy ggx mip source", &self.blur_uniforms, &source);
+                let bind_group = sampled("glossy ggx mip source", &buffers.blur, &source);
                 (level_view(level), bind_group)
             })
             .collect();
@@ -639,11 +658,11 @@ impl ReflectionFrame {
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
-                    resource: self.ggx.uniforms.as_entire_binding(),
+                    resource: ggx_frame.uniforms.as_entire_binding(),
                 },
                 wgpu::BindGroupEntry {
                     binding: 1,
-                    resource: self.ggx.table.as_entire_binding(),
+                    resource: ggx_frame.table.as_entire_binding(),
                 },
                 wgpu::BindGroupEntry {
                     binding: 2,
@@ -663,52 +682,112 @@ impl ReflectionFrame {
             size,
             mip_chain,
             ggx_filter,
-            blur_source: sampled("glossy blur source", &self.blur_uniforms, &color),
-            composite_sharp: sampled("glossy composite sharp", &self.composite_uniforms, &color),
-            composite_blurred: sampled(
-                "glossy composite blurred",
-                &self.composite_uniforms,
-                &blurred,
-            ),
+            blur_source: sampled("glossy blur source", &buffers.blur, &color),
+            composite_sharp: sampled("glossy composite sharp", &buffers.composite, &color),
+            composite_blurred: sampled("glossy composite blurred", &buffers.composite, &blurred),
             analytic,
             color,
             depth,
             blurred,
         }
     }
+}
 
-    fn prepared_targets(&self) -> &ReflectionTargets {
-        match (&self.targets, self.prepared) {
-            (Some(targets), true) => targets,
-            // A programming error of the caller, not an input: recording requires prepare().
-            _ => panic!("ReflectionFrame::prepare must succeed before recording"),
-        }
+/// The targets of the main pass the composite draws into.
+#[derive(Clone, Copy, Debug)]
+pub struct CompositeTarget<'a> {
+    /// The main pass's colour target (multisampled when the descriptor's `sample_count` is).
+    pub color: &'a wgpu::TextureView,
+    /// Where a multisampled `color` resolves to: the composite is then the last pass that draws
+    /// into `color` and resolves it (the main pass stores its multisampled colour and resolves
+    /// nothing). `None` when single-sampled, or when the caller resolves later itself.
+    pub resolve_target: Option<&'a wgpu::TextureView>,
+    /// The main pass's depth-stencil view for [`FloorMask::Stencil`]; a depth-only view of the
+    /// same texture (`aspect: DepthOnly`, `TEXTURE_BINDING` usage) for [`FloorMask::Depth`].
+    pub depth: &'a wgpu::TextureView,
+}
+
+/// A [`ReflectionFrame`] prepared for this frame by [`ReflectionFrame::prepare`]: the mirrored
+/// view to draw the scene with, the passes that will run, and the methods that record them.
+/// It borrows the frame and its reflector until dropped.
+#[derive(Debug)]
+pub struct PreparedFrame<'a> {
+    frame: &'a ReflectionFrame,
+    reflector: &'a GlossyReflector,
+    view: ReflectedView,
+    recorded: Vec<ReflectionPass>,
+}
+
+impl PreparedFrame<'_> {
+    /// The mirrored camera and clip state the caller draws its scene with.
+    pub fn view(&self) -> &ReflectedView {
+        &self.view
+    }
+
+    /// Statistics of this frame.
+    pub fn stats(&self) -> FrameStats {
+        self.frame.stats
+    }
+
+    /// The reflection targets of this frame.
+    pub fn targets(&self) -> &ReflectionTargets {
+        &self.frame.targets
+    }
+
+    /// The passes [`record`](Self::record) runs, in order: for the paper model no attenuation
+    /// pass when it is `Off` and no blur pass without blur; for the GGX model no mip chain where
+    /// its filter reads none. Timers size their queries from it ([`PassTimestamps`]).
+    pub fn recorded_passes(&self) -> &[ReflectionPass] {
+        &self.recorded
+    }
+
+    fn list_passes(&self) -> Vec<ReflectionPass> {
+        let settings = &self.frame.settings;
+        let mips = self.records_mip_chain();
+        ReflectionPass::ALL
+            .into_iter()
+            .filter(|pass| match (settings.model, pass) {
+                (_, ReflectionPass::Reflected | ReflectionPass::Composite) => true,
+                (ReflectionModel::Paper, ReflectionPass::Attenuation) => {
+                    settings.attenuation != Attenuation::Off
+                }
+                (ReflectionModel::Paper, ReflectionPass::Blur) => settings.blur,
+                (ReflectionModel::Ggx, ReflectionPass::MipChain) => mips,
+                (ReflectionModel::Ggx, ReflectionPass::Filter) => true,
+                _ => false,
+            })
+            .collect()
+    }
+
+    /// The timestamp writes of `pass`, at its place in [`recorded_passes`](Self::recorded_passes).
+    fn writes<'q>(
+        &self,
+        timestamps: Option<&PassTimestamps<'q>>,
+        pass: ReflectionPass,
+    ) -> Option<wgpu::RenderPassTimestampWrites<'q>> {
+        let timestamps = timestamps?;
+        let k = self.recorded.iter().position(|p| *p == pass)? as u32;
+        let index = timestamps.first_index + 2 * k;
+        Some(wgpu::RenderPassTimestampWrites {
+            query_set: timestamps.query_set,
+            beginning_of_pass_write_index: Some(index),
+            end_of_pass_write_index: Some(index + 1),
+        })
     }
 
     /// Begins the mirrored-scene pass on the reflection targets (colour cleared to the
-    /// background, depth to 1). The caller draws its scene into it with the [`ReflectedView`]
-    /// returned by [`prepare`](Self::prepare).
-    ///
-    /// # Panics
-    /// When [`prepare`](Self::prepare) has not succeeded for this frame (as every `record*`).
+    /// background, depth to 1). The caller draws its scene into it with [`view`](Self::view).
     pub fn begin_reflected_pass<'e>(
         &self,
         encoder: &'e mut wgpu::CommandEncoder,
         timestamps: Option<PassTimestamps<'_>>,
     ) -> wgpu::RenderPass<'e> {
-        let targets = self.prepared_targets();
-        encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("glossy reflected scene"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &targets.color,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(self.background),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+        let targets = &self.frame.targets;
+        color_pass(
+            encoder,
+            "glossy reflected scene",
+            ColorTarget::clear(&targets.color, self.frame.background),
+            Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &targets.depth,
                 depth_ops: Some(wgpu::Operations {
                     load: wgpu::LoadOp::Clear(1.0),
@@ -716,296 +795,252 @@ impl ReflectionFrame {
                 }),
                 stencil_ops: None,
             }),
-            timestamp_writes: timestamps
-                .as_ref()
-                .map(|t| t.writes(ReflectionPass::Reflected)),
-            occlusion_query_set: None,
-            multiview_mask: None,
-        })
+            self.writes(timestamps.as_ref(), ReflectionPass::Reflected),
+        )
     }
 
     /// Fades the reflection: attenuation planes (depth-tested against the mirrored scene) or
-    /// the exact per-pixel attenuation. Does nothing when the attenuation is `Off`.
+    /// the exact per-pixel attenuation. Does nothing when the attenuation is `Off` or the model
+    /// is GGX.
     pub fn record_attenuation(
         &self,
-        reflector: &GlossyReflector,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: Option<PassTimestamps<'_>>,
     ) {
-        let targets = self.prepared_targets();
-        if self.settings.model != ReflectionModel::Paper {
+        let (frame, reflector) = (self.frame, self.reflector);
+        let targets = &frame.targets;
+        if frame.settings.model != ReflectionModel::Paper {
             return;
         }
-        let timestamp_writes = timestamps
-            .as_ref()
-            .map(|t| t.writes(ReflectionPass::Attenuation));
-        let color = wgpu::RenderPassColorAttachment {
-            view: &targets.color,
-            depth_slice: None,
-            resolve_target: None,
-            ops: wgpu::Operations {
-                load: wgpu::LoadOp::Load,
-                store: wgpu::StoreOp::Store,
-            },
-        };
-        match self.settings.attenuation {
+        let timestamp_writes = self.writes(timestamps.as_ref(), ReflectionPass::Attenuation);
+        let color = ColorTarget::load(&targets.color);
+        match frame.settings.attenuation {
             Attenuation::Off => {}
             Attenuation::Planes { count, .. } => {
-                encoder.push_debug_group("glossy attenuation planes");
-                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("glossy attenuation planes"),
-                    color_attachments: &[Some(color)],
-                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                        view: &targets.depth,
-                        depth_ops: None,
-                        stencil_ops: None,
-                    }),
-                    timestamp_writes,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
+                reflector.debug_group(encoder, "glossy attenuation planes", |encoder| {
+                    let mut pass = color_pass(
+                        encoder,
+                        "glossy attenuation planes",
+                        color,
+                        Some(read_only_depth_stencil(&targets.depth)),
+                        timestamp_writes,
+                    );
+                    pass.set_pipeline(&reflector.planes_pipeline);
+                    pass.set_bind_group(0, &frame.planes_bind_group, &[]);
+                    pass.set_vertex_buffer(0, frame.plane_instances.slice(..));
+                    pass.draw(0..VERTICES_PER_PLANE, 0..count);
                 });
-                pass.set_pipeline(&reflector.planes_pipeline);
-                pass.set_bind_group(0, &self.planes_bind_group, &[]);
-                pass.set_vertex_buffer(0, self.plane_instances.slice(..));
-                pass.draw(0..VERTICES_PER_PLANE, 0..count);
-                drop(pass);
-                encoder.pop_debug_group();
             }
             Attenuation::Analytic => {
-                encoder.push_debug_group("glossy analytic attenuation");
-                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("glossy analytic attenuation"),
-                    color_attachments: &[Some(color)],
-                    depth_stencil_attachment: None,
-                    timestamp_writes,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
+                reflector.debug_group(encoder, "glossy analytic attenuation", |encoder| {
+                    let mut pass = color_pass(
+                        encoder,
+                        "glossy analytic attenuation",
+                        color,
+                        None,
+                        timestamp_writes,
+                    );
+                    pass.set_pipeline(&reflector.analytic_pipeline);
+                    pass.set_bind_group(0, &targets.analytic, &[]);
+                    pass.draw(0..3, 0..1);
                 });
-                pass.set_pipeline(&reflector.analytic_pipeline);
-                pass.set_bind_group(0, &targets.analytic, &[]);
-                pass.draw(0..3, 0..1);
-                drop(pass);
-                encoder.pop_debug_group();
             }
         }
     }
 
-    /// Blurs the faded reflection with the 4x4 kernel. Does nothing when blur is off.
+    /// Blurs the faded reflection with the 4x4 kernel. Does nothing when blur is off or the
+    /// model is GGX.
     pub fn record_blur(
         &self,
-        reflector: &GlossyReflector,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: Option<PassTimestamps<'_>>,
     ) {
-        let targets = self.prepared_targets();
-        if self.settings.model != ReflectionModel::Paper || !self.settings.blur {
+        let (frame, reflector) = (self.frame, self.reflector);
+        let targets = &frame.targets;
+        if frame.settings.model != ReflectionModel::Paper || !frame.settings.blur {
             return;
         }
-        encoder.push_debug_group("glossy blur");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("glossy blur 4x4"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &targets.blurred,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: timestamps.as_ref().map(|t| t.writes(ReflectionPass::Blur)),
-            occlusion_query_set: None,
-            multiview_mask: None,
+        reflector.debug_group(encoder, "glossy blur", |encoder| {
+            let mut pass = color_pass(
+                encoder,
+                "glossy blur 4x4",
+                ColorTarget::clear(&targets.blurred, wgpu::Color::BLACK),
+                None,
+                self.writes(timestamps.as_ref(), ReflectionPass::Blur),
+            );
+            pass.set_pipeline(&reflector.blur_pipeline);
+            pass.set_bind_group(0, &targets.blur_source, &[]);
+            pass.draw(0..3, 0..1);
         });
-        pass.set_pipeline(&reflector.blur_pipeline);
-        pass.set_bind_group(0, &targets.blur_source, &[]);
-        pass.draw(0..3, 0..1);
-        drop(pass);
-        encoder.pop_debug_group();
     }
 
     /// Whether the prepared frame builds the mip chain: the GGX model's filter reads it unless
     /// the floor is smooth or the footprint is shown, and a one-texel buffer has no chain.
     fn records_mip_chain(&self) -> bool {
-        let ggx = &self.settings.ggx;
-        self.settings.model == ReflectionModel::Ggx
+        let settings = &self.frame.settings;
+        let ggx = &settings.ggx;
+        settings.model == ReflectionModel::Ggx
             && ggx.roughness > 0.0
             && !ggx.debug_footprint
-            && self
-                .targets
-                .as_ref()
-                .is_some_and(|t| !t.mip_chain.is_empty())
+            && !self.frame.targets.mip_chain.is_empty()
     }
 
     /// Builds the coverage-premultiplied mip chain of the reflection (GGX model; nothing for the
     /// paper's), one 2x2 box level after the other.
     pub fn record_mip_chain(
         &self,
-        reflector: &GlossyReflector,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: Option<PassTimestamps<'_>>,
     ) {
-        let targets = self.prepared_targets();
+        let reflector = self.reflector;
+        let targets = &self.frame.targets;
         if !self.records_mip_chain() {
             return;
         }
-        encoder.push_debug_group("glossy ggx mip chain");
-        let last = targets.mip_chain.len() - 1;
-        for (i, (level, source)) in targets.mip_chain.iter().enumerate() {
-            // One timed span over all levels: the first pass writes its beginning, the last
-            // its end, the ones between write nothing (wgpu refuses a write with neither index).
-            let timestamp_writes = timestamps
-                .as_ref()
-                .filter(|_| i == 0 || i == last)
-                .map(|t| {
-                    let mut writes = t.writes(ReflectionPass::MipChain);
-                    if i != 0 {
-                        writes.beginning_of_pass_write_index = None;
-                    }
-                    if i != last {
-                        writes.end_of_pass_write_index = None;
-                    }
-                    writes
-                });
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("glossy ggx mip level"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: level,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(&reflector.ggx.downsample_pipeline);
-            pass.set_bind_group(0, source, &[]);
-            pass.draw(0..3, 0..1);
-        }
-        encoder.pop_debug_group();
+        reflector.debug_group(encoder, "glossy ggx mip chain", |encoder| {
+            let last = targets.mip_chain.len() - 1;
+            for (i, (level, source)) in targets.mip_chain.iter().enumerate() {
+                // One timed span over all levels: the first pass writes its beginning, the last
+                // its end, the ones between write nothing (wgpu refuses a write with neither
+                // index).
+                let timestamp_writes = self
+                    .writes(timestamps.as_ref(), ReflectionPass::MipChain)
+                    .filter(|_| i == 0 || i == last)
+                    .map(|mut writes| {
+                        if i != 0 {
+                            writes.beginning_of_pass_write_index = None;
+                        }
+                        if i != last {
+                            writes.end_of_pass_write_index = None;
+                        }
+                        writes
+                    });
+                let mut pass = color_pass(
+                    encoder,
+                    "glossy ggx mip level",
+                    ColorTarget::clear(level, wgpu::Color::TRANSPARENT),
+                    None,
+                    timestamp_writes,
+                );
+                pass.set_pipeline(&reflector.ggx.downsample_pipeline);
+                pass.set_bind_group(0, source, &[]);
+                pass.draw(0..3, 0..1);
+            }
+        });
     }
 
     /// Gathers the GGX lobe from the mip chain into the filtered target (GGX model; nothing for
     /// the paper's).
     pub fn record_filter(
         &self,
-        reflector: &GlossyReflector,
         encoder: &mut wgpu::CommandEncoder,
         timestamps: Option<PassTimestamps<'_>>,
     ) {
-        let targets = self.prepared_targets();
-        if self.settings.model != ReflectionModel::Ggx {
+        let (frame, reflector) = (self.frame, self.reflector);
+        let targets = &frame.targets;
+        if frame.settings.model != ReflectionModel::Ggx {
             return;
         }
-        encoder.push_debug_group("glossy ggx filter");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("glossy ggx filter"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &targets.blurred,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: timestamps
-                .as_ref()
-                .map(|t| t.writes(ReflectionPass::Filter)),
-            occlusion_query_set: None,
-            multiview_mask: None,
+        reflector.debug_group(encoder, "glossy ggx filter", |encoder| {
+            let mut pass = color_pass(
+                encoder,
+                "glossy ggx filter",
+                ColorTarget::clear(&targets.blurred, wgpu::Color::TRANSPARENT),
+                None,
+                self.writes(timestamps.as_ref(), ReflectionPass::Filter),
+            );
+            pass.set_pipeline(reflector.ggx.filter_for(&frame.settings.ggx));
+            pass.set_bind_group(0, &targets.ggx_filter, &[]);
+            pass.draw(0..3, 0..1);
         });
-        pass.set_pipeline(reflector.ggx.filter_for(&self.settings.ggx));
-        pass.set_bind_group(0, &targets.ggx_filter, &[]);
-        pass.draw(0..3, 0..1);
-        drop(pass);
-        encoder.pop_debug_group();
     }
 
-    /// Adds the reflection onto `output` inside the stencil mask of `depth_stencil` (both from
-    /// the caller's main pass, which must have drawn the floor with
-    /// [`REFLECTOR_STENCIL_REFERENCE`]).
+    /// Adds the reflection onto `target.color` inside the floor's mask (the descriptor's
+    /// [`FloorMask`]), resolving into `target.resolve_target` when one is given.
     pub fn record_composite(
         &self,
-        reflector: &GlossyReflector,
+        device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
-        output: &wgpu::TextureView,
-        depth_stencil: &wgpu::TextureView,
+        target: &CompositeTarget<'_>,
         timestamps: Option<PassTimestamps<'_>>,
     ) {
-        let targets = self.prepared_targets();
-        encoder.push_debug_group("glossy composite");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("glossy composite"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: output,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Load,
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth_stencil,
-                depth_ops: None,
-                stencil_ops: None,
-            }),
-            timestamp_writes: timestamps
-                .as_ref()
-                .map(|t| t.writes(ReflectionPass::Composite)),
-            occlusion_query_set: None,
-            multiview_mask: None,
+        let (frame, reflector) = (self.frame, self.reflector);
+        let targets = &frame.targets;
+        let depth_mask = reflector.depth_mask_layout.as_ref().map(|layout| {
+            let binding = if reflector.descriptor.sample_count > 1 {
+                2
+            } else {
+                1
+            };
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("glossy depth mask"),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: frame.mask_uniforms.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding,
+                        resource: wgpu::BindingResource::TextureView(target.depth),
+                    },
+                ],
+            })
         });
-        pass.set_pipeline(&reflector.composite_pipeline);
-        pass.set_stencil_reference(REFLECTOR_STENCIL_REFERENCE);
-        let filtered = self.settings.model == ReflectionModel::Ggx || self.settings.blur;
-        let source = if filtered {
-            &targets.composite_blurred
-        } else {
-            &targets.composite_sharp
-        };
-        pass.set_bind_group(0, source, &[]);
-        pass.draw(0..3, 0..1);
-        drop(pass);
-        encoder.pop_debug_group();
+        reflector.debug_group(encoder, "glossy composite", |encoder| {
+            let mut pass = color_pass(
+                encoder,
+                "glossy composite",
+                ColorTarget {
+                    resolve_target: target.resolve_target,
+                    ..ColorTarget::load(target.color)
+                },
+                match reflector.descriptor.floor_mask {
+                    FloorMask::Stencil(_) => Some(read_only_depth_stencil(target.depth)),
+                    FloorMask::Depth { .. } => None,
+                },
+                self.writes(timestamps.as_ref(), ReflectionPass::Composite),
+            );
+            pass.set_pipeline(&reflector.composite_pipeline);
+            if let FloorMask::Stencil(stencil) = reflector.descriptor.floor_mask {
+                pass.set_stencil_reference(stencil.reference);
+            }
+            let filtered = frame.settings.model == ReflectionModel::Ggx || frame.settings.blur;
+            let source = if filtered {
+                &targets.composite_blurred
+            } else {
+                &targets.composite_sharp
+            };
+            pass.set_bind_group(0, source, &[]);
+            if let Some(mask) = &depth_mask {
+                pass.set_bind_group(1, mask, &[]);
+            }
+            pass.draw(0..3, 0..1);
+        });
     }
 
     /// Records the whole reflection after the caller's main pass: the mirrored scene (drawn by
-    /// `draw_scene` with the view from [`prepare`](Self::prepare)), then attenuation and blur
-    /// (paper model) or the mip chain and the lobe filter (GGX model), and the composite, each
-    /// in its own debug group.
-    // The arguments are the main pass's two targets, the view and the callback: bundling them
-    // into a struct would only move the list into the caller's code.
-    #[allow(clippy::too_many_arguments)]
+    /// `draw_scene` with [`view`](Self::view)), then attenuation and blur (paper model) or the
+    /// mip chain and the lobe filter (GGX model), and the composite, each in its own debug
+    /// group (see [`DebugGroups`](crate::DebugGroups)).
     pub fn record(
         &self,
-        reflector: &GlossyReflector,
+        device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
-        output: &wgpu::TextureView,
-        depth_stencil: &wgpu::TextureView,
-        view: &ReflectedView,
+        target: &CompositeTarget<'_>,
         timestamps: Option<PassTimestamps<'_>>,
         draw_scene: impl FnOnce(&mut wgpu::RenderPass<'_>, &ReflectedView),
     ) {
-        encoder.push_debug_group("glossy reflected scene");
-        {
-            let mut pass = self.begin_reflected_pass(encoder, timestamps);
-            draw_scene(&mut pass, view);
-        }
-        encoder.pop_debug_group();
-        self.record_attenuation(reflector, encoder, timestamps);
-        self.record_blur(reflector, encoder, timestamps);
-        self.record_mip_chain(reflector, encoder, timestamps);
-        self.record_filter(reflector, encoder, timestamps);
-        self.record_composite(reflector, encoder, output, depth_stencil, timestamps);
+        self.reflector
+            .debug_group(encoder, "glossy reflected scene", |encoder| {
+                let mut pass = self.begin_reflected_pass(encoder, timestamps);
+                draw_scene(&mut pass, &self.view);
+            });
+        self.record_attenuation(encoder, timestamps);
+        self.record_blur(encoder, timestamps);
+        self.record_mip_chain(encoder, timestamps);
+        self.record_filter(encoder, timestamps);
+        self.record_composite(device, encoder, target, timestamps);
     }
 }
 

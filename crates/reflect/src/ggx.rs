@@ -3,6 +3,7 @@
 //! directional albedo. The lobe's numbers come from [`glossy_optics::GgxTable`], recomputed only
 //! when the roughness or the index of refraction changes.
 
+use crate::fullscreen::{Fullscreen, FullscreenPipeline};
 use crate::view::{CameraView, ReflectedView, ReflectorPlane};
 use crate::{shaders, GgxMaterial, ReflectError};
 use glam::Mat4;
@@ -92,6 +93,7 @@ impl GgxPipelines {
 
     pub(crate) fn new(
         device: &wgpu::Device,
+        fullscreen: &Fullscreen,
         sampled_layout: &wgpu::BindGroupLayout,
         color_format: wgpu::TextureFormat,
     ) -> Self {
@@ -138,27 +140,29 @@ impl GgxPipelines {
         // One pipeline per entry point rather than a uniform switch: a software rasteriser
         // (lavapipe) pays for both sides of a branch it cannot prove uniform.
         let filter = |label: &str, entry: &str| {
-            crate::reflector::fullscreen_pipeline_from(
+            fullscreen.pipeline(
                 device,
-                label,
-                &filter_layout,
-                &module,
-                entry,
-                color_format,
-                None,
-                None,
+                &FullscreenPipeline {
+                    label,
+                    bind_group_layouts: &[&filter_layout],
+                    module: &module,
+                    fragment_entry: entry,
+                    constants: &[],
+                    target: color_format.into(),
+                    depth_stencil: None,
+                    sample_count: 1,
+                },
             )
         };
         let filter_pipeline = filter("glossy ggx filter", "fs_main");
         let sharp_pipeline = filter("glossy ggx sharp mirror", "fs_sharp");
         let footprint_pipeline = filter("glossy ggx footprint colours", "fs_footprint");
-        let downsample_pipeline = crate::reflector::fullscreen_pipeline(
+        let downsample_pipeline = fullscreen.simple(
             device,
             "glossy ggx mip chain",
-            sampled_layout,
+            &[sampled_layout],
             shaders::DOWNSAMPLE,
             color_format,
-            None,
             None,
         );
         let trilinear = device.create_sampler(&wgpu::SamplerDescriptor {

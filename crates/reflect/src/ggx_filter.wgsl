@@ -13,6 +13,7 @@
 // to the floor than the centre's is seen with a narrower lobe, so it is fetched sharper and
 // weighted by that lobe's density at this offset (no halos at contacts, see fs_main).
 // The result is scaled by the directional albedo E(theta, a): Fresnel and masking, no height fade.
+// Vertex stage: the full-screen triangle of fullscreen.wgsl.
 
 // Keep in sync with `GgxUniforms` in ggx.rs.
 struct GgxUniforms {
@@ -72,13 +73,6 @@ struct LobeRow {
     albedo_no_fresnel: f32,
     across_sigma: f32,
     along_sigma: f32,
-}
-
-@vertex
-fn vs_main(@builtin(vertex_index) vertex_index: u32) -> @builtin(position) vec4<f32> {
-    // One triangle covering the viewport.
-    let uv = vec2<f32>(f32((vertex_index << 1u) & 2u), f32(vertex_index & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
 }
 
 fn lobe_row(theta: f32) -> LobeRow {

@@ -1,62 +1,197 @@
 //! The immutable half of a glossy reflector: pipelines, bind group layouts and the sampler,
 //! created once per output format.
 
-use crate::frame::{AnalyticUniforms, BlurUniforms, CompositeUniforms, PlaneUniforms};
+use crate::frame::{
+    AnalyticUniforms, BlurUniforms, CompositeUniforms, MaskUniforms, PlaneUniforms,
+};
+use crate::fullscreen::{Fullscreen, FullscreenPipeline};
 use crate::ggx::GgxPipelines;
 use crate::{shaders, ReflectError, ReflectionFrame};
 
 /// Colour format of the reflection buffer where the device can blend and filter 32-bit floats
 /// (`FLOAT32_BLENDABLE | FLOAT32_FILTERABLE`): up to 1024 planes multiply into it, and half
 /// floats drift measurably (12% darker at 1024 planes than at 128 on lavapipe).
-pub const REFLECTION_COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+const FULL_FLOAT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 /// Colour format of the reflection buffer on devices without 32-bit float blending.
-pub const REFLECTION_COLOR_FORMAT_FALLBACK: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
-
-/// The reflection colour format `device` gets (see [`REFLECTION_COLOR_FORMAT`]); the caller's
-/// mirrored-scene pipelines must target it.
-pub fn reflection_color_format(device: &wgpu::Device) -> wgpu::TextureFormat {
-    let needed = wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::FLOAT32_FILTERABLE;
-    if device.features().contains(needed) {
-        REFLECTION_COLOR_FORMAT
-    } else {
-        REFLECTION_COLOR_FORMAT_FALLBACK
-    }
-}
+const HALF_FLOAT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// Depth format of the reflection buffer. It is sampled by the analytic attenuation.
 pub const REFLECTION_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Per-instance attributes of a plane: slope, height (m), opacity (attenuation.wgsl).
 const PLANE_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
     wgpu::vertex_attr_array![0 => Float32, 1 => Float32, 2 => Float32];
 
-/// Stencil value the reflecting floor writes into the main pass's stencil buffer.
-pub const REFLECTOR_STENCIL_REFERENCE: u32 = 1;
+/// How the floor's stencil mask is written and read ([`FloorMask::Stencil`]): the floor's
+/// pipeline writes `reference` through `write_mask`, the composite keeps the pixels whose
+/// stencil value, through `read_mask`, equals `reference` through `read_mask`. The default is
+/// reference 1 with full masks; an engine that keeps other data in its stencil buffer gives the
+/// reflector one bit, e.g. reference, read and write mask all `0x80`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StencilMask {
+    /// The value the floor writes.
+    pub reference: u32,
+    /// Bits the composite compares.
+    pub read_mask: u32,
+    /// Bits the scene's pipelines write ([`scene_state`](Self::scene_state)).
+    pub write_mask: u32,
+}
 
-/// Stencil state for every opaque pipeline of the caller's main pass: always pass, and replace
-/// the stored value with the draw's reference wherever depth passes. Draw the floor with
-/// `set_stencil_reference(REFLECTOR_STENCIL_REFERENCE)` and everything else with 0, so an object
-/// drawn in front of the floor after it also removes the floor from the mask.
-pub fn scene_stencil_state() -> wgpu::StencilState {
-    let face = wgpu::StencilFaceState {
-        compare: wgpu::CompareFunction::Always,
-        fail_op: wgpu::StencilOperation::Keep,
-        depth_fail_op: wgpu::StencilOperation::Keep,
-        pass_op: wgpu::StencilOperation::Replace,
-    };
-    wgpu::StencilState {
-        front: face,
-        back: face,
+impl StencilMask {
+    /// Reference 1, read and write masks `0xff`.
+    pub const DEFAULT: StencilMask = StencilMask {
+        reference: 1,
         read_mask: 0xff,
         write_mask: 0xff,
+    };
+
+    /// Stencil state for every opaque pipeline of the caller's main pass: always pass, and
+    /// replace the stored bits of `write_mask` with the draw's reference wherever depth passes.
+    /// Draw the floor with `set_stencil_reference(mask.reference)` and everything else with 0,
+    /// so an object drawn in front of the floor after it also removes the floor from the mask.
+    pub fn scene_state(&self) -> wgpu::StencilState {
+        let face = wgpu::StencilFaceState {
+            compare: wgpu::CompareFunction::Always,
+            fail_op: wgpu::StencilOperation::Keep,
+            depth_fail_op: wgpu::StencilOperation::Keep,
+            pass_op: wgpu::StencilOperation::Replace,
+        };
+        wgpu::StencilState {
+            front: face,
+            back: face,
+            read_mask: self.read_mask,
+            write_mask: self.write_mask,
+        }
+    }
+
+    /// Stencil state of a full-screen pass that draws only inside the floor's mask (the
+    /// composite, a debug view of the mask): equal to the reference, nothing written.
+    pub fn inside_state(&self) -> wgpu::StencilState {
+        let face = wgpu::StencilFaceState {
+            compare: wgpu::CompareFunction::Equal,
+            fail_op: wgpu::StencilOperation::Keep,
+            depth_fail_op: wgpu::StencilOperation::Keep,
+            pass_op: wgpu::StencilOperation::Keep,
+        };
+        wgpu::StencilState {
+            front: face,
+            back: face,
+            read_mask: self.read_mask,
+            write_mask: 0,
+        }
     }
 }
 
-/// What the reflector must know about the caller's main pass.
+impl Default for StencilMask {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Which pixels of the main pass are floor, where the reflection is added.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FloorMask {
+    /// The floor writes a stencil mask in the main pass (the paper's way): every opaque
+    /// pipeline of the caller uses [`StencilMask::scene_state`], and the main pass stores its
+    /// stencil. Exact at every pixel; needs the engine's pipelines.
+    Stencil(StencilMask),
+    /// The composite reads the main pass's depth and keeps the pixels whose surface lies on
+    /// the reflector plane: within `tolerance_m + tolerance_per_m * distance` of it, the
+    /// distance from the eye in metres. Needs nothing from the caller's pipelines; the main
+    /// pass stores depth, and [`ReflectionTargets`](crate::ReflectionTargets) aside the caller
+    /// passes `record_composite` a depth-only view of its depth buffer, created with
+    /// `TEXTURE_BINDING` usage. Geometry lying on the plane within the tolerance (the foot of
+    /// a wall) receives the reflection too.
+    Depth {
+        /// Distance from the plane that still counts as floor, metres.
+        tolerance_m: f32,
+        /// Extra tolerance per metre of distance from the eye: depth precision falls with
+        /// distance, and a pixel's depth samples a footprint that grows with it.
+        tolerance_per_m: f32,
+    },
+}
+
+impl FloorMask {
+    /// [`FloorMask::Depth`] with 1 cm and 5 mm per metre: the depth of a floor pixel seen at a
+    /// grazing angle varies across the pixel by about half its angular size times the
+    /// distance (2.6 mm per metre at 192 rows and a 60 degree field of view).
+    pub const DEPTH: FloorMask = FloorMask::Depth {
+        tolerance_m: 0.01,
+        tolerance_per_m: 0.005,
+    };
+}
+
+impl Default for FloorMask {
+    fn default() -> Self {
+        FloorMask::Stencil(StencilMask::DEFAULT)
+    }
+}
+
+/// Whether the reflector's passes are wrapped in debug groups (`push_debug_group`).
+///
+/// Mesa 22.3's lavapipe (Debian 12's software Vulkan) segfaults in
+/// `vkCmdBeginDebugUtilsLabelEXT` when wgpu's `InstanceFlags::DEBUG` is on, the default in
+/// debug builds. `Auto` leaves the groups out on a lavapipe whose driver reports Mesa 22. The
+/// caller's own debug groups and pass labels reach the driver too; the workaround for those is
+/// an instance with `InstanceFlags::DISCARD_HAL_LABELS` (or without `DEBUG`), see
+/// [`debug_groups_crash`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DebugGroups {
+    /// On, except on a driver known to crash on them ([`debug_groups_crash`]).
+    #[default]
+    Auto,
+    /// Always on.
+    On,
+    /// Always off.
+    Off,
+}
+
+/// Whether `info` names a driver known to crash in debug labels: lavapipe (Vulkan on the CPU)
+/// of Mesa 22.
+pub fn debug_groups_crash(info: &wgpu::AdapterInfo) -> bool {
+    info.backend == wgpu::Backend::Vulkan
+        && info.device_type == wgpu::DeviceType::Cpu
+        && info.driver_info.contains("Mesa 22.")
+}
+
+/// What the reflector must know about the caller's main pass. [`ReflectorDescriptor::new`]
+/// gives the defaults for everything but the two formats.
 #[derive(Clone, Copy, Debug)]
 pub struct ReflectorDescriptor {
     /// Format of the colour target the reflection is composited onto.
     pub output_format: wgpu::TextureFormat,
-    /// Format of the main pass's depth-stencil target (must have a stencil aspect).
+    /// Format of the main pass's depth-stencil target (with a stencil aspect for
+    /// [`FloorMask::Stencil`], a depth aspect for [`FloorMask::Depth`]).
     pub depth_stencil_format: wgpu::TextureFormat,
+    /// Sample count of the main pass's colour and depth targets: 1, or 4 as every WebGPU
+    /// device renders (2, 8 and 16 where the adapter's format features allow). With more
+    /// than one the composite draws into the multisampled colour target and resolves it.
+    pub sample_count: u32,
+    /// How the composite finds the floor.
+    pub floor_mask: FloorMask,
+    /// Colour format of the reflection buffer, or `None` for the best the device blends and
+    /// filters (`Rgba32Float` with `FLOAT32_BLENDABLE | FLOAT32_FILTERABLE`, else
+    /// `Rgba16Float`). It needs an alpha channel (coverage) and must be blendable and
+    /// filterable on the device.
+    pub reflection_format: Option<wgpu::TextureFormat>,
+    /// Debug groups around the reflector's passes.
+    pub debug_groups: DebugGroups,
+}
+
+impl ReflectorDescriptor {
+    /// Single-sampled, stencil mask with [`StencilMask::DEFAULT`], the device's best reflection
+    /// format, [`DebugGroups::Auto`].
+    pub fn new(
+        output_format: wgpu::TextureFormat,
+        depth_stencil_format: wgpu::TextureFormat,
+    ) -> Self {
+        Self {
+            output_format,
+            depth_stencil_format,
+            sample_count: 1,
+            floor_mask: FloorMask::default(),
+            reflection_format: None,
+            debug_groups: DebugGroups::Auto,
+        }
+    }
 }
 
 /// Pipelines and layouts of the technique. Immutable and cheap to share; per-frame state lives
@@ -67,6 +202,8 @@ pub struct GlossyReflector {
     pub(crate) planes_layout: wgpu::BindGroupLayout,
     pub(crate) analytic_layout: wgpu::BindGroupLayout,
     pub(crate) sampled_layout: wgpu::BindGroupLayout,
+    /// Group 1 of the depth-masked composite: mask uniforms and the main pass's depth.
+    pub(crate) depth_mask_layout: Option<wgpu::BindGroupLayout>,
     pub(crate) planes_pipeline: wgpu::RenderPipeline,
     pub(crate) analytic_pipeline: wgpu::RenderPipeline,
     pub(crate) blur_pipeline: wgpu::RenderPipeline,
@@ -74,6 +211,8 @@ pub struct GlossyReflector {
     pub(crate) sampler: wgpu::Sampler,
     pub(crate) color_format: wgpu::TextureFormat,
     pub(crate) ggx: GgxPipelines,
+    pub(crate) fullscreen: Fullscreen,
+    debug_groups: bool,
 }
 
 fn uniform_entry(size: usize, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
@@ -89,75 +228,35 @@ fn uniform_entry(size: usize, visibility: wgpu::ShaderStages) -> wgpu::BindGroup
     }
 }
 
-pub(crate) fn fullscreen_pipeline(
+/// The reflection format for `descriptor` on `device`, checked.
+fn reflection_format(
     device: &wgpu::Device,
-    label: &str,
-    layout: &wgpu::BindGroupLayout,
-    source: &str,
-    format: wgpu::TextureFormat,
-    blend: Option<wgpu::BlendState>,
-    depth_stencil: Option<wgpu::DepthStencilState>,
-) -> wgpu::RenderPipeline {
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
-    fullscreen_pipeline_from(
-        device,
-        label,
-        layout,
-        &module,
-        "fs_main",
-        format,
-        blend,
-        depth_stencil,
-    )
-}
-
-/// A full-screen-triangle pipeline (`vs_main`) with the fragment entry point `fragment` of
-/// `module`.
-// The pipeline's parts are independent choices; a struct would only rename the list.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn fullscreen_pipeline_from(
-    device: &wgpu::Device,
-    label: &str,
-    layout: &wgpu::BindGroupLayout,
-    module: &wgpu::ShaderModule,
-    fragment: &str,
-    format: wgpu::TextureFormat,
-    blend: Option<wgpu::BlendState>,
-    depth_stencil: Option<wgpu::DepthStencilState>,
-) -> wgpu::RenderPipeline {
-    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some(label),
-        bind_group_layouts: &[Some(layout)],
-        immediate_size: 0,
-    });
-    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some(label),
-        layout: Some(&pipeline_layout),
-        vertex: wgpu::VertexState {
-            module,
-            entry_point: Some("vs_main"),
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        primitive: wgpu::PrimitiveState::default(),
-        depth_stencil,
-        multisample: wgpu::MultisampleState::default(),
-        fragment: Some(wgpu::FragmentState {
-            module,
-            entry_point: Some(fragment),
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format,
-                blend,
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        multiview_mask: None,
-        cache: None,
-    })
+    descriptor: &ReflectorDescriptor,
+) -> Result<wgpu::TextureFormat, ReflectError> {
+    let features = device.features();
+    let Some(format) = descriptor.reflection_format else {
+        let needed = wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::FLOAT32_FILTERABLE;
+        return Ok(if features.contains(needed) {
+            FULL_FLOAT_FORMAT
+        } else {
+            HALF_FLOAT_FORMAT
+        });
+    };
+    let guaranteed = format.guaranteed_format_features(features);
+    let needed =
+        wgpu::TextureFormatFeatureFlags::BLENDABLE | wgpu::TextureFormatFeatureFlags::FILTERABLE;
+    let has_alpha = format.components() == 4;
+    if guaranteed.flags.contains(needed)
+        && guaranteed
+            .allowed_usages
+            .contains(wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING)
+        && has_alpha
+        && format.has_color_aspect()
+    {
+        Ok(format)
+    } else {
+        Err(ReflectError::ReflectionFormat(format))
+    }
 }
 
 impl GlossyReflector {
@@ -166,10 +265,39 @@ impl GlossyReflector {
         device: &wgpu::Device,
         descriptor: &ReflectorDescriptor,
     ) -> Result<Self, ReflectError> {
-        if !descriptor.depth_stencil_format.has_stencil_aspect() {
-            return Err(ReflectError::NoStencil(descriptor.depth_stencil_format));
+        let depth_format = descriptor.depth_stencil_format;
+        match descriptor.floor_mask {
+            FloorMask::Stencil(_) if !depth_format.has_stencil_aspect() => {
+                return Err(ReflectError::NoStencil(depth_format));
+            }
+            FloorMask::Depth { .. } if !depth_format.has_depth_aspect() => {
+                return Err(ReflectError::NoDepth(depth_format));
+            }
+            FloorMask::Depth {
+                tolerance_m,
+                tolerance_per_m,
+            } if !(tolerance_m.is_finite()
+                && tolerance_per_m.is_finite()
+                && tolerance_m >= 0.0
+                && tolerance_per_m >= 0.0) =>
+            {
+                return Err(ReflectError::InvalidSettings(format!(
+                    "depth mask tolerances must be finite and >= 0, got {tolerance_m} m and \
+                     {tolerance_per_m} per m"
+                )));
+            }
+            _ => {}
         }
-        let color_format = reflection_color_format(device);
+        if ![1, 2, 4, 8, 16].contains(&descriptor.sample_count) {
+            return Err(ReflectError::SampleCount(descriptor.sample_count));
+        }
+        let color_format = reflection_format(device, descriptor)?;
+        let debug_groups = match descriptor.debug_groups {
+            DebugGroups::On => true,
+            DebugGroups::Off => false,
+            DebugGroups::Auto => !debug_groups_crash(&device.adapter_info()),
+        };
+        let fullscreen = Fullscreen::new(device);
         let fragment = wgpu::ShaderStages::FRAGMENT;
         let planes_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glossy attenuation planes"),
@@ -178,20 +306,21 @@ impl GlossyReflector {
                 wgpu::ShaderStages::VERTEX,
             )],
         });
+        let unfilterable = |binding: u32, multisampled: bool| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: fragment,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled,
+            },
+            count: None,
+        };
         let analytic_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glossy analytic attenuation"),
             entries: &[
                 uniform_entry(size_of::<AnalyticUniforms>(), fragment),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: fragment,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
+                unfilterable(1, false),
             ],
         });
         // Blur and composite share a layout: uniforms, a filterable texture, a sampler.
@@ -247,7 +376,7 @@ impl GlossyReflector {
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
-                    format: crate::REFLECTION_DEPTH_FORMAT,
+                    format: REFLECTION_DEPTH_FORMAT,
                     depth_write_enabled: Some(false),
                     // Equal depth happens where geometry rests on the floor: attenuate it too.
                     depth_compare: Some(wgpu::CompareFunction::LessEqual),
@@ -293,22 +422,20 @@ impl GlossyReflector {
                 operation: wgpu::BlendOperation::Add,
             },
         };
-        let analytic_pipeline = fullscreen_pipeline(
+        let analytic_pipeline = fullscreen.simple(
             device,
             "glossy analytic attenuation",
-            &analytic_layout,
+            &[&analytic_layout],
             shaders::ANALYTIC,
             color_format,
             Some(multiply),
-            None,
         );
-        let blur_pipeline = fullscreen_pipeline(
+        let blur_pipeline = fullscreen.simple(
             device,
             "glossy blur 4x4",
-            &sampled_layout,
+            &[&sampled_layout],
             shaders::BLUR,
             color_format,
-            None,
             None,
         );
         let add = wgpu::BlendState {
@@ -323,31 +450,55 @@ impl GlossyReflector {
                 operation: wgpu::BlendOperation::Add,
             },
         };
-        let mask = wgpu::StencilFaceState {
-            compare: wgpu::CompareFunction::Equal,
-            fail_op: wgpu::StencilOperation::Keep,
-            depth_fail_op: wgpu::StencilOperation::Keep,
-            pass_op: wgpu::StencilOperation::Keep,
-        };
-        let composite_pipeline = fullscreen_pipeline(
-            device,
-            "glossy composite",
-            &sampled_layout,
-            shaders::COMPOSITE,
-            descriptor.output_format,
-            Some(add),
-            Some(wgpu::DepthStencilState {
-                format: descriptor.depth_stencil_format,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::Always),
-                stencil: wgpu::StencilState {
-                    front: mask,
-                    back: mask,
-                    read_mask: 0xff,
-                    write_mask: 0,
+        let composite_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("glossy composite"),
+            source: wgpu::ShaderSource::Wgsl(shaders::COMPOSITE.into()),
+        });
+        let multisampled = descriptor.sample_count > 1;
+        let depth_mask_layout = match descriptor.floor_mask {
+            FloorMask::Stencil(_) => None,
+            FloorMask::Depth { .. } => Some(device.create_bind_group_layout(
+                &wgpu::BindGroupLayoutDescriptor {
+                    label: Some("glossy depth mask"),
+                    entries: &[
+                        uniform_entry(size_of::<MaskUniforms>(), fragment),
+                        unfilterable(if multisampled { 2 } else { 1 }, multisampled),
+                    ],
                 },
-                bias: wgpu::DepthBiasState::default(),
-            }),
+            )),
+        };
+        let (entry, depth_stencil) = match descriptor.floor_mask {
+            FloorMask::Stencil(stencil) => (
+                "fs_main",
+                Some(wgpu::DepthStencilState {
+                    format: depth_format,
+                    depth_write_enabled: Some(false),
+                    depth_compare: Some(wgpu::CompareFunction::Always),
+                    stencil: stencil.inside_state(),
+                    bias: wgpu::DepthBiasState::default(),
+                }),
+            ),
+            FloorMask::Depth { .. } if multisampled => ("fs_depth_mask_multisampled", None),
+            FloorMask::Depth { .. } => ("fs_depth_mask", None),
+        };
+        let mut layouts = vec![&sampled_layout];
+        layouts.extend(depth_mask_layout.as_ref());
+        let composite_pipeline = fullscreen.pipeline(
+            device,
+            &FullscreenPipeline {
+                label: "glossy composite",
+                bind_group_layouts: &layouts,
+                module: &composite_module,
+                fragment_entry: entry,
+                constants: &[],
+                target: wgpu::ColorTargetState {
+                    format: descriptor.output_format,
+                    blend: Some(add),
+                    write_mask: wgpu::ColorWrites::ALL,
+                },
+                depth_stencil,
+                sample_count: descriptor.sample_count,
+            },
         );
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("glossy linear clamp"),
@@ -359,19 +510,22 @@ impl GlossyReflector {
             mipmap_filter: wgpu::MipmapFilterMode::Nearest,
             ..Default::default()
         });
-        let ggx = GgxPipelines::new(device, &sampled_layout, color_format);
+        let ggx = GgxPipelines::new(device, &fullscreen, &sampled_layout, color_format);
         Ok(Self {
             ggx,
             descriptor: *descriptor,
             planes_layout,
             analytic_layout,
             sampled_layout,
+            depth_mask_layout,
             planes_pipeline,
             analytic_pipeline,
             blur_pipeline,
             composite_pipeline,
             sampler,
             color_format,
+            fullscreen,
+            debug_groups,
         })
     }
 
@@ -380,9 +534,37 @@ impl GlossyReflector {
         &self.descriptor
     }
 
-    /// Colour format of the reflection buffer: the caller's mirrored pass targets it.
+    /// Colour format of the reflection buffer (the descriptor's override, else the device's
+    /// best): the caller's mirrored-scene pipelines target it. The one way to ask for it.
     pub fn reflection_color_format(&self) -> wgpu::TextureFormat {
         self.color_format
+    }
+
+    /// The full-screen-triangle vertex stage the reflector's own passes use, for the caller's.
+    pub fn fullscreen(&self) -> &Fullscreen {
+        &self.fullscreen
+    }
+
+    /// Whether the reflector wraps its passes in debug groups (see [`DebugGroups`]).
+    pub fn debug_groups(&self) -> bool {
+        self.debug_groups
+    }
+
+    /// Runs `record` inside a debug group `label` when debug groups are on.
+    pub(crate) fn debug_group<R>(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        label: &str,
+        record: impl FnOnce(&mut wgpu::CommandEncoder) -> R,
+    ) -> R {
+        if self.debug_groups {
+            encoder.push_debug_group(label);
+        }
+        let result = record(encoder);
+        if self.debug_groups {
+            encoder.pop_debug_group();
+        }
+        result
     }
 
     /// Per-frame state for this reflector (one per view that shows the floor).

@@ -7,9 +7,12 @@ use crate::peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechniqu
 use crate::scene_gpu::{GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
 use crate::timing::GpuTimer;
 use crate::RenderError;
+use glossy_reflect::fullscreen::{
+    color_pass, read_only_depth_stencil, ColorTarget, Fullscreen, FullscreenPipeline,
+};
 use glossy_reflect::{
-    CameraView, ClipMethod, FrameInputs, FrameStats, GlossyReflector, GlossySettings,
-    ReflectionFrame, ReflectorDescriptor, ReflectorPlane,
+    CameraView, ClipMethod, CompositeTarget, FrameInputs, FrameStats, GlossyReflector,
+    GlossySettings, ReflectionFrame, ReflectorDescriptor, ReflectorPlane, StencilMask,
 };
 
 /// Which reflection the floor shows.
@@ -188,18 +191,22 @@ impl Renderer {
         output_format: wgpu::TextureFormat,
         clip_method: ClipMethod,
     ) -> Result<Self, RenderError> {
-        let pipelines = ScenePipelines::new(device, output_format, clip_method);
         let reflector = GlossyReflector::new(
             device,
-            &ReflectorDescriptor {
-                output_format,
-                depth_stencil_format: MAIN_DEPTH_FORMAT,
-            },
+            &ReflectorDescriptor::new(output_format, MAIN_DEPTH_FORMAT),
         )?;
+        let reflection_format = reflector.reflection_color_format();
+        let pipelines = ScenePipelines::new(device, output_format, reflection_format, clip_method);
         // The default transparent background: scenes are closed or their sky is not reflected.
         let reflection = reflector.create_frame(device);
-        let mask_pipeline = mask_pipeline(device, output_format);
-        let peer_reflector = PeerReflector::new(device, output_format, MAIN_DEPTH_FORMAT)?;
+        let mask_pipeline = mask_pipeline(device, reflector.fullscreen(), output_format);
+        let peer_reflector = PeerReflector::new(
+            device,
+            reflector.fullscreen(),
+            output_format,
+            MAIN_DEPTH_FORMAT,
+            reflection_format,
+        )?;
         let peer_frame = peer_reflector.create_frame(device);
         let peer_views = (0..crate::peers::ACCUM_SAMPLES)
             .map(|i| pipelines.create_view(device, &format!("peer reflected view {i}")))
@@ -305,10 +312,11 @@ impl Renderer {
             }
             _ => None,
         };
+        let depth_stencil = self.depth_stencil_view(device, size);
         // Prepare (and so validate) the reflection before recording anything.
         let reflected = match (settings, plane) {
             (Some(settings), Some(plane)) => {
-                let view = self.reflection.prepare(
+                let prepared = self.reflection.prepare(
                     device,
                     queue,
                     &self.reflector,
@@ -320,7 +328,7 @@ impl Renderer {
                         clip_method: self.pipelines.clip_method(),
                     },
                 )?;
-                Some(view)
+                Some(prepared)
             }
             _ => None,
         };
@@ -333,7 +341,6 @@ impl Renderer {
                 light_dir,
             }),
         );
-        let depth_stencil = self.depth_stencil_view(device, size);
 
         encoder.push_debug_group("main scene");
         {
@@ -373,7 +380,7 @@ impl Renderer {
         }
         encoder.pop_debug_group();
         if options.debug == DebugView::StencilMask {
-            self.record_mask(encoder, output, &depth_stencil);
+            record_mask(&self.mask_pipeline, encoder, output, &depth_stencil);
         }
 
         let mut report = FrameReport {
@@ -425,7 +432,8 @@ impl Renderer {
             });
             report.peer = Some(stats);
         }
-        if let Some(view) = reflected {
+        if let Some(prepared) = reflected {
+            let view = prepared.view();
             queue.write_buffer(
                 &self.reflected_view.0,
                 0,
@@ -437,104 +445,76 @@ impl Renderer {
             );
             let pipelines = &self.pipelines;
             let view_bind_group = &self.reflected_view.1;
-            let recorded = self.reflection.recorded_passes();
-            let timestamps = timer.and_then(|t| t.reflector_timestamps(&recorded));
-            self.reflection.record(
-                &self.reflector,
+            let timestamps = timer.and_then(|t| t.reflector_timestamps(prepared.recorded_passes()));
+            prepared.record(
+                device,
                 encoder,
-                output,
-                &depth_stencil,
-                &view,
+                &CompositeTarget {
+                    color: output,
+                    resolve_target: None,
+                    depth: &depth_stencil,
+                },
                 timestamps,
                 |pass, view| scene.draw_reflected(pass, pipelines, view_bind_group, view),
             );
             report.triangles_drawn += scene.reflected_triangles();
-            report.reflection = Some(self.reflection.stats());
+            report.reflection = Some(prepared.stats());
         }
         Ok(report)
     }
 }
 
-impl Renderer {
-    fn record_mask(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        output: &wgpu::TextureView,
-        depth_stencil: &wgpu::TextureView,
-    ) {
-        encoder.push_debug_group("debug stencil mask");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("debug stencil mask"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: output,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth_stencil,
-                depth_ops: None,
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&self.mask_pipeline);
-        pass.set_stencil_reference(glossy_reflect::REFLECTOR_STENCIL_REFERENCE);
-        pass.draw(0..3, 0..1);
-        drop(pass);
-        encoder.pop_debug_group();
-    }
+/// Shows the floor's stencil mask: white inside, black outside.
+fn record_mask(
+    pipeline: &wgpu::RenderPipeline,
+    encoder: &mut wgpu::CommandEncoder,
+    output: &wgpu::TextureView,
+    depth_stencil: &wgpu::TextureView,
+) {
+    encoder.push_debug_group("debug stencil mask");
+    let mut pass = color_pass(
+        encoder,
+        "debug stencil mask",
+        ColorTarget::clear(output, wgpu::Color::BLACK),
+        Some(read_only_depth_stencil(depth_stencil)),
+        None,
+    );
+    pass.set_pipeline(pipeline);
+    pass.set_stencil_reference(StencilMask::DEFAULT.reference);
+    pass.draw(0..3, 0..1);
+    drop(pass);
+    encoder.pop_debug_group();
 }
 
 /// WGSL of the stencil-mask debug view.
 pub const MASK_SHADER: &str = include_str!("mask.wgsl");
 
-fn mask_pipeline(device: &wgpu::Device, format: wgpu::TextureFormat) -> wgpu::RenderPipeline {
+fn mask_pipeline(
+    device: &wgpu::Device,
+    fullscreen: &Fullscreen,
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("debug stencil mask"),
         source: wgpu::ShaderSource::Wgsl(MASK_SHADER.into()),
     });
-    let equal = wgpu::StencilFaceState {
-        compare: wgpu::CompareFunction::Equal,
-        fail_op: wgpu::StencilOperation::Keep,
-        depth_fail_op: wgpu::StencilOperation::Keep,
-        pass_op: wgpu::StencilOperation::Keep,
-    };
-    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("debug stencil mask"),
-        layout: None,
-        vertex: wgpu::VertexState {
+    fullscreen.pipeline(
+        device,
+        &FullscreenPipeline {
+            label: "debug stencil mask",
+            bind_group_layouts: &[],
             module: &module,
-            entry_point: Some("vs_main"),
-            compilation_options: Default::default(),
-            buffers: &[],
+            fragment_entry: "fs_main",
+            constants: &[],
+            target: format.into(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: MAIN_DEPTH_FORMAT,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: StencilMask::DEFAULT.inside_state(),
+                bias: wgpu::DepthBiasState::default(),
+            }),
+            sample_count: 1,
         },
-        primitive: wgpu::PrimitiveState::default(),
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: MAIN_DEPTH_FORMAT,
-            depth_write_enabled: Some(false),
-            depth_compare: Some(wgpu::CompareFunction::Always),
-            stencil: wgpu::StencilState {
-                front: equal,
-                back: equal,
-                read_mask: 0xff,
-                write_mask: 0,
-            },
-            bias: wgpu::DepthBiasState::default(),
-        }),
-        multisample: wgpu::MultisampleState::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: Some("fs_main"),
-            compilation_options: Default::default(),
-            targets: &[Some(format.into())],
-        }),
-        multiview_mask: None,
-        cache: None,
-    })
+    )
 }

@@ -3,7 +3,7 @@
 //! (for the viewer).
 //!
 //! It is also the worked example of integrating glossy-reflect into a renderer: the scene's
-//! pipelines use [`glossy_reflect::scene_stencil_state`] so the floor writes the mask, and the
+//! pipelines use [`glossy_reflect::StencilMask::scene_state`] so the floor writes the mask, and the
 //! mirrored pass uses flipped winding and clip distances (`scene_clip.wgsl`) or the oblique near
 //! plane.
 

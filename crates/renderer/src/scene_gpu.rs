@@ -3,10 +3,7 @@
 //! mirrored pass with flipped winding and clipping).
 
 use crate::RenderError;
-use glossy_reflect::{
-    reflection_color_format, scene_stencil_state, ClipMethod, ReflectedView,
-    REFLECTION_DEPTH_FORMAT, REFLECTOR_STENCIL_REFERENCE,
-};
+use glossy_reflect::{ClipMethod, ReflectedView, StencilMask, REFLECTION_DEPTH_FORMAT};
 use glossy_scene::{Scene, Vertex};
 use wgpu::util::DeviceExt;
 
@@ -61,6 +58,7 @@ impl ScenePipelines {
     pub fn new(
         device: &wgpu::Device,
         output_format: wgpu::TextureFormat,
+        reflection_format: wgpu::TextureFormat,
         clip_method: ClipMethod,
     ) -> Self {
         let clip_method = if device.features().contains(wgpu::Features::CLIP_DISTANCES) {
@@ -175,7 +173,7 @@ impl ScenePipelines {
                 format: MAIN_DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
                 depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: scene_stencil_state(),
+                stencil: StencilMask::DEFAULT.scene_state(),
                 bias: wgpu::DepthBiasState::default(),
             },
             wgpu::FrontFace::Ccw,
@@ -188,7 +186,7 @@ impl ScenePipelines {
             "scene reflected",
             module,
             entry,
-            reflection_color_format(device),
+            reflection_format,
             wgpu::DepthStencilState {
                 format: REFLECTION_DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
@@ -405,7 +403,7 @@ impl GpuScene {
     }
 
     /// Draws the scene in the main pass: the reflector with stencil reference
-    /// [`REFLECTOR_STENCIL_REFERENCE`] when `mask_reflector`, everything else with 0.
+    /// [`StencilMask::DEFAULT`]'s reference when `mask_reflector`, everything else with 0.
     pub fn draw_main(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
@@ -425,7 +423,7 @@ impl GpuScene {
                 &self.materials[draw.material]
             };
             let reference = if draw.is_reflector && mask_reflector {
-                REFLECTOR_STENCIL_REFERENCE
+                StencilMask::DEFAULT.reference
             } else {
                 0
             };

@@ -118,20 +118,20 @@ impl GpuTimer {
         })
     }
 
-    /// A block of queries for glossy-reflect's [`ReflectionFrame::record`], which writes its
-    /// passes at fixed offsets; only the passes in `recorded` are registered (and resolved).
+    /// A block of queries for glossy-reflect's [`PreparedFrame::record`]: two for each pass of
+    /// `recorded` ([`PreparedFrame::recorded_passes`]), registered under the passes' names in
+    /// that order.
     ///
-    /// [`ReflectionFrame::record`]: glossy_reflect::ReflectionFrame::record
+    /// [`PreparedFrame::record`]: glossy_reflect::PreparedFrame::record
+    /// [`PreparedFrame::recorded_passes`]: glossy_reflect::PreparedFrame::recorded_passes
     pub fn reflector_timestamps(&self, recorded: &[ReflectionPass]) -> Option<PassTimestamps<'_>> {
-        let first_index = self.allocate(2 * ReflectionPass::ALL.len() as u32)?;
+        let first_index = self.allocate(2 * recorded.len() as u32)?;
         let mut frame = self.frame.borrow_mut();
-        for pass in ReflectionPass::ALL {
-            if recorded.contains(&pass) {
-                frame.slots.push(Slot {
-                    name: pass.name(),
-                    index: first_index + 2 * pass as u32,
-                });
-            }
+        for (k, pass) in recorded.iter().enumerate() {
+            frame.slots.push(Slot {
+                name: pass.name(),
+                index: first_index + 2 * k as u32,
+            });
         }
         Some(PassTimestamps {
             query_set: &self.query_set,

@@ -567,7 +567,7 @@ impl App {
             Display::ReflectionBuffer | Display::BlurredReflection
         ) {
             match (reflecting, gfx.renderer.reflection().targets()) {
-                (true, Some(targets)) => {
+                (true, targets) => {
                     let source = if self.settings.display == Display::BlurredReflection
                         && options.glossy.blur
                         && options.mode == Mode::Glossy

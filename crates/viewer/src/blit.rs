@@ -1,6 +1,8 @@
 //! Nearest-texel copies between textures of any size and format (blit.wgsl): the frame onto
 //! the window's surface, and the reflection buffer onto the frame for its debug view.
 
+use glossy_reflect::fullscreen::{Fullscreen, FullscreenPipeline};
+
 /// WGSL of the blit.
 pub const BLIT_SHADER: &str = include_str!("blit.wgsl");
 
@@ -64,32 +66,19 @@ impl Blit {
                 },
             ],
         });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some(label),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(label),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
+        let pipeline = Fullscreen::new(device).pipeline(
+            device,
+            &FullscreenPipeline {
+                label,
+                bind_group_layouts: &[&layout],
                 module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
+                fragment_entry: "fs_main",
+                constants: &[],
+                target: format.into(),
+                depth_stencil: None,
+                sample_count: 1,
             },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(format.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        );
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
             size: size_of::<BlitUniforms>() as u64,

@@ -1,6 +1,7 @@
 // Copies a texture onto the render target with nearest-texel lookup (no sampler, so the
 // unfilterable fp32 reflection buffer works too): the viewer's frame onto the window's surface
 // at 1:1, and the reflection buffer onto the frame, scaled, for its debug view.
+// Vertex stage: glossy-reflect's full-screen triangle (fullscreen.wgsl).
 
 // Keep in sync with `BlitUniforms` in blit.rs.
 struct BlitUniforms {
@@ -11,14 +12,6 @@ struct BlitUniforms {
 
 @group(0) @binding(0) var<uniform> u: BlitUniforms;
 @group(0) @binding(1) var source: texture_2d<f32>;
-
-@vertex
-fn vs_main(@builtin(vertex_index) vertex_index: u32) -> @builtin(position) vec4<f32> {
-    // One triangle that covers the whole target.
-    let x = f32((vertex_index << 1u) & 2u);
-    let y = f32(vertex_index & 2u);
-    return vec4<f32>(x * 2.0 - 1.0, 1.0 - y * 2.0, 0.0, 1.0);
-}
 
 fn srgb_from_linear(c: vec3<f32>) -> vec3<f32> {
     let low = c * 12.92;

@@ -12,11 +12,12 @@ fn blit_validates() {
     )
     .validate(&module)
     .unwrap_or_else(|e| panic!("blit.wgsl: {}", e.emit_to_string(source)));
-    // Both entry points the pipeline names exist.
+    // The entry point the pipeline names exists (the vertex stage is glossy-reflect's
+    // full-screen triangle).
     let names: Vec<&str> = module
         .entry_points
         .iter()
         .map(|e| e.name.as_str())
         .collect();
-    assert_eq!(names, ["vs_main", "fs_main"]);
+    assert_eq!(names, ["fs_main"]);
 }

@@ -1,6 +1,7 @@
 // accum-16: adds one jittered mirrored render into the accumulation buffer with weight 1/N
 // (Diefenbach 1996 used the OpenGL accumulation buffer, glAccum(GL_ACCUM, 1/N)); the additive
 // blend is pipeline state. Same size source and target, so texels are loaded, not filtered.
+// Vertex stage: glossy-reflect's full-screen triangle (fullscreen.wgsl).
 
 // Keep in sync with `AccumulateUniforms` in peers/mod.rs.
 struct AccumulateUniforms {
@@ -10,12 +11,6 @@ struct AccumulateUniforms {
 
 @group(0) @binding(0) var<uniform> u: AccumulateUniforms;
 @group(0) @binding(1) var source: texture_2d<f32>;
-
-@vertex
-fn vs_main(@builtin(vertex_index) vertex_index: u32) -> @builtin(position) vec4<f32> {
-    let uv = vec2<f32>(f32((vertex_index << 1u) & 2u), f32(vertex_index & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
-}
 
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {

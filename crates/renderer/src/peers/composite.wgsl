@@ -6,6 +6,7 @@
 // The two switches are pipeline-overridable constants, one pipeline per combination, rather than
 // uniforms: a software rasteriser (lavapipe) cannot know a uniform branch is uniform and pays for
 // both sides, which tripled this pass's time there and would have skewed the benchmark.
+// Vertex stage: glossy-reflect's full-screen triangle (fullscreen.wgsl).
 
 // 1: multiply by the Fresnel factor of the view ray.
 override FRESNEL: bool = true;
@@ -37,12 +38,6 @@ struct CompositeUniforms {
 // Unfilterable float view of the Depth32Float reflection depth (loaded, never filtered).
 @group(0) @binding(3) var reflection_depth: texture_2d<f32>;
 @group(0) @binding(4) var linear_clamp: sampler;
-
-@vertex
-fn vs_main(@builtin(vertex_index) vertex_index: u32) -> @builtin(position) vec4<f32> {
-    let uv = vec2<f32>(f32((vertex_index << 1u) & 2u), f32(vertex_index & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
-}
 
 fn fresnel_entry(i: u32) -> f32 {
     let v = u.fresnel[i / 4u];

@@ -3,6 +3,7 @@
 // merged into one bilinear fetch at their weighted mean offset ("linear sampling"), so a kernel
 // of 2n + 1 texels costs n + 1 fetches. Offsets and weights come from peers/mod.rs
 // (`gauss_taps`); the buffer is premultiplied by coverage, so blurring it blurs coverage too.
+// Vertex stage: glossy-reflect's full-screen triangle (fullscreen.wgsl).
 
 // Keep in sync with `GaussUniforms` in peers/mod.rs.
 struct GaussUniforms {
@@ -16,28 +17,13 @@ struct GaussUniforms {
 @group(0) @binding(1) var source: texture_2d<f32>;
 @group(0) @binding(2) var linear_clamp: sampler;
 
-struct VertexOut {
-    @builtin(position) position: vec4<f32>,
-    @location(0) uv: vec2<f32>,
-}
-
-@vertex
-fn vs_main(@builtin(vertex_index) vertex_index: u32) -> VertexOut {
-    // One triangle covering the viewport.
-    let uv = vec2<f32>(f32((vertex_index << 1u) & 2u), f32(vertex_index & 2u));
-    var out: VertexOut;
-    out.position = vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0, 1.0);
-    out.uv = uv;
-    return out;
-}
-
 @fragment
-fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+fn fs_main(@location(0) uv: vec2<f32>) -> @location(0) vec4<f32> {
     let count = u32(u.step_uv.z);
     var sum = vec4<f32>(0.0);
     for (var i = 0u; i < count; i = i + 1u) {
         let tap = u.taps[i];
-        sum = sum + tap.y * textureSampleLevel(source, linear_clamp, in.uv + tap.x * u.step_uv.xy, 0.0);
+        sum = sum + tap.y * textureSampleLevel(source, linear_clamp, uv + tap.x * u.step_uv.xy, 0.0);
     }
     return sum;
 }

@@ -4,6 +4,7 @@
 // with offset o = k + 0.5 spreads over texels -k-1, -k, k, k+1 per axis; five passes with
 // k = 0, 1, 2, 2, 3 approximate a 35-texel Gaussian. peers/mod.rs scales the offsets to the
 // material's glossiness (`kawase_scale`).
+// Vertex stage: glossy-reflect's full-screen triangle (fullscreen.wgsl).
 
 // Keep in sync with `KawaseUniforms` in peers/mod.rs.
 struct KawaseUniforms {
@@ -15,26 +16,12 @@ struct KawaseUniforms {
 @group(0) @binding(1) var source: texture_2d<f32>;
 @group(0) @binding(2) var linear_clamp: sampler;
 
-struct VertexOut {
-    @builtin(position) position: vec4<f32>,
-    @location(0) uv: vec2<f32>,
-}
-
-@vertex
-fn vs_main(@builtin(vertex_index) vertex_index: u32) -> VertexOut {
-    let uv = vec2<f32>(f32((vertex_index << 1u) & 2u), f32(vertex_index & 2u));
-    var out: VertexOut;
-    out.position = vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0, 1.0);
-    out.uv = uv;
-    return out;
-}
-
 @fragment
-fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+fn fs_main(@location(0) uv: vec2<f32>) -> @location(0) vec4<f32> {
     let d = u.texel_uv.xy * u.texel_uv.z;
-    let sum = textureSampleLevel(source, linear_clamp, in.uv + vec2<f32>(-d.x, d.y), 0.0)
-        + textureSampleLevel(source, linear_clamp, in.uv + vec2<f32>(d.x, d.y), 0.0)
-        + textureSampleLevel(source, linear_clamp, in.uv + vec2<f32>(d.x, -d.y), 0.0)
-        + textureSampleLevel(source, linear_clamp, in.uv + vec2<f32>(-d.x, -d.y), 0.0);
+    let sum = textureSampleLevel(source, linear_clamp, uv + vec2<f32>(-d.x, d.y), 0.0)
+        + textureSampleLevel(source, linear_clamp, uv + vec2<f32>(d.x, d.y), 0.0)
+        + textureSampleLevel(source, linear_clamp, uv + vec2<f32>(d.x, -d.y), 0.0)
+        + textureSampleLevel(source, linear_clamp, uv + vec2<f32>(-d.x, -d.y), 0.0);
     return sum * 0.25;
 }

@@ -18,9 +18,12 @@
 use crate::timing::GpuTimer;
 use crate::RenderError;
 use glam::{Mat4, Vec2, Vec3};
+use glossy_reflect::fullscreen::{
+    color_pass, read_only_depth_stencil, ColorTarget, Fullscreen, FullscreenPipeline,
+};
 use glossy_reflect::{
-    reflection_color_format, CameraView, ClipMethod, GlossySettings, ReflectError, ReflectedView,
-    ReflectorPlane, REFLECTION_DEPTH_FORMAT, REFLECTOR_STENCIL_REFERENCE,
+    CameraView, ClipMethod, GlossySettings, ReflectError, ReflectedView, ReflectorPlane,
+    StencilMask, REFLECTION_DEPTH_FORMAT,
 };
 
 /// WGSL of the separable Gaussian blur (gauss-fullres).
@@ -416,54 +419,6 @@ fn sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-// A pipeline's description: one argument each, as wgpu's own descriptor has them.
-#[allow(clippy::too_many_arguments)]
-fn fullscreen_pipeline(
-    device: &wgpu::Device,
-    label: &str,
-    layout: &wgpu::BindGroupLayout,
-    module: &wgpu::ShaderModule,
-    constants: &[(&str, f64)],
-    format: wgpu::TextureFormat,
-    blend: Option<wgpu::BlendState>,
-    depth_stencil: Option<wgpu::DepthStencilState>,
-) -> wgpu::RenderPipeline {
-    let compilation_options = wgpu::PipelineCompilationOptions {
-        constants,
-        ..Default::default()
-    };
-    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some(label),
-        bind_group_layouts: &[Some(layout)],
-        immediate_size: 0,
-    });
-    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some(label),
-        layout: Some(&pipeline_layout),
-        vertex: wgpu::VertexState {
-            module,
-            entry_point: Some("vs_main"),
-            compilation_options: compilation_options.clone(),
-            buffers: &[],
-        },
-        primitive: wgpu::PrimitiveState::default(),
-        depth_stencil,
-        multisample: wgpu::MultisampleState::default(),
-        fragment: Some(wgpu::FragmentState {
-            module,
-            entry_point: Some("fs_main"),
-            compilation_options,
-            targets: &[Some(wgpu::ColorTargetState {
-                format,
-                blend,
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        multiview_mask: None,
-        cache: None,
-    })
-}
-
 /// Colour += source, alpha left alone (the composite) or added (the accumulation).
 fn additive(alpha: bool) -> wgpu::BlendState {
     let one = wgpu::BlendComponent {
@@ -486,17 +441,20 @@ fn additive(alpha: bool) -> wgpu::BlendState {
 }
 
 impl PeerReflector {
-    /// Creates the pipelines for compositing onto `output_format` inside the stencil mask of a
-    /// `depth_stencil_format` target (which must have a stencil aspect).
+    /// Creates the pipelines for compositing onto `output_format` inside the stencil mask
+    /// ([`StencilMask::DEFAULT`]) of a `depth_stencil_format` target (which must have a stencil
+    /// aspect), with mirrored renders in `color_format` (the glossy reflector's, so one
+    /// mirrored scene pipeline serves both).
     pub fn new(
         device: &wgpu::Device,
+        fullscreen: &Fullscreen,
         output_format: wgpu::TextureFormat,
         depth_stencil_format: wgpu::TextureFormat,
+        color_format: wgpu::TextureFormat,
     ) -> Result<Self, RenderError> {
         if !depth_stencil_format.has_stencil_aspect() {
             return Err(ReflectError::NoStencil(depth_stencil_format).into());
         }
-        let color_format = reflection_color_format(device);
         // The Kawase passes and the accumulation share a layout: 16 bytes of uniforms, a
         // filterable texture, a sampler (the accumulation loads texels, the sampler is unused).
         let sampled = |label: &str, uniform_bytes: usize| {
@@ -528,63 +486,70 @@ impl PeerReflector {
                 source: wgpu::ShaderSource::Wgsl(source.into()),
             })
         };
-        let gauss_pipeline = fullscreen_pipeline(
-            device,
+        let pipeline = |label: &str,
+                        layout: &wgpu::BindGroupLayout,
+                        module: &wgpu::ShaderModule,
+                        constants: &[(&str, f64)],
+                        target: wgpu::ColorTargetState,
+                        depth_stencil: Option<wgpu::DepthStencilState>| {
+            fullscreen.pipeline(
+                device,
+                &FullscreenPipeline {
+                    label,
+                    bind_group_layouts: &[layout],
+                    module,
+                    fragment_entry: "fs_main",
+                    constants,
+                    target,
+                    depth_stencil,
+                    sample_count: 1,
+                },
+            )
+        };
+        let blended =
+            |format: wgpu::TextureFormat, blend: Option<wgpu::BlendState>| wgpu::ColorTargetState {
+                format,
+                blend,
+                write_mask: wgpu::ColorWrites::ALL,
+            };
+        let gauss_pipeline = pipeline(
             "peer gauss blur",
             &gauss_layout,
             &module("peer gauss blur", GAUSS_BLUR_SHADER),
             &[],
-            color_format,
-            None,
+            blended(color_format, None),
             None,
         );
-        let kawase_pipeline = fullscreen_pipeline(
-            device,
+        let kawase_pipeline = pipeline(
             "peer kawase blur",
             &sampled_layout,
             &module("peer kawase blur", KAWASE_BLUR_SHADER),
             &[],
-            color_format,
-            None,
+            blended(color_format, None),
             None,
         );
-        let accumulate_pipeline = fullscreen_pipeline(
-            device,
+        let accumulate_pipeline = pipeline(
             "peer accumulate",
             &sampled_layout,
             &module("peer accumulate", ACCUMULATE_SHADER),
             &[],
-            color_format,
-            Some(additive(true)),
+            blended(color_format, Some(additive(true))),
             None,
         );
-        let mask = wgpu::StencilFaceState {
-            compare: wgpu::CompareFunction::Equal,
-            fail_op: wgpu::StencilOperation::Keep,
-            depth_fail_op: wgpu::StencilOperation::Keep,
-            pass_op: wgpu::StencilOperation::Keep,
-        };
         let composite_module = module("peer composite", PEER_COMPOSITE_SHADER);
         let composite_pipelines = std::array::from_fn(|i| {
             let (depth_mix, fresnel) = (i / 2, i % 2);
-            fullscreen_pipeline(
-                device,
+            pipeline(
                 &format!("peer composite (depth mix {depth_mix}, fresnel {fresnel})"),
                 &composite_layout,
                 &composite_module,
                 &[("DEPTH_MIX", depth_mix as f64), ("FRESNEL", fresnel as f64)],
-                output_format,
-                Some(additive(false)),
+                blended(output_format, Some(additive(false))),
                 Some(wgpu::DepthStencilState {
                     format: depth_stencil_format,
                     depth_write_enabled: Some(false),
                     depth_compare: Some(wgpu::CompareFunction::Always),
-                    stencil: wgpu::StencilState {
-                        front: mask,
-                        back: mask,
-                        read_mask: 0xff,
-                        write_mask: 0,
-                    },
+                    stencil: StencilMask::DEFAULT.inside_state(),
                     bias: wgpu::DepthBiasState::default(),
                 }),
             )
@@ -891,7 +856,7 @@ impl PeerFrame {
     /// the mirrored scene (`draw_scene` is called once per mirrored render, with that render's
     /// view: 16 times for accum-16, in the order of [`reflected_views`]), the blur or
     /// accumulation passes, and the composite onto `output` inside the stencil mask of
-    /// `depth_stencil` (the floor drawn with [`REFLECTOR_STENCIL_REFERENCE`]). Each pass has its
+    /// `depth_stencil` (the floor drawn with [`StencilMask::DEFAULT.reference`]). Each pass has its
     /// own debug group and, with a `timer`, its own timestamps. Nothing is recorded on error.
     ///
     /// The callback must bind a view uniform per call if it uses uniforms: every call records
@@ -1099,29 +1064,16 @@ impl PeerFrame {
         };
         encoder.push_debug_group(composite_name);
         {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some(composite_name),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: output,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Load,
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: depth_stencil,
-                    depth_ops: None,
-                    stencil_ops: None,
-                }),
-                timestamp_writes: timer.and_then(|t| t.pass_writes(composite_name)),
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let mut pass = color_pass(
+                encoder,
+                composite_name,
+                ColorTarget::load(output),
+                Some(read_only_depth_stencil(depth_stencil)),
+                timer.and_then(|t| t.pass_writes(composite_name)),
+            );
             let variant = 2 * usize::from(depth_mix) + usize::from(settings.fresnel);
             pass.set_pipeline(&reflector.composite_pipelines[variant]);
-            pass.set_stencil_reference(REFLECTOR_STENCIL_REFERENCE);
+            pass.set_stencil_reference(StencilMask::DEFAULT.reference);
             pass.set_bind_group(0, &targets.composite, &[]);
             pass.draw(0..3, 0..1);
         }
@@ -1192,22 +1144,18 @@ fn fullscreen_pass(
 ) {
     encoder.push_debug_group(name);
     {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some(name),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+        let load = load.unwrap_or(wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
+        let mut pass = color_pass(
+            encoder,
+            name,
+            ColorTarget {
                 view: target,
-                depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations {
-                    load: load.unwrap_or(wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: timer.and_then(|t| t.pass_writes(name)),
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+                load,
+            },
+            None,
+            timer.and_then(|t| t.pass_writes(name)),
+        );
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, bind_group, &[]);
         pass.draw(0..3, 0..1);

@@ -1,0 +1,209 @@
+//! The `minimal_floor` example, run in this test's process (so in the debug profile under a
+//! plain `cargo test`, with wgpu's debug labels on, where Mesa 22's lavapipe used to segfault):
+//!
+//! - its image matches the golden `tests/golden/minimal_floor.png` by FLIP (re-bless only
+//!   deliberately: `UPDATE_GOLDEN=1 cargo test --workspace --test minimal_floor golden`);
+//! - the depth floor mask agrees with the stencil mask;
+//! - MSAA 4 antialiases the reflection's edges (the floor mask's) better than MSAA 1.
+//!
+//! On failure the images go to `target/golden-failures/`.
+
+#[allow(dead_code)]
+#[path = "../examples/minimal_floor.rs"]
+mod minimal_floor;
+
+use glossy_reflect::FloorMask;
+use image::RgbaImage;
+use minimal_floor::Options;
+
+const SIZE: [u32; 2] = [256, 192];
+
+fn options(size: [u32; 2]) -> Options {
+    Options {
+        out: String::new(),
+        size,
+        msaa: 1,
+        mask: FloorMask::default(),
+        reflector: true,
+        sky: false,
+    }
+}
+
+fn render(options: &Options) -> RgbaImage {
+    minimal_floor::render(options).unwrap_or_else(|e| panic!("minimal_floor: {e:#}"))
+}
+
+fn failure_dir() -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/golden-failures");
+    let _ = std::fs::create_dir_all(&dir);
+    dir
+}
+
+/// Mean FLIP error (0 identical, 1 maximally different), as the renderer's golden tests use it.
+fn flip_mean(reference: &RgbaImage, test: &RgbaImage) -> f32 {
+    let rgb = |im: &RgbaImage| {
+        let data: Vec<u8> = im.pixels().flat_map(|p| [p.0[0], p.0[1], p.0[2]]).collect();
+        nv_flip::FlipImageRgb8::with_data(im.width(), im.height(), &data)
+    };
+    let map = nv_flip::flip(
+        rgb(reference),
+        rgb(test),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    nv_flip::FlipPool::from_image(&map).mean()
+}
+
+#[test]
+fn golden() {
+    let actual = render(&options(SIZE));
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/minimal_floor.png");
+    if std::env::var_os("UPDATE_GOLDEN").is_some_and(|v| v == "1") {
+        actual.save(&path).expect("write golden image");
+        eprintln!("re-blessed {}", path.display());
+        return;
+    }
+    let reference = image::open(&path)
+        .unwrap_or_else(|e| {
+            panic!(
+                "{}: {e}; create it deliberately with UPDATE_GOLDEN=1",
+                path.display()
+            )
+        })
+        .to_rgba8();
+    let mean = flip_mean(&reference, &actual);
+    eprintln!("minimal_floor golden: mean FLIP {mean:.5}");
+    if mean > 0.01 {
+        actual
+            .save(failure_dir().join("minimal_floor-actual.png"))
+            .ok();
+        panic!("minimal_floor: mean FLIP {mean} above 0.01 against the golden");
+    }
+}
+
+/// The depth mask adds the reflection where the main pass's depth lies on the plane. It can
+/// only differ from the stencil mask on surfaces within the tolerance of the floor: the boxes'
+/// bottom rows, 1 cm + 5 mm/m (about 4 cm at the boxes' 6 m) above the floor, one or two rows
+/// of pixels (3.6 cm per row at 6 m, 50 degrees over 192 rows) along bottom edges about 90
+/// pixels long in all. If all 180 of those pixels differed completely, the mean FLIP over the
+/// 49152 pixels would be 0.0037: the bound is 0.004.
+#[test]
+fn depth_mask_agrees_with_stencil_mask() {
+    for msaa in [1, 4] {
+        let stencil = render(&Options {
+            msaa,
+            ..options(SIZE)
+        });
+        let depth = render(&Options {
+            msaa,
+            mask: FloorMask::DEPTH,
+            ..options(SIZE)
+        });
+        let mean = flip_mean(&stencil, &depth);
+        let differing = stencil
+            .pixels()
+            .zip(depth.pixels())
+            .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 2))
+            .count();
+        eprintln!("msaa {msaa}: depth vs stencil mask: mean FLIP {mean:.5}, {differing} pixels differ by more than 2/255");
+        if mean > 0.004 {
+            let dir = failure_dir();
+            stencil
+                .save(dir.join(format!("minimal_floor-stencil-msaa{msaa}.png")))
+                .ok();
+            depth
+                .save(dir.join(format!("minimal_floor-depth-msaa{msaa}.png")))
+                .ok();
+            panic!("msaa {msaa}: depth mask differs from stencil mask by mean FLIP {mean}");
+        }
+    }
+}
+
+fn linear(v: u8) -> f32 {
+    let c = f32::from(v) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// What the reflection adds, per pixel, in linear green (the sky is white, so any channel
+/// would do): the image with the white sky reflected minus the image without the reflector.
+fn added(options: &Options) -> Vec<f32> {
+    let with = render(&Options {
+        sky: true,
+        ..options.clone()
+    });
+    let without = render(&Options {
+        reflector: false,
+        ..options.clone()
+    });
+    with.pixels()
+        .zip(without.pixels())
+        .map(|(a, b)| linear(a.0[1]) - linear(b.0[1]))
+        .collect()
+}
+
+/// The reflection's edges are the floor mask's: where the boxes stand in front of the floor
+/// and along the horizon. With a white sky reflected, what the composite adds is the lobe's
+/// albedo (smooth) times the mask's coverage. The reference is the same at 4x the size per
+/// axis without MSAA, averaged over 4x4 pixels: 16 coverage levels per pixel. The measure is
+/// the mean absolute difference from that reference over the edge pixels (those whose
+/// reference lies between 10% and 90% of the largest value in their 3x3 neighbourhood): the
+/// aliasing. MSAA 1 can only be all or nothing there; MSAA 4 has 5 levels.
+#[test]
+fn msaa_4_aliases_reflected_edges_less_than_msaa_1() {
+    let big = [SIZE[0] * 4, SIZE[1] * 4];
+    let fine = added(&options(big));
+    let (w, h) = (SIZE[0] as usize, SIZE[1] as usize);
+    let mut reference = vec![0.0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let mut sum = 0.0;
+            for j in 0..4 {
+                for i in 0..4 {
+                    sum += fine[(4 * y + j) * 4 * w + 4 * x + i];
+                }
+            }
+            reference[y * w + x] = sum / 16.0;
+        }
+    }
+    let mut edges = Vec::new();
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let mut local_max = 0.0f32;
+            for j in 0..3 {
+                for i in 0..3 {
+                    local_max = local_max.max(reference[(y + j - 1) * w + x + i - 1]);
+                }
+            }
+            let r = reference[y * w + x];
+            if local_max > 0.02 && r > 0.1 * local_max && r < 0.9 * local_max {
+                edges.push(y * w + x);
+            }
+        }
+    }
+    assert!(edges.len() > 100, "only {} edge pixels", edges.len());
+    let aliasing = |msaa: u32| {
+        let added = added(&Options {
+            msaa,
+            ..options(SIZE)
+        });
+        edges
+            .iter()
+            .map(|&i| (added[i] - reference[i]).abs())
+            .sum::<f32>()
+            / edges.len() as f32
+    };
+    let (one, four) = (aliasing(1), aliasing(4));
+    eprintln!(
+        "reflected edges ({} pixels): mean |error| against 16x supersampling: MSAA 1 {one:.5}, MSAA 4 {four:.5} ({:.0}%)",
+        edges.len(),
+        100.0 * four / one
+    );
+    assert!(
+        four < 0.6 * one,
+        "MSAA 4 {four} not clearly below MSAA 1 {one}"
+    );
+}
