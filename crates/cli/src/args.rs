@@ -121,10 +121,14 @@ pub enum ShadingArg {
 /// Graphics backend.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum BackendArg {
-    /// Vulkan if present, else GL.
+    /// The first of Vulkan, Metal, DX12 and GL that this platform has and offers an adapter.
     Auto,
     /// Vulkan only.
     Vulkan,
+    /// Metal only (macOS).
+    Metal,
+    /// Direct3D 12 only (Windows).
+    Dx12,
     /// OpenGL only.
     Gl,
 }

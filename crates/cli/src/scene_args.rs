@@ -193,6 +193,8 @@ pub fn backend(args: &SceneArgs) -> BackendChoice {
     match args.backend {
         BackendArg::Auto => BackendChoice::Auto,
         BackendArg::Vulkan => BackendChoice::Vulkan,
+        BackendArg::Metal => BackendChoice::Metal,
+        BackendArg::Dx12 => BackendChoice::Dx12,
         BackendArg::Gl => BackendChoice::Gl,
     }
 }

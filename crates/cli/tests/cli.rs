@@ -121,3 +121,41 @@ fn bad_inputs_fail_with_one_line() {
         "does not exist",
     );
 }
+
+/// A backend that wgpu does not build on this platform (Metal off Apple, DX12 off Windows)
+/// fails `render` and `bench` with one `error:` line naming it, not a panic or a fallback.
+#[test]
+fn a_backend_missing_on_this_platform_fails_with_one_line() {
+    let missing: &[&str] = if cfg!(target_os = "linux") {
+        &["metal", "dx12"]
+    } else if cfg!(target_os = "macos") {
+        &["dx12"]
+    } else if cfg!(windows) {
+        &["metal"]
+    } else {
+        &[]
+    };
+    for &backend in missing {
+        assert_rejected(
+            &format!("backend_{backend}"),
+            &["--backend", backend],
+            &format!("the {backend} backend is not available on this platform"),
+        );
+        let output = glossy(&[
+            "bench",
+            "--size",
+            "64x48",
+            "--frames",
+            "1",
+            "--warmup",
+            "0",
+            "--backend",
+            backend,
+        ]);
+        let lines = errors(&output);
+        assert!(!output.status.success(), "bench {backend}: succeeded");
+        let error_lines: Vec<&String> = lines.iter().filter(|l| l.starts_with("error")).collect();
+        assert_eq!(error_lines.len(), 1, "bench {backend}: {lines:?}");
+        assert!(error_lines[0].contains(backend), "{}", error_lines[0]);
+    }
+}

@@ -1,30 +1,94 @@
-//! Adapter and device selection: Vulkan first, then GL, on whatever adapter exists (a real GPU,
-//! or Mesa's lavapipe / llvmpipe on the CPU).
+//! Adapter and device selection: Vulkan first, then Metal, DX12 and GL, on whatever adapter
+//! exists (a real GPU, or Mesa's lavapipe / llvmpipe on the CPU).
 
 use crate::RenderError;
 
 /// Which wgpu backend to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BackendChoice {
-    /// Vulkan if any adapter offers it, else GL.
+    /// The first backend of Vulkan, Metal, DX12, GL that this build has and that offers an
+    /// adapter.
     Auto,
     /// Vulkan only.
     Vulkan,
+    /// Metal only (macOS, iOS).
+    Metal,
+    /// Direct3D 12 only (Windows).
+    Dx12,
     /// OpenGL / GLES only.
     Gl,
+}
+
+impl BackendChoice {
+    /// Every choice, in the order of the CLI's list.
+    pub const ALL: [BackendChoice; 5] = [
+        BackendChoice::Auto,
+        BackendChoice::Vulkan,
+        BackendChoice::Metal,
+        BackendChoice::Dx12,
+        BackendChoice::Gl,
+    ];
+
+    /// `auto`, `vulkan`, `metal`, `dx12` or `gl`.
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendChoice::Auto => "auto",
+            BackendChoice::Vulkan => "vulkan",
+            BackendChoice::Metal => "metal",
+            BackendChoice::Dx12 => "dx12",
+            BackendChoice::Gl => "gl",
+        }
+    }
+
+    /// The wgpu backends tried, in order.
+    fn attempts(self) -> &'static [wgpu::Backends] {
+        match self {
+            BackendChoice::Auto => &[
+                wgpu::Backends::VULKAN,
+                wgpu::Backends::METAL,
+                wgpu::Backends::DX12,
+                wgpu::Backends::GL,
+            ],
+            BackendChoice::Vulkan => &[wgpu::Backends::VULKAN],
+            BackendChoice::Metal => &[wgpu::Backends::METAL],
+            BackendChoice::Dx12 => &[wgpu::Backends::DX12],
+            BackendChoice::Gl => &[wgpu::Backends::GL],
+        }
+    }
 }
 
 impl std::str::FromStr for BackendChoice {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "auto" => Ok(Self::Auto),
-            "vulkan" => Ok(Self::Vulkan),
-            "gl" => Ok(Self::Gl),
-            other => Err(format!(
-                "unknown backend `{other}` (expected auto, vulkan or gl)"
-            )),
-        }
+        Self::ALL
+            .into_iter()
+            .find(|b| b.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Self::ALL.iter().map(|b| b.name()).collect();
+                format!(
+                    "unknown backend `{s}` (expected one of {})",
+                    names.join(", ")
+                )
+            })
+    }
+}
+
+/// Lowercase names of the backends in `backends`.
+fn backend_names(backends: wgpu::Backends) -> String {
+    let names: Vec<&str> = [
+        (wgpu::Backends::VULKAN, "vulkan"),
+        (wgpu::Backends::METAL, "metal"),
+        (wgpu::Backends::DX12, "dx12"),
+        (wgpu::Backends::GL, "gl"),
+    ]
+    .into_iter()
+    .filter(|(b, _)| backends.contains(*b))
+    .map(|(_, name)| name)
+    .collect();
+    if names.is_empty() {
+        "none".into()
+    } else {
+        names.join(", ")
     }
 }
 
@@ -45,15 +109,22 @@ pub struct Gpu {
 
 impl Gpu {
     /// Opens a device on the best adapter of `choice`, enabling clip distances and timestamp
-    /// queries where the adapter has them.
+    /// queries where the adapter has them. A backend this build of wgpu lacks on this platform
+    /// (Metal off Apple, DX12 off Windows) is [`RenderError::BackendUnavailable`]; `Auto`
+    /// skips it.
     pub fn new(choice: BackendChoice) -> Result<Self, RenderError> {
-        let attempts: &[wgpu::Backends] = match choice {
-            BackendChoice::Auto => &[wgpu::Backends::VULKAN, wgpu::Backends::GL],
-            BackendChoice::Vulkan => &[wgpu::Backends::VULKAN],
-            BackendChoice::Gl => &[wgpu::Backends::GL],
-        };
+        let available = wgpu::Instance::enabled_backend_features();
         let mut reasons = Vec::new();
-        for &backends in attempts {
+        for &backends in choice.attempts() {
+            if !available.contains(backends) {
+                if choice == BackendChoice::Auto {
+                    continue;
+                }
+                return Err(RenderError::BackendUnavailable {
+                    backend: choice.name(),
+                    available: backend_names(available),
+                });
+            }
             match Self::open(backends) {
                 Ok(gpu) => return Ok(gpu),
                 Err(reason) => reasons.push(format!("{backends:?}: {reason}")),
@@ -66,18 +137,16 @@ impl Gpu {
         let flags = wgpu::InstanceFlags::default().with_env();
         let (instance, adapter) = Self::pick(backends, flags)?;
         let info = adapter.get_info();
-        // Mesa 22.3's lavapipe segfaults in vkCmdBeginDebugUtilsLabelEXT on our reflection
-        // frames (seen on Debian 12), so debug labels reach it only when asked for with
-        // WGPU_DEBUG=1.
-        let lavapipe =
-            info.backend == wgpu::Backend::Vulkan && info.device_type == wgpu::DeviceType::Cpu;
-        let (instance, adapter) = if lavapipe
+        // Mesa 22.3's lavapipe segfaults in vkCmdBeginDebugUtilsLabelEXT (seen on Debian 12):
+        // on it, glossy-reflect's documented workaround, labels kept from the driver, unless
+        // asked for with WGPU_DEBUG=1.
+        let (instance, adapter) = if glossy_reflect::debug_groups_crash(&info)
             && flags.contains(wgpu::InstanceFlags::DEBUG)
             && std::env::var_os("WGPU_DEBUG").is_none()
         {
             drop(adapter);
             drop(instance);
-            Self::pick(backends, flags - wgpu::InstanceFlags::DEBUG)?
+            Self::pick(backends, flags | wgpu::InstanceFlags::DISCARD_HAL_LABELS)?
         } else {
             (instance, adapter)
         };

@@ -38,6 +38,16 @@ pub enum RenderError {
     /// No adapter could be opened on the requested backends (each attempt's reason given).
     #[error("no usable GPU adapter ({0}); on a machine without a GPU install Mesa's lavapipe (apt-get install mesa-vulkan-drivers libvulkan1)")]
     NoAdapter(String),
+    /// The backend asked for is not in this build of wgpu on this platform.
+    #[error(
+        "the {backend} backend is not available on this platform (this build has {available})"
+    )]
+    BackendUnavailable {
+        /// The backend asked for (`metal`, `dx12`, ...).
+        backend: &'static str,
+        /// The backends this build has, comma-separated.
+        available: String,
+    },
     /// The output size is zero or above the device's texture limit.
     #[error("image size {width}x{height} is not within 1..={max} pixels per side on this adapter")]
     InvalidSize {
