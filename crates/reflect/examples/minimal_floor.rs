@@ -22,9 +22,9 @@
 //!
 //! `--reflector off` skips steps 2 and 3; `--sky` reflects an opaque white sky instead of the
 //! boxes, so that the composite adds the floor mask's coverage (what the crate's MSAA test
-//! measures). The device is opened the way the crate documentation recommends, debug labels
-//! included: in a debug build on Mesa 22's lavapipe this is the configuration that used to
-//! segfault.
+//! measures). The instance has wgpu's default flags, debug labels on in a debug build: on
+//! Mesa 22's lavapipe this is the configuration that used to segfault in the reflector's debug
+//! groups.
 //!
 //! Geometry below the floor is clipped in the mirrored pass with hardware clip distances where
 //! the device has `CLIP_DISTANCES`, otherwise with the oblique near plane the crate builds into
@@ -429,24 +429,16 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
 /// A device on the first Vulkan or GL adapter, with clip distances and 32-bit float blending
 /// and filtering where the adapter has them (the reflector degrades gracefully without).
 fn open_device() -> anyhow::Result<(wgpu::Device, wgpu::Queue)> {
-    let instance = |flags: wgpu::InstanceFlags| {
-        let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
-        descriptor.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
-        descriptor.flags = flags;
-        let instance = wgpu::Instance::new(descriptor);
-        let adapter = pollster::block_on(instance.request_adapter(&Default::default()))
-            .context("no Vulkan or GL adapter");
-        adapter.map(|adapter| (instance, adapter))
-    };
-    let flags = wgpu::InstanceFlags::default().with_env();
-    let (mut _instance, mut adapter) = instance(flags)?;
+    let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
+    descriptor.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
+    // wgpu's defaults: debug labels on in a debug build. The reflector's debug groups stay off
+    // on Mesa 22's lavapipe, which segfaults on them (DebugGroups::Auto); this program's pass
+    // labels are harmless there, and it pushes no debug groups of its own.
+    descriptor.flags = wgpu::InstanceFlags::default().with_env();
+    let instance = wgpu::Instance::new(descriptor);
+    let adapter = pollster::block_on(instance.request_adapter(&Default::default()))
+        .context("no Vulkan or GL adapter")?;
     let info = adapter.get_info();
-    // Mesa 22's lavapipe crashes in vkCmdBeginDebugUtilsLabelEXT: the reflector leaves its own
-    // debug groups out there, and the crate's documented workaround keeps this program's pass
-    // labels from the driver too (validation stays on).
-    if glossy_reflect::debug_groups_crash(&info) {
-        (_instance, adapter) = instance(flags | wgpu::InstanceFlags::DISCARD_HAL_LABELS)?;
-    }
     println!(
         "adapter: {} ({:?}, {})",
         info.name, info.backend, info.driver

@@ -138,17 +138,23 @@
 //!
 //! Mesa 22.3's lavapipe (the software Vulkan driver of Debian 12) segfaults, without a message,
 //! in `vkCmdBeginDebugUtilsLabelEXT` when wgpu's `InstanceFlags::DEBUG` is on, which it is by
-//! default in debug builds. The reflector leaves its debug groups out on that driver
-//! ([`DebugGroups::Auto`], [`debug_groups_crash`]). Your own passes' labels and groups reach it
-//! too: create the instance with `InstanceFlags::DISCARD_HAL_LABELS` there (validation stays
-//! on), or without `DEBUG`:
+//! default in debug builds, and a debug group is pushed. The reflector leaves its debug groups
+//! out on that driver ([`DebugGroups::Auto`], [`debug_groups_crash`]); labelled passes are
+//! harmless there (the `minimal_floor` example and its test run with them, in the debug
+//! profile). If your own code pushes debug groups, create the instance with
+//! `InstanceFlags::DISCARD_HAL_LABELS` on that driver (validation stays on), or without
+//! `DEBUG`:
 //!
 //! ```no_run
+//! # fn demo(adapter_info: &wgpu::AdapterInfo) {
 //! let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
 //! descriptor.flags = wgpu::InstanceFlags::default().with_env();
-//! // After picking the adapter: if glossy_reflect::debug_groups_crash(&adapter.get_info()),
-//! // recreate the instance with this flag.
-//! descriptor.flags |= wgpu::InstanceFlags::DISCARD_HAL_LABELS;
+//! // An adapter from a first instance told us which driver this is.
+//! if glossy_reflect::debug_groups_crash(adapter_info) {
+//!     descriptor.flags |= wgpu::InstanceFlags::DISCARD_HAL_LABELS;
+//! }
+//! let instance = wgpu::Instance::new(descriptor);
+//! # let _ = instance; }
 //! ```
 
 mod frame;

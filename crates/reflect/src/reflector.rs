@@ -128,11 +128,11 @@ impl Default for FloorMask {
 /// Whether the reflector's passes are wrapped in debug groups (`push_debug_group`).
 ///
 /// Mesa 22.3's lavapipe (Debian 12's software Vulkan) segfaults in
-/// `vkCmdBeginDebugUtilsLabelEXT` when wgpu's `InstanceFlags::DEBUG` is on, the default in
-/// debug builds. `Auto` leaves the groups out on a lavapipe whose driver reports Mesa 22. The
-/// caller's own debug groups and pass labels reach the driver too; the workaround for those is
-/// an instance with `InstanceFlags::DISCARD_HAL_LABELS` (or without `DEBUG`), see
-/// [`debug_groups_crash`].
+/// `vkCmdBeginDebugUtilsLabelEXT` when wgpu's `InstanceFlags::DEBUG` is on (the default in
+/// debug builds) and a debug group is pushed; labelled passes alone are fine. `Auto` leaves the
+/// groups out on a lavapipe whose driver reports Mesa 22 ([`debug_groups_crash`]). The caller's
+/// own debug groups reach the driver too: the workaround for those is an instance with
+/// `InstanceFlags::DISCARD_HAL_LABELS` (or without `DEBUG`) there.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum DebugGroups {
     /// On, except on a driver known to crash on them ([`debug_groups_crash`]).
