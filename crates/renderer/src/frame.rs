@@ -178,14 +178,47 @@ pub struct Renderer {
     reflected_view: (wgpu::Buffer, wgpu::BindGroup),
     depth_stencil: Option<([u32; 2], wgpu::TextureView)>,
     mask_pipeline: wgpu::RenderPipeline,
-    peer_reflector: PeerReflector,
-    peer_frame: PeerFrame,
+    output_format: wgpu::TextureFormat,
+    /// The peer techniques, built by the first frame of a peer mode.
+    peers: Option<Peers>,
+}
+
+/// Pipelines and per-frame state of the peer techniques.
+#[derive(Debug)]
+struct Peers {
+    reflector: PeerReflector,
+    frame: PeerFrame,
     /// One view uniform per mirrored render of a peer (accum-16 draws 16 in one encoder).
-    peer_views: Vec<(wgpu::Buffer, wgpu::BindGroup)>,
+    views: Vec<(wgpu::Buffer, wgpu::BindGroup)>,
+}
+
+impl Peers {
+    fn new(
+        device: &wgpu::Device,
+        reflector: &GlossyReflector,
+        pipelines: &ScenePipelines,
+        output_format: wgpu::TextureFormat,
+    ) -> Result<Self, RenderError> {
+        let peer_reflector = PeerReflector::new(
+            device,
+            reflector.fullscreen(),
+            output_format,
+            MAIN_DEPTH_FORMAT,
+            reflector.reflection_color_format(),
+        )?;
+        Ok(Self {
+            frame: peer_reflector.create_frame(device),
+            reflector: peer_reflector,
+            views: (0..crate::peers::ACCUM_SAMPLES)
+                .map(|i| pipelines.create_view(device, &format!("peer reflected view {i}")))
+                .collect(),
+        })
+    }
 }
 
 impl Renderer {
-    /// Creates everything for rendering into `output_format`.
+    /// Creates everything for rendering into `output_format`, but the peer techniques, which
+    /// the first frame of a peer mode builds.
     pub fn new(
         device: &wgpu::Device,
         output_format: wgpu::TextureFormat,
@@ -200,21 +233,9 @@ impl Renderer {
         // The default transparent background: scenes are closed or their sky is not reflected.
         let reflection = reflector.create_frame(device);
         let mask_pipeline = mask_pipeline(device, reflector.fullscreen(), output_format);
-        let peer_reflector = PeerReflector::new(
-            device,
-            reflector.fullscreen(),
-            output_format,
-            MAIN_DEPTH_FORMAT,
-            reflection_format,
-        )?;
-        let peer_frame = peer_reflector.create_frame(device);
-        let peer_views = (0..crate::peers::ACCUM_SAMPLES)
-            .map(|i| pipelines.create_view(device, &format!("peer reflected view {i}")))
-            .collect();
         Ok(Self {
-            peer_reflector,
-            peer_frame,
-            peer_views,
+            output_format,
+            peers: None,
             mask_pipeline,
             main_view: pipelines.create_view(device, "main view"),
             reflected_view: pipelines.create_view(device, "reflected view"),
@@ -308,6 +329,14 @@ impl Renderer {
                 };
                 // Validate before recording anything, like the glossy path.
                 PeerFrame::validate(device, &inputs)?;
+                if self.peers.is_none() {
+                    self.peers = Some(Peers::new(
+                        device,
+                        &self.reflector,
+                        &self.pipelines,
+                        self.output_format,
+                    )?);
+                }
                 Some(inputs)
             }
             _ => None,
@@ -390,14 +419,14 @@ impl Renderer {
             clip_method: self.pipelines.clip_method(),
             peer: None,
         };
-        if let Some(inputs) = peer {
+        if let (Some(inputs), Some(peers)) = (peer, self.peers.as_mut()) {
             let pipelines = &self.pipelines;
-            let peer_views = &self.peer_views;
+            let peer_views = &peers.views;
             let mut next = 0usize;
-            let stats = self.peer_frame.record(
+            let stats = peers.frame.record(
                 device,
                 queue,
-                &self.peer_reflector,
+                &peers.reflector,
                 encoder,
                 &inputs,
                 output,

@@ -856,7 +856,7 @@ impl PeerFrame {
     /// the mirrored scene (`draw_scene` is called once per mirrored render, with that render's
     /// view: 16 times for accum-16, in the order of [`reflected_views`]), the blur or
     /// accumulation passes, and the composite onto `output` inside the stencil mask of
-    /// `depth_stencil` (the floor drawn with [`StencilMask::DEFAULT.reference`]). Each pass has its
+    /// `depth_stencil` (the floor drawn with the reference of [`StencilMask::DEFAULT`]). Each pass has its
     /// own debug group and, with a `timer`, its own timestamps. Nothing is recorded on error.
     ///
     /// The callback must bind a view uniform per call if it uses uniforms: every call records
