@@ -3,6 +3,11 @@
 //! a resize during the run, the panel, and bad inputs. Without Xvfb the window tests skip with
 //! a message (CI installs it); the bad-input tests need no display.
 
+#[allow(dead_code)]
+#[path = "../../reflect/tests/support/golden.rs"]
+mod golden;
+
+use golden::{failure_dir, flip_mean};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::Mutex;
@@ -98,20 +103,6 @@ fn render(view: &str, size: &str, out: &Path) -> image::RgbaImage {
     image::open(out).unwrap().to_rgba8()
 }
 
-fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f32 {
-    let rgb = |im: &image::RgbaImage| {
-        let data: Vec<u8> = im.pixels().flat_map(|p| [p.0[0], p.0[1], p.0[2]]).collect();
-        nv_flip::FlipImageRgb8::with_data(im.width(), im.height(), &data)
-    };
-    let map = nv_flip::flip(
-        rgb(reference),
-        rgb(test),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    nv_flip::FlipPool::from_image(&map).mean()
-}
-
-/// Leaves both images in target/golden-failures for a failing comparison.
 /// Asserts a screenshot matches its reference render within [`MAX_MEAN_FLIP`], keeping both
 /// images (as `name-*.png`) where it does not.
 fn assert_view_matches(
@@ -132,7 +123,7 @@ fn assert_view_matches(
 }
 
 fn keep_failure(name: &str, reference: &image::RgbaImage, test: &image::RgbaImage) {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/golden-failures");
+    let dir = failure_dir();
     if std::fs::create_dir_all(&dir).is_ok() {
         let _ = reference.save(dir.join(format!("{name}-render.png")));
         let _ = test.save(dir.join(format!("{name}-view.png")));

@@ -9,10 +9,14 @@
 //! On failure the images go to `target/golden-failures/`.
 
 #[allow(dead_code)]
+#[path = "support/golden.rs"]
+mod golden;
+#[allow(dead_code)]
 #[path = "../examples/minimal_floor.rs"]
 mod minimal_floor;
 
 use glossy_reflect::FloorMask;
+use golden::{check_golden, failure_dir, flip_mean};
 use image::RgbaImage;
 use minimal_floor::Options;
 
@@ -33,52 +37,14 @@ fn render(options: &Options) -> RgbaImage {
     minimal_floor::render(options).unwrap_or_else(|e| panic!("minimal_floor: {e:#}"))
 }
 
-fn failure_dir() -> std::path::PathBuf {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/golden-failures");
-    let _ = std::fs::create_dir_all(&dir);
-    dir
-}
-
-/// Mean FLIP error (0 identical, 1 maximally different), as the renderer's golden tests use it.
-fn flip_mean(reference: &RgbaImage, test: &RgbaImage) -> f32 {
-    let rgb = |im: &RgbaImage| {
-        let data: Vec<u8> = im.pixels().flat_map(|p| [p.0[0], p.0[1], p.0[2]]).collect();
-        nv_flip::FlipImageRgb8::with_data(im.width(), im.height(), &data)
-    };
-    let map = nv_flip::flip(
-        rgb(reference),
-        rgb(test),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    nv_flip::FlipPool::from_image(&map).mean()
-}
-
 #[test]
 fn golden() {
     let actual = render(&options(SIZE));
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/minimal_floor.png");
-    if std::env::var_os("UPDATE_GOLDEN").is_some_and(|v| v == "1") {
-        actual.save(&path).expect("write golden image");
-        eprintln!("re-blessed {}", path.display());
-        return;
-    }
-    let reference = image::open(&path)
-        .unwrap_or_else(|e| {
-            panic!(
-                "{}: {e}; create it deliberately with UPDATE_GOLDEN=1",
-                path.display()
-            )
-        })
-        .to_rgba8();
-    let mean = flip_mean(&reference, &actual);
+    // Lavapipe renders it bit-exactly run to run; another rasteriser differs at edges.
+    let mean = check_golden("minimal_floor", &path, &actual, 0.01);
     eprintln!("minimal_floor golden: mean FLIP {mean:.5}");
-    if mean > 0.01 {
-        actual
-            .save(failure_dir().join("minimal_floor-actual.png"))
-            .ok();
-        panic!("minimal_floor: mean FLIP {mean} above 0.01 against the golden");
-    }
 }
 
 /// The depth mask adds the reflection where the main pass's depth lies on the plane. It can

@@ -15,36 +15,7 @@ fn check(name: &str, options: &RenderOptions, threshold: f32) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/golden")
         .join(format!("{name}.png"));
-    if std::env::var_os("UPDATE_GOLDEN").is_some_and(|v| v == "1") {
-        actual.save(&path).expect("write golden image");
-        eprintln!("re-blessed {}", path.display());
-        return;
-    }
-    let reference = image::open(&path)
-        .unwrap_or_else(|e| {
-            panic!(
-                "{}: {e}; create it deliberately with UPDATE_GOLDEN=1",
-                path.display()
-            )
-        })
-        .to_rgba8();
-    assert_eq!(
-        reference.dimensions(),
-        actual.dimensions(),
-        "{name}: size changed"
-    );
-    let (mean, map) = flip_map(&reference, &actual);
-    if mean > threshold {
-        let dir = failure_dir();
-        actual.save(dir.join(format!("{name}-actual.png"))).ok();
-        let colored = map.apply_color_lut(&nv_flip::magma_lut());
-        image::RgbImage::from_raw(SIZE[0], SIZE[1], colored.to_vec())
-            .map(|im| im.save(dir.join(format!("{name}-flip.png"))));
-        panic!(
-            "{name}: mean FLIP {mean:.4} above {threshold}; see {}",
-            dir.display()
-        );
-    }
+    check_golden(name, &path, &actual, threshold);
 }
 
 // Thresholds: lavapipe renders these bit-exactly run to run (see rendering_is_deterministic);

@@ -121,25 +121,11 @@ pub fn value(image: &RgbaImage, x: u32, y: u32) -> f32 {
     (p[0] as f32 + p[1] as f32 + p[2] as f32) / (3.0 * 255.0)
 }
 
-/// Mean FLIP error between two images (0 identical, 1 maximally different).
-pub fn flip_mean(reference: &RgbaImage, test: &RgbaImage) -> f32 {
-    flip_map(reference, test).0
-}
-
-/// Mean FLIP error and the error map.
-pub fn flip_map(reference: &RgbaImage, test: &RgbaImage) -> (f32, nv_flip::FlipImageFloat) {
-    let rgb = |im: &RgbaImage| {
-        let data: Vec<u8> = im.pixels().flat_map(|p| [p.0[0], p.0[1], p.0[2]]).collect();
-        nv_flip::FlipImageRgb8::with_data(im.width(), im.height(), &data)
-    };
-    let map = nv_flip::flip(
-        rgb(reference),
-        rgb(test),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    let mean = nv_flip::FlipPool::from_image(&map).mean();
-    (mean, map)
-}
+#[path = "../../../reflect/tests/support/golden.rs"]
+mod golden;
+// Each test binary uses a different part of the helpers.
+#[allow(unused_imports)]
+pub use golden::{check_golden, failure_dir, flip_map, flip_mean};
 
 /// Mean FLIP error over the pixels where `mask` is white.
 pub fn flip_mean_masked(reference: &RgbaImage, test: &RgbaImage, mask: &RgbaImage) -> f32 {
@@ -153,11 +139,4 @@ pub fn flip_mean_masked(reference: &RgbaImage, test: &RgbaImage, mask: &RgbaImag
         }
     }
     (sum / count.max(1) as f64) as f32
-}
-
-/// Folder for the images a failing test leaves behind (ignored by git).
-pub fn failure_dir() -> std::path::PathBuf {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/golden-failures");
-    let _ = std::fs::create_dir_all(&dir);
-    dir
 }
