@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! cargo run -p glossy-reflect --example minimal_floor -- [OUT.png] [--size WxH]
-//!     [--msaa 1|4] [--mask stencil|depth] [--reflector on|off] [--sky]
+//!     [--msaa 1|4] [--mask stencil|depth] [--reflector on|off] [--sky] [--half-float]
 //! ```
 //!
 //! It opens its own device (no window), draws a dark checkered 20 x 20 m floor and three
@@ -20,7 +20,8 @@
 //!    and composites it into the mask (resolving the multisampled target with `--msaa 4`);
 //! 4. a read-back of the colour target into a PNG (default `minimal_floor.png`, 960x540).
 //!
-//! `--reflector off` skips steps 2 and 3; `--sky` reflects an opaque white sky instead of the
+//! `--half-float` overrides the reflection format with `Rgba16Float`; `--reflector off` skips
+//! steps 2 and 3; `--sky` reflects an opaque white sky instead of the
 //! boxes, so that the composite adds the floor mask's coverage (what the crate's MSAA test
 //! measures). The instance has wgpu's default flags, debug labels on in a debug build: on
 //! Mesa 22's lavapipe this is the configuration that used to segfault in the reflector's debug
@@ -54,6 +55,8 @@ pub struct Options {
     pub reflector: bool,
     /// Reflect an opaque white sky instead of the boxes.
     pub sky: bool,
+    /// Override of the reflection buffer's format.
+    pub reflection_format: Option<wgpu::TextureFormat>,
 }
 
 impl Options {
@@ -65,6 +68,7 @@ impl Options {
             mask: FloorMask::default(),
             reflector: true,
             sky: false,
+            reflection_format: None,
         };
         let mut args = std::env::args().skip(1);
         while let Some(arg) = args.next() {
@@ -91,6 +95,9 @@ impl Options {
                     }
                 }
                 "--sky" => options.sky = true,
+                "--half-float" => {
+                    options.reflection_format = Some(wgpu::TextureFormat::Rgba16Float)
+                }
                 flag if flag.starts_with("--") => bail!("unknown flag {flag}"),
                 out => options.out = out.into(),
             }
@@ -204,6 +211,7 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
         &ReflectorDescriptor {
             sample_count: options.msaa,
             floor_mask: options.mask,
+            reflection_format: options.reflection_format,
             ..ReflectorDescriptor::new(OUTPUT_FORMAT, DEPTH_STENCIL_FORMAT)
         },
     )?;

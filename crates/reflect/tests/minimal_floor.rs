@@ -4,7 +4,9 @@
 //! - its image matches the golden `tests/golden/minimal_floor.png` by FLIP (re-bless only
 //!   deliberately: `UPDATE_GOLDEN=1 cargo test --workspace --test minimal_floor golden`);
 //! - the depth floor mask agrees with the stencil mask;
-//! - MSAA 4 antialiases the reflection's edges (the floor mask's) better than MSAA 1.
+//! - MSAA 4 antialiases the reflection's edges (the floor mask's) better than MSAA 1;
+//! - a stencil mask on one bit, and a reflection format override, change nothing or little;
+//!   a bad sample count is an error, not a wgpu panic.
 //!
 //! On failure the images go to `target/golden-failures/`.
 
@@ -15,7 +17,7 @@ mod golden;
 #[path = "../examples/minimal_floor.rs"]
 mod minimal_floor;
 
-use glossy_reflect::FloorMask;
+use glossy_reflect::{FloorMask, StencilMask};
 use golden::{check_golden, failure_dir, flip_mean};
 use image::RgbaImage;
 use minimal_floor::Options;
@@ -30,6 +32,7 @@ fn options(size: [u32; 2]) -> Options {
         mask: FloorMask::default(),
         reflector: true,
         sky: false,
+        reflection_format: None,
     }
 }
 
@@ -171,5 +174,47 @@ fn msaa_4_aliases_reflected_edges_less_than_msaa_1() {
     assert!(
         four < 0.6 * one,
         "MSAA 4 {four} not clearly below MSAA 1 {one}"
+    );
+}
+
+/// An engine that gives the reflector one stencil bit gets the same image.
+#[test]
+fn a_one_bit_stencil_mask_gives_the_same_image() {
+    let default = render(&options(SIZE));
+    let one_bit = render(&Options {
+        mask: FloorMask::Stencil(StencilMask {
+            reference: 0x80,
+            read_mask: 0x80,
+            write_mask: 0x80,
+        }),
+        ..options(SIZE)
+    });
+    assert_eq!(flip_mean(&default, &one_bit), 0.0);
+}
+
+/// Rgba16Float instead of the device's Rgba32Float: the GGX model's few passes barely drift.
+#[test]
+fn the_reflection_format_can_be_overridden() {
+    let default = render(&options(SIZE));
+    let half = render(&Options {
+        reflection_format: Some(wgpu::TextureFormat::Rgba16Float),
+        ..options(SIZE)
+    });
+    let mean = flip_mean(&default, &half);
+    eprintln!("Rgba16Float reflection: mean FLIP {mean:.5} against the default");
+    assert!(mean < 0.005, "mean FLIP {mean}");
+}
+
+#[test]
+fn a_bad_sample_count_is_an_error() {
+    let error = minimal_floor::render(&Options {
+        msaa: 3,
+        ..options(SIZE)
+    })
+    .err()
+    .map(|e| format!("{e:#}"));
+    assert_eq!(
+        error.as_deref(),
+        Some("sample count 3 is not 1, 2, 4, 8 or 16")
     );
 }
