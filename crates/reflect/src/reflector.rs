@@ -112,7 +112,7 @@ pub enum FloorMask {
 impl FloorMask {
     /// [`FloorMask::Depth`] with 1 cm and 5 mm per metre: the depth of a floor pixel seen at a
     /// grazing angle varies across the pixel by about half its angular size times the
-    /// distance (2.6 mm per metre at 192 rows and a 60 degree field of view).
+    /// distance (2.7 mm per metre at 192 rows and a 60 degree field of view).
     pub const DEPTH: FloorMask = FloorMask::Depth {
         tolerance_m: 0.01,
         tolerance_per_m: 0.005,

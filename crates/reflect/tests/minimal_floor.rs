@@ -52,10 +52,11 @@ fn golden() {
 
 /// The depth mask adds the reflection where the main pass's depth lies on the plane. It can
 /// only differ from the stencil mask on surfaces within the tolerance of the floor: the boxes'
-/// bottom rows, 1 cm + 5 mm/m (about 4 cm at the boxes' 6 m) above the floor, one or two rows
-/// of pixels (3.6 cm per row at 6 m, 50 degrees over 192 rows) along bottom edges about 90
-/// pixels long in all. If all 180 of those pixels differed completely, the mean FLIP over the
-/// 49152 pixels would be 0.0037: the bound is 0.004.
+/// bottom rows. The boxes stand about 7 m from the eye, where the tolerance of
+/// [`FloorMask::DEPTH`] is 1 cm + 7 x 5 mm = 4.5 cm and a row of pixels 3.3 cm (50 degrees over
+/// 192 rows), so one or two rows along bottom edges about 100 pixels long in all: at most some
+/// 200 of the 49152 pixels. Were all of them completely different (FLIP 1), the mean FLIP would
+/// be 0.0041: the bound is 0.004 (measured: 0.0020 at MSAA 1, 0.0021 at MSAA 4).
 #[test]
 fn depth_mask_agrees_with_stencil_mask() {
     for msaa in [1, 4] {

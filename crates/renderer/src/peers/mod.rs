@@ -577,12 +577,6 @@ impl PeerReflector {
         })
     }
 
-    /// Colour format of the mirrored render targets (the caller's mirrored pipeline targets
-    /// it, with [`REFLECTION_DEPTH_FORMAT`]).
-    pub fn reflection_color_format(&self) -> wgpu::TextureFormat {
-        self.color_format
-    }
-
     /// Per-frame state for these pipelines.
     pub fn create_frame(&self, device: &wgpu::Device) -> PeerFrame {
         PeerFrame::new(device)
