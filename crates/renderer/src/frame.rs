@@ -1,7 +1,8 @@
 //! One frame of the reference renderer, in the paper's order: main pass with the floor writing
 //! the stencil mask, then (for `mirror` and `glossy`, either model) the reflection from
 //! glossy-reflect, or (for `mirror-fresnel`, `gauss-fullres`, `kawase-depth`, `accum-16`) a
-//! peer technique of [`crate::peers`].
+//! peer technique of [`crate::peers`] (the glossy-peers crate), built by the first frame that
+//! needs it.
 
 use crate::peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
 use crate::scene_gpu::{GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
@@ -431,7 +432,7 @@ impl Renderer {
                 &inputs,
                 output,
                 &depth_stencil,
-                timer,
+                timer.map(|t| t as &dyn crate::peers::PassTimer),
                 |pass, view| {
                     // Each mirrored render gets its own uniform buffer: all of them execute
                     // after every write of this frame (see PeerFrame::record).

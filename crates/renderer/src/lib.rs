@@ -10,11 +10,12 @@
 mod frame;
 mod gpu;
 mod offscreen;
-pub mod peers;
 mod scene_gpu;
 pub mod timing;
 
 pub use frame::{DebugView, FrameReport, Mode, RenderOptions, Renderer, BACKGROUND, MASK_SHADER};
+/// The peer techniques (the glossy-peers crate), which the renderer draws in its peer modes.
+pub use glossy_peers as peers;
 pub use gpu::{BackendChoice, Gpu};
 pub use offscreen::{read_texture, render_to_image, OFFSCREEN_FORMAT};
 pub use peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
@@ -35,6 +36,9 @@ pub const FAR_M: f32 = 500.0;
 /// Errors of the renderer.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
+    /// A peer technique rejected its inputs.
+    #[error(transparent)]
+    Peer(#[from] glossy_peers::PeerError),
     /// No adapter could be opened on the requested backends (each attempt's reason given).
     #[error("no usable GPU adapter ({0}); on a machine without a GPU install Mesa's lavapipe (apt-get install mesa-vulkan-drivers libvulkan1)")]
     NoAdapter(String),

@@ -239,3 +239,9 @@ impl GpuTimer {
         })
     }
 }
+
+impl glossy_peers::PassTimer for GpuTimer {
+    fn pass_writes(&self, name: &'static str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        GpuTimer::pass_writes(self, name)
+    }
+}

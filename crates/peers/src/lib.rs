@@ -1,5 +1,6 @@
-//! The peer techniques `glossy bench` compares the paper's method against, built in this renderer
-//! on the same scene pipelines so that only the reflection technique differs (docs/peers.md):
+//! The peer techniques `glossy bench` compares the paper's method against, in glossy-reflect's
+//! shape (a reflector and a frame) and drawn by the renderer with the same scene pipelines, so
+//! that only the reflection technique differs (docs/peers.md):
 //!
 //! - [`PeerTechnique::GaussFullres`]: Babylon.js `MirrorTexture` with `blurKernel`: the mirrored
 //!   scene at full resolution, a separable Gaussian (two passes, linear-sampling taps) sized to
@@ -15,8 +16,6 @@
 //! targets and uniforms. [`PeerFrame::record`] validates, uploads and records every pass of one
 //! technique; the caller draws its scene in a callback, once per mirrored render.
 
-use crate::timing::GpuTimer;
-use crate::RenderError;
 use glam::{Mat4, Vec2, Vec3};
 use glossy_reflect::fullscreen::{
     color_pass, read_only_depth_stencil, ColorTarget, Fullscreen, FullscreenPipeline,
@@ -25,6 +24,31 @@ use glossy_reflect::{
     CameraView, ClipMethod, GlossySettings, ReflectError, ReflectedView, ReflectorPlane,
     StencilMask, REFLECTION_DEPTH_FORMAT,
 };
+
+/// Where a pass's GPU timestamps go: the renderer's timer, or anything that hands out timestamp
+/// writes by pass name.
+pub trait PassTimer {
+    /// Timestamp writes for the next pass, registered under `name`; `None` leaves it untimed.
+    fn pass_writes(&self, name: &'static str) -> Option<wgpu::RenderPassTimestampWrites<'_>>;
+}
+
+/// Everything that can go wrong when configuring or recording a peer technique.
+#[derive(Debug, thiserror::Error)]
+pub enum PeerError {
+    /// glossy-reflect rejected the settings, the camera or the plane.
+    #[error(transparent)]
+    Reflect(#[from] ReflectError),
+    /// The output size is zero or above the device's texture limit.
+    #[error("image size {width}x{height} is not within 1..={max} pixels per side on this adapter")]
+    InvalidSize {
+        /// Requested width in pixels.
+        width: u32,
+        /// Requested height in pixels.
+        height: u32,
+        /// The device's `max_texture_dimension_2d`.
+        max: u32,
+    },
+}
 
 /// WGSL of the separable Gaussian blur (gauss-fullres).
 pub const GAUSS_BLUR_SHADER: &str = include_str!("gauss_blur.wgsl");
@@ -120,7 +144,7 @@ impl PeerTechnique {
     }
 
     /// Render passes [`PeerFrame::record`] records, each timed under its name when given a
-    /// [`GpuTimer`] (size the timer for these plus the caller's own passes).
+    /// [`PassTimer`] (size the timer for these plus the caller's own passes).
     pub fn timed_passes(self) -> u32 {
         match self {
             PeerTechnique::GaussFullres => GAUSS_PASSES.len() as u32,
@@ -451,7 +475,7 @@ impl PeerReflector {
         output_format: wgpu::TextureFormat,
         depth_stencil_format: wgpu::TextureFormat,
         color_format: wgpu::TextureFormat,
-    ) -> Result<Self, RenderError> {
+    ) -> Result<Self, PeerError> {
         if !depth_stencil_format.has_stencil_aspect() {
             return Err(ReflectError::NoStencil(depth_stencil_format).into());
         }
@@ -650,12 +674,12 @@ pub fn reflected_views(
     plane: &ReflectorPlane,
     alpha_deg: f32,
     clip_method: ClipMethod,
-) -> Result<Vec<ReflectedView>, RenderError> {
+) -> Result<Vec<ReflectedView>, PeerError> {
     let mirror = ReflectedView::new(camera, plane, clip_method)?;
     match technique {
         PeerTechnique::Accum16 => accum_planes(plane, mirror.eye_world, alpha_deg)
             .iter()
-            .map(|p| ReflectedView::new(camera, p, clip_method).map_err(RenderError::from))
+            .map(|p| ReflectedView::new(camera, p, clip_method).map_err(PeerError::from))
             .collect(),
         _ => Ok(vec![mirror]),
     }
@@ -693,11 +717,11 @@ impl PeerFrame {
 
     /// Checks the inputs without recording anything: size within the device's limits, eye
     /// above the plane, a sane camera, alpha in [0, 45) degrees and ior > 1.
-    pub fn validate(device: &wgpu::Device, inputs: &PeerInputs<'_>) -> Result<(), RenderError> {
+    pub fn validate(device: &wgpu::Device, inputs: &PeerInputs<'_>) -> Result<(), PeerError> {
         let max = device.limits().max_texture_dimension_2d;
         let [width, height] = inputs.output_size;
         if width == 0 || height == 0 || width > max || height > max {
-            return Err(RenderError::InvalidSize { width, height, max });
+            return Err(PeerError::InvalidSize { width, height, max });
         }
         let view = ReflectedView::new(&inputs.camera, &inputs.plane, inputs.clip_method)?;
         let eye_height_m = inputs.plane.height_of(view.eye_world) / inputs.plane.normal.length();
@@ -866,9 +890,9 @@ impl PeerFrame {
         inputs: &PeerInputs<'_>,
         output: &wgpu::TextureView,
         depth_stencil: &wgpu::TextureView,
-        timer: Option<&GpuTimer>,
+        timer: Option<&dyn PassTimer>,
         mut draw_scene: impl FnMut(&mut wgpu::RenderPass<'_>, &ReflectedView),
-    ) -> Result<PeerStats, RenderError> {
+    ) -> Result<PeerStats, PeerError> {
         Self::validate(device, inputs)?;
         let technique = inputs.technique;
         let settings = inputs.settings;
@@ -1091,7 +1115,7 @@ fn scene_pass(
     name: &'static str,
     color: &wgpu::TextureView,
     depth: &wgpu::TextureView,
-    timer: Option<&GpuTimer>,
+    timer: Option<&dyn PassTimer>,
     view: &ReflectedView,
     draw_scene: &mut impl FnMut(&mut wgpu::RenderPass<'_>, &ReflectedView),
 ) {
@@ -1134,7 +1158,7 @@ fn fullscreen_pass(
     load: Option<wgpu::LoadOp<wgpu::Color>>,
     pipeline: &wgpu::RenderPipeline,
     bind_group: &wgpu::BindGroup,
-    timer: Option<&GpuTimer>,
+    timer: Option<&dyn PassTimer>,
 ) {
     encoder.push_debug_group(name);
     {
