@@ -3,18 +3,19 @@
 //! (for the viewer).
 //!
 //! It is also the worked example of integrating glossy-reflect into a renderer: the scene's
-//! pipelines use [`glossy_reflect::scene_stencil_state`] so the floor writes the mask, and the
+//! pipelines use [`glossy_reflect::StencilMask::scene_state`] so the floor writes the mask, and the
 //! mirrored pass uses flipped winding and clip distances (`scene_clip.wgsl`) or the oblique near
 //! plane.
 
 mod frame;
 mod gpu;
 mod offscreen;
-pub mod peers;
 mod scene_gpu;
 pub mod timing;
 
 pub use frame::{DebugView, FrameReport, Mode, RenderOptions, Renderer, BACKGROUND, MASK_SHADER};
+/// The peer techniques (the glossy-peers crate), which the renderer draws in its peer modes.
+pub use glossy_peers as peers;
 pub use gpu::{BackendChoice, Gpu};
 pub use offscreen::{read_texture, render_to_image, OFFSCREEN_FORMAT};
 pub use peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
@@ -35,9 +36,22 @@ pub const FAR_M: f32 = 500.0;
 /// Errors of the renderer.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
+    /// A peer technique rejected its inputs.
+    #[error(transparent)]
+    Peer(#[from] glossy_peers::PeerError),
     /// No adapter could be opened on the requested backends (each attempt's reason given).
     #[error("no usable GPU adapter ({0}); on a machine without a GPU install Mesa's lavapipe (apt-get install mesa-vulkan-drivers libvulkan1)")]
     NoAdapter(String),
+    /// The backend asked for is not in this build of wgpu on this platform.
+    #[error(
+        "the {backend} backend is not available on this platform (this build has {available})"
+    )]
+    BackendUnavailable {
+        /// The backend asked for (`metal`, `dx12`, ...).
+        backend: &'static str,
+        /// The backends this build has, comma-separated.
+        available: String,
+    },
     /// The output size is zero or above the device's texture limit.
     #[error("image size {width}x{height} is not within 1..={max} pixels per side on this adapter")]
     InvalidSize {
