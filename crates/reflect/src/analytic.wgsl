@@ -4,7 +4,7 @@
 //
 // Keep the formulas in sync with glossy-optics (`attenuation`, `fresnel_dielectric`,
 // `relative_blur_radius`).
-// Vertex stage: the full-screen triangle of fullscreen.wgsl.
+// Vertex stage: the full-screen triangle of fullscreen.wgsl; fresnel.wgsl is prepended.
 
 // Keep in sync with `AnalyticUniforms` in frame.rs.
 struct AnalyticUniforms {
@@ -26,19 +26,6 @@ struct AnalyticUniforms {
 // Bound as unfilterable float rather than texture_depth_2d: GLSL cannot textureLoad depth
 // textures, and WebGPU allows depth formats in unfilterable-float bindings.
 @group(0) @binding(1) var reflection_depth: texture_2d<f32>;
-
-// Exact unpolarised Fresnel reflectance of a dielectric seen from air.
-fn fresnel_dielectric(cos_i_in: f32, ior: f32) -> f32 {
-    let cos_i = clamp(cos_i_in, 0.0, 1.0);
-    let sin_t2 = (1.0 - cos_i * cos_i) / (ior * ior);
-    if sin_t2 >= 1.0 {
-        return 1.0;
-    }
-    let cos_t = sqrt(1.0 - sin_t2);
-    let rs = (cos_i - ior * cos_t) / (cos_i + ior * cos_t);
-    let rp = (cos_t - ior * cos_i) / (cos_t + ior * cos_i);
-    return 0.5 * (rs * rs + rp * rp);
-}
 
 fn attenuation(d_in: f32, h_in: f32, e: f32) -> f32 {
     let d = max(d_in, 1e-3);

@@ -13,7 +13,7 @@
 // to the floor than the centre's is seen with a narrower lobe, so it is fetched sharper and
 // weighted by that lobe's density at this offset (no halos at contacts, see fs_main).
 // The result is scaled by the directional albedo E(theta, a): Fresnel and masking, no height fade.
-// Vertex stage: the full-screen triangle of fullscreen.wgsl.
+// Vertex stage: the full-screen triangle of fullscreen.wgsl; fresnel.wgsl is prepended.
 
 // Keep in sync with `GgxUniforms` in ggx.rs.
 struct GgxUniforms {
@@ -363,19 +363,6 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         color = textureSampleLevel(reflection, trilinear, t.uv, 0.0);
     }
     return vec4<f32>(color.rgb * energy(row), color.a);
-}
-
-// Exact unpolarised Fresnel reflectance of a dielectric seen from air (as in analytic.wgsl).
-fn fresnel_dielectric(cos_i_in: f32, ior: f32) -> f32 {
-    let cos_i = clamp(cos_i_in, 0.0, 1.0);
-    let sin_t2 = (1.0 - cos_i * cos_i) / (ior * ior);
-    if sin_t2 >= 1.0 {
-        return 1.0;
-    }
-    let cos_t = sqrt(1.0 - sin_t2);
-    let rs = (cos_i - ior * cos_t) / (cos_i + ior * cos_t);
-    let rp = (cos_t - ior * cos_i) / (cos_t + ior * cos_i);
-    return 0.5 * (rs * rs + rp * rp);
 }
 
 // The smooth floor (roughness 0): the sharp mirror times the exact Fresnel factor of the view

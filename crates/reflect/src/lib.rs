@@ -186,7 +186,7 @@ pub mod shaders {
     /// Attenuation planes (paper figure 7), drawn into the reflection buffer.
     pub const ATTENUATION: &str = include_str!("attenuation.wgsl");
     /// Exact per-pixel attenuation A(d, h) over the reflection buffer.
-    pub const ANALYTIC: &str = include_str!("analytic.wgsl");
+    pub const ANALYTIC: &str = concat!(include_str!("fresnel.wgsl"), include_str!("analytic.wgsl"));
     /// The 4x4 blur at reflection resolution.
     pub const BLUR: &str = include_str!("blur.wgsl");
     /// Bilinear upscale and additive composite into the floor's mask (stencil or depth).
@@ -196,7 +196,10 @@ pub mod shaders {
     /// One 2x2 level of the GGX model's mip chain.
     pub const DOWNSAMPLE: &str = include_str!("downsample.wgsl");
     /// The GGX model's lobe filter and energy.
-    pub const GGX_FILTER: &str = include_str!("ggx_filter.wgsl");
+    pub const GGX_FILTER: &str = concat!(
+        include_str!("fresnel.wgsl"),
+        include_str!("ggx_filter.wgsl")
+    );
     /// Every shader with its name.
     pub const ALL: [(&str, &str); 7] = [
         ("fullscreen.wgsl", FULLSCREEN),
