@@ -104,21 +104,27 @@ def write_png_srgb(path: Path, srgb: np.ndarray) -> None:
 
 
 def _radiance(export: Export, material: dict):
-    """Area-emitter radiance of a material: linear texture x base colour, or a constant."""
+    """Area-emitter radiance of a material: linear texture x base colour, or a constant, plus
+    the material's constant emission (glossy adds `emissive_factor` unlit; an emissive
+    *texture* is not reproduced here, see docs/export-format.md)."""
     import mitsuba as mi
 
     factor = np.array(material["base_color_factor"][:3], dtype=np.float32)
+    emissive = np.zeros(3, dtype=np.float32)
+    if not material.get("emissive_texture"):
+        emissive = np.array(material.get("emissive_factor", [0.0, 0.0, 0.0]), dtype=np.float32)
     tex = material.get("texture")
     if not tex:
-        return {"type": "rgb", "value": factor.tolist()}
+        return {"type": "rgb", "value": (factor + emissive).tolist()}
     srgb = read_png_srgb(export.root / tex)
-    linear = (_srgb_to_linear(srgb) * factor).astype(np.float32)
+    linear = (_srgb_to_linear(srgb) * factor + emissive).astype(np.float32)
+    wrap = (material.get("sampler") or {}).get("wrap_u", "repeat")
     return {
         "type": "bitmap",
         "bitmap": mi.Bitmap(np.ascontiguousarray(linear)),
         "raw": True,
         "filter_type": "bilinear",
-        "wrap_mode": "repeat",
+        "wrap_mode": {"clamp_to_edge": "clamp", "mirrored_repeat": "mirror"}.get(wrap, "repeat"),
     }
 
 

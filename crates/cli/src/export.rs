@@ -3,8 +3,11 @@
 //!
 //! The folder holds `scene.json` (camera, image size, floor plane and material, background,
 //! shading, the render options, and the list of meshes and materials), one binary PLY per mesh
-//! (positions, normals, UVs, triangles) under `meshes/`, and every texture as an sRGB PNG under
-//! `textures/`. It is written into a temporary sibling folder and renamed into place at the
+//! (positions, normals, UVs, triangles, and vertex colours where a mesh has any) under
+//! `meshes/`, and every texture as an sRGB PNG under `textures/`. What the renderer computes
+//! per pixel is baked where a plain mesh format can hold it: the base colour's
+//! `KHR_texture_transform` into the UVs, `COLOR_0` into the PLY; emission, alpha mode and
+//! samplers are material entries (see `docs/export-format.md` for what is not exported). It is written into a temporary sibling folder and renamed into place at the
 //! end, so a failure never leaves a partial export.
 
 use crate::args::ExportArgs;
@@ -12,7 +15,10 @@ use crate::scene_args;
 use anyhow::{bail, Context, Result};
 use glossy_reflect::{Attenuation, PlaneOrientation};
 use glossy_renderer::{Mode, RenderOptions, BACKGROUND};
-use glossy_scene::{Mesh, NamedView, Scene, Texture};
+use glossy_scene::{
+    AlphaMode, Filter, Material, Mesh, NamedView, Sampler, Scene, Texture, UvTransform, Vertex,
+    Wrap,
+};
 use serde_json::json;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -180,7 +186,12 @@ pub fn write_export(
     let mut meshes = Vec::new();
     for (i, m) in scene.meshes.iter().enumerate() {
         let file = format!("meshes/{i:03}-{}.ply", slug(&m.name));
-        write_ply(&dir.join(&file), m).with_context(|| format!("writing mesh `{}`", m.name))?;
+        let uv = scene
+            .materials
+            .get(m.material)
+            .map_or(UvTransform::IDENTITY, |material| material.base_color_uv);
+        write_ply_with_uv(&dir.join(&file), m, &uv)
+            .with_context(|| format!("writing mesh `{}`", m.name))?;
         meshes.push(json!({
             "name": m.name,
             "file": file,
@@ -188,17 +199,34 @@ pub fn write_export(
             "vertices": m.vertices.len(),
             "triangles": m.triangle_count(),
             "is_floor": Some(i) == floor_mesh,
+            "vertex_colors": has_vertex_colors(m),
         }));
     }
     let materials: Vec<_> = scene
         .materials
         .iter()
         .map(|m| {
+            let (alpha_mode, alpha_cutoff) = match m.alpha_mode {
+                AlphaMode::Opaque => ("opaque", None),
+                AlphaMode::Mask { cutoff } => ("mask", Some(cutoff)),
+                AlphaMode::Blend => ("blend", None),
+            };
             json!({
                 "name": m.name,
                 "base_color_factor": m.base_color_factor,
                 "texture": m.base_color_texture.and_then(|t| texture_files.get(t)),
                 "unlit": m.unlit,
+                "sampler": sampler_json(&m.base_color_sampler),
+                "emissive_factor": m.emissive_factor,
+                "emissive_texture": m.emissive_texture.and_then(|t| texture_files.get(t)),
+                "emissive_sampler": sampler_json(&m.emissive_sampler),
+                "emissive_uv_transform": emissive_uv_relative(m).map(|t| t.rows),
+                "alpha_mode": alpha_mode,
+                "alpha_cutoff": alpha_cutoff,
+                "metallic_roughness": m.metallic_roughness.map(|p| json!({
+                    "perceptual_roughness": p.perceptual_roughness,
+                    "metallic": p.metallic,
+                })),
             })
         })
         .collect();
@@ -215,6 +243,11 @@ pub fn write_export(
                 "fresnel": options.glossy.fresnel,
             },
             "texture_shown": options.floor_texture,
+            "pbr": scene.floor_pbr().map(|p| json!({
+                "perceptual_roughness": p.perceptual_roughness,
+                "metallic": p.metallic,
+                "base_color": p.base_color,
+            })),
         })
     });
     let aspect = size[0] as f32 / size[1].max(1) as f32;
@@ -230,6 +263,8 @@ pub fn write_export(
             "target": view.target.to_array(),
             "up": [0.0, 1.0, 0.0],
             "fov_y_deg": view.fov_y_deg,
+            "projection": if view.ortho_half_height_m.is_some() { "orthographic" } else { "perspective" },
+            "ortho_half_height_m": view.ortho_half_height_m,
             "width": size[0],
             "height": size[1],
             "aspect": aspect,
@@ -255,24 +290,107 @@ fn write_texture(path: &Path, t: &Texture) -> Result<()> {
     Ok(())
 }
 
+/// Whether any vertex of `m` has a colour other than white (only then does its PLY carry
+/// colours, so files of uncoloured scenes stay as they were).
+fn has_vertex_colors(m: &Mesh) -> bool {
+    m.vertices.iter().any(|v| v.color != Vertex::WHITE)
+}
+
+/// The sampler of a texture as `scene.json` spells it.
+fn sampler_json(s: &Sampler) -> serde_json::Value {
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => "repeat",
+        Wrap::ClampToEdge => "clamp_to_edge",
+        Wrap::MirroredRepeat => "mirrored_repeat",
+    };
+    let filter = |f: Filter| match f {
+        Filter::Nearest => "nearest",
+        Filter::Linear => "linear",
+    };
+    json!({
+        "wrap_u": wrap(s.wrap_u),
+        "wrap_v": wrap(s.wrap_v),
+        "mag_filter": filter(s.mag_filter),
+        "min_filter": filter(s.min_filter),
+        "mipmap_filter": s.mipmap_filter.map(filter),
+    })
+}
+
+/// The emissive texture's UV transform relative to the exported (already base-transformed)
+/// UVs: `emissive_uv * base_color_uv^-1`; `None` when it is the identity or the base
+/// transform cannot be inverted (a zero scale).
+fn emissive_uv_relative(m: &Material) -> Option<UvTransform> {
+    let [[a, b, c], [d, e, f]] = m.base_color_uv.rows;
+    let det = a * e - b * d;
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    // Inverse of the affine map [a b c; d e f].
+    let inv = [
+        [e / det, -b / det, (b * f - c * e) / det],
+        [-d / det, a / det, (c * d - a * f) / det],
+    ];
+    let [[p, q, r], [s, t, u]] = m.emissive_uv.rows;
+    let relative = UvTransform {
+        rows: [
+            [
+                p * inv[0][0] + q * inv[1][0],
+                p * inv[0][1] + q * inv[1][1],
+                p * inv[0][2] + q * inv[1][2] + r,
+            ],
+            [
+                s * inv[0][0] + t * inv[1][0],
+                s * inv[0][1] + t * inv[1][1],
+                s * inv[0][2] + t * inv[1][2] + u,
+            ],
+        ],
+    };
+    let identity = relative
+        .rows
+        .iter()
+        .flatten()
+        .zip(UvTransform::IDENTITY.rows.iter().flatten())
+        .all(|(x, y)| (x - y).abs() < 1e-6);
+    (!identity).then_some(relative)
+}
+
 /// A mesh as binary little-endian PLY: `x y z nx ny nz u v` floats per vertex, `uchar int` index
 /// lists of 3 per face.
 pub fn write_ply(path: &Path, m: &Mesh) -> Result<()> {
+    write_ply_with_uv(path, m, &UvTransform::IDENTITY)
+}
+
+/// [`write_ply`] with `uv` (the material's base colour `KHR_texture_transform`) applied to
+/// the UVs, and, where the mesh has vertex colours, `r g b a` floats (linear, in [0, 1])
+/// after them.
+pub fn write_ply_with_uv(path: &Path, m: &Mesh, uv: &UvTransform) -> Result<()> {
+    let colors = has_vertex_colors(m);
     let header = format!(
         "ply\nformat binary_little_endian 1.0\ncomment glossy export: {}\nelement vertex {}\n\
          property float x\nproperty float y\nproperty float z\n\
          property float nx\nproperty float ny\nproperty float nz\n\
-         property float u\nproperty float v\n\
+         property float u\nproperty float v\n{}\
          element face {}\nproperty list uchar int vertex_indices\nend_header\n",
         m.name.replace(['\n', '\r'], " "),
         m.vertices.len(),
+        if colors {
+            "property float r\nproperty float g\nproperty float b\nproperty float a\n"
+        } else {
+            ""
+        },
         m.triangle_count()
     );
-    let mut bytes = Vec::with_capacity(header.len() + m.vertices.len() * 32 + m.indices.len() * 5);
+    let mut bytes = Vec::with_capacity(header.len() + m.vertices.len() * 48 + m.indices.len() * 5);
     bytes.extend_from_slice(header.as_bytes());
     for v in &m.vertices {
-        for x in v.position.iter().chain(&v.normal).chain(&v.uv) {
+        let uv = uv.apply(v.uv);
+        for x in v.position.iter().chain(&v.normal).chain(&uv) {
             bytes.extend_from_slice(&x.to_le_bytes());
+        }
+        if colors {
+            for x in v.color_linear() {
+                bytes.extend_from_slice(&x.to_le_bytes());
+            }
         }
     }
     for tri in m.indices.chunks_exact(3) {

@@ -106,6 +106,7 @@ pub fn view(args: &SceneArgs, scene: &Scene) -> Result<NamedView> {
             eye,
             target,
             fov_y_deg: DEFAULT_FOV_DEG,
+            ortho_half_height_m: None,
         },
         // A file's scene has no `paper` view: the flag's default then means the scene's first
         // view (its first camera, else `default`).
@@ -116,6 +117,7 @@ pub fn view(args: &SceneArgs, scene: &Scene) -> Result<NamedView> {
                 eye: Vec3::new(0.0, 1.6, 4.0),
                 target: Vec3::ZERO,
                 fov_y_deg: DEFAULT_FOV_DEG,
+                ortho_half_height_m: None,
             },
         },
         _ => scene.view(&args.view)?.clone(),

@@ -367,6 +367,7 @@ impl Renderer {
                 &mut pass,
                 &self.pipelines,
                 &self.main_view.1,
+                camera.eye_world(),
                 options.floor_texture,
                 reflected.is_some() || peer.is_some() || options.debug == DebugView::StencilMask,
             );

@@ -59,16 +59,27 @@ pub enum RenderError {
     Gpu(String),
 }
 
-/// The camera of a named view for an image of `size`.
+/// The camera of a named view for an image of `size`: perspective, or orthographic where the
+/// view has [`NamedView::ortho_half_height_m`] (its width then follows the image's aspect
+/// ratio). Both use [`NEAR_M`] and [`FAR_M`]; the mirrored camera of glossy-reflect is the same
+/// projection behind the reflected view matrix, so reflections work under either.
 pub fn camera_for_view(view: &NamedView, size: [u32; 2]) -> CameraView {
-    CameraView::look_at(
-        view.eye,
-        view.target,
-        view.fov_y_deg,
-        size[0] as f32 / size[1].max(1) as f32,
-        NEAR_M,
-        FAR_M,
-    )
+    let aspect = size[0] as f32 / size[1].max(1) as f32;
+    let camera = CameraView::look_at(view.eye, view.target, view.fov_y_deg, aspect, NEAR_M, FAR_M);
+    match view.ortho_half_height_m {
+        Some(half_height_m) => CameraView {
+            clip_from_view: glam::Mat4::orthographic_rh(
+                -half_height_m * aspect,
+                half_height_m * aspect,
+                -half_height_m,
+                half_height_m,
+                NEAR_M,
+                FAR_M,
+            ),
+            ..camera
+        },
+        None => camera,
+    }
 }
 
 /// The reflector plane of a scene, as glossy-reflect takes it.

@@ -1,6 +1,8 @@
-// The reference renderer's scene shader: textured, optionally Lambert-lit triangles. Used for the
-// main pass and, with the mirrored camera, for the reflected pass; `scene_clip.wgsl` adds the
-// vertex entry point that clips below the reflector with hardware clip distances.
+// The reference renderer's scene shader: textured, optionally Lambert-lit triangles with vertex
+// colours, alpha mask/blend and emission. Used for the main pass and, with the mirrored camera,
+// for the reflected pass, so every material feature looks the same in the mirror;
+// `scene_clip.wgsl` adds the vertex entry point that clips below the reflector with hardware clip
+// distances (keep its outputs in sync with `VertexOut` here).
 
 // Keep in sync with `ViewUniforms` in scene_gpu.rs.
 struct ViewUniforms {
@@ -15,25 +17,38 @@ struct ViewUniforms {
 struct MaterialUniforms {
     // Linear RGBA multiplier of the base colour texture.
     base_color_factor: vec4<f32>,
-    // x: 1 when the material is unlit (emitters, markers).
+    // rgb: linear emission added after lighting; w unused.
+    emissive_factor: vec4<f32>,
+    // x: 1 when the material is unlit (emitters, markers); y: alpha mode (0 opaque, 1 mask,
+    // 2 blend); z: alpha cutoff of mask mode.
     flags: vec4<f32>,
+    // Rows of the 2x3 UV transforms (KHR_texture_transform): uv' = (dot(r0, (u, v, 1)), dot(r1, ...)).
+    base_uv_row0: vec4<f32>,
+    base_uv_row1: vec4<f32>,
+    emissive_uv_row0: vec4<f32>,
+    emissive_uv_row1: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> view: ViewUniforms;
 @group(1) @binding(0) var<uniform> material: MaterialUniforms;
 @group(1) @binding(1) var base_color: texture_2d<f32>;
 @group(1) @binding(2) var base_sampler: sampler;
+@group(1) @binding(3) var emissive_texture: texture_2d<f32>;
+@group(1) @binding(4) var emissive_sampler: sampler;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
+    // Linear RGBA vertex colour (glTF COLOR_0; white without one).
+    @location(3) color: vec4<f32>,
 }
 
 struct VertexOut {
     @builtin(position) position: vec4<f32>,
     @location(0) normal_world: vec3<f32>,
     @location(1) uv: vec2<f32>,
+    @location(2) color: vec4<f32>,
 }
 
 @vertex
@@ -42,20 +57,44 @@ fn vs_main(in: VertexIn) -> VertexOut {
     out.position = view.clip_from_world * vec4<f32>(in.position, 1.0);
     out.normal_world = in.normal;
     out.uv = in.uv;
+    out.color = in.color;
     return out;
 }
 
 const AMBIENT: f32 = 0.35;
+const ALPHA_MASK: f32 = 1.0;
+const ALPHA_BLEND: f32 = 2.0;
+
+fn transform_uv(row0: vec4<f32>, row1: vec4<f32>, uv: vec2<f32>) -> vec2<f32> {
+    let p = vec3<f32>(uv, 1.0);
+    return vec2<f32>(dot(row0.xyz, p), dot(row1.xyz, p));
+}
 
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
-    let texel = textureSample(base_color, base_sampler, in.uv);
-    var color = texel.rgb * material.base_color_factor.rgb;
+    // Both samples come first, in uniform control flow (before the mask's discard), so their
+    // implicit derivatives are defined.
+    let texel = textureSample(base_color, base_sampler,
+        transform_uv(material.base_uv_row0, material.base_uv_row1, in.uv));
+    let emissive_texel = textureSample(emissive_texture, emissive_sampler,
+        transform_uv(material.emissive_uv_row0, material.emissive_uv_row1, in.uv));
+    let base = texel * material.base_color_factor * in.color;
+    let alpha_mode = material.flags.y;
+    if alpha_mode == ALPHA_MASK && base.a < material.flags.z {
+        discard;
+    }
+    var color = base.rgb;
     if view.light_dir.w > 0.5 && material.flags.x < 0.5 {
         // Lit in world space, so a mirrored object is lit exactly like the object itself.
         let n = normalize(in.normal_world);
         let diffuse = max(dot(n, view.light_dir.xyz), 0.0);
         color = color * (AMBIENT + (1.0 - AMBIENT) * diffuse);
     }
-    return vec4<f32>(color, 1.0);
+    // Emission is added unlit (glTF: emissive is not affected by lighting).
+    color = color + emissive_texel.rgb * material.emissive_factor.rgb;
+    var alpha = 1.0;
+    if alpha_mode == ALPHA_BLEND {
+        alpha = base.a;
+    }
+    return vec4<f32>(color, alpha);
 }

@@ -1,13 +1,24 @@
 //! The scene on the GPU: one vertex and one index buffer for all meshes, mipmapped sRGB
-//! textures, a bind group per material, and the two scene pipelines (main pass with stencil,
-//! mirrored pass with flipped winding and clipping).
+//! textures, a bind group per material (its samplers, UV transforms, alpha mode and emission),
+//! and the scene pipelines: main pass with stencil, mirrored pass with flipped winding and
+//! clipping, each in an opaque and a blended variant.
+//!
+//! Alpha BLEND is approximated: blended meshes (the importer gives each blended primitive its
+//! own mesh) are drawn after every opaque one, sorted back to front by the distance of their
+//! bounding-box centre from the eye (the mirrored eye in the mirrored pass), with depth test
+//! but no depth write. Triangles within one mesh are not sorted, so a self-overlapping
+//! transparent mesh can show its far side over its near side. In the main pass blended
+//! surfaces write the stencil like opaque ones, so the floor's reflection does not show
+//! through a transparent object standing in front of it.
 
 use crate::RenderError;
+use glam::Vec3;
 use glossy_reflect::{
     reflection_color_format, scene_stencil_state, ClipMethod, ReflectedView,
     REFLECTION_DEPTH_FORMAT, REFLECTOR_STENCIL_REFERENCE,
 };
-use glossy_scene::{Scene, Vertex};
+use glossy_scene::{AlphaMode, Filter, Material, Sampler, Scene, UvTransform, Vertex, Wrap};
+use std::collections::HashMap;
 use wgpu::util::DeviceExt;
 
 /// WGSL of the scene shader.
@@ -38,9 +49,33 @@ const _: () = assert!(size_of::<ViewUniforms>() == 96);
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 struct MaterialUniforms {
     base_color_factor: [f32; 4],
+    /// rgb: linear emission; w unused.
+    emissive_factor: [f32; 4],
+    /// x: unlit; y: alpha mode (0 opaque, 1 mask, 2 blend); z: alpha cutoff.
     flags: [f32; 4],
+    base_uv_rows: [[f32; 4]; 2],
+    emissive_uv_rows: [[f32; 4]; 2],
 }
-const _: () = assert!(size_of::<MaterialUniforms>() == 32);
+const _: () = assert!(size_of::<MaterialUniforms>() == 112);
+
+impl MaterialUniforms {
+    fn new(material: &Material) -> Self {
+        let rows = |t: &UvTransform| t.rows.map(|[a, b, c]| [a, b, c, 0.0]);
+        let (mode, cutoff) = match material.alpha_mode {
+            AlphaMode::Opaque => (0.0, 0.0),
+            AlphaMode::Mask { cutoff } => (1.0, cutoff),
+            AlphaMode::Blend => (2.0, 0.0),
+        };
+        let [r, g, b] = material.emissive_factor;
+        Self {
+            base_color_factor: material.base_color_factor,
+            emissive_factor: [r, g, b, 0.0],
+            flags: [if material.unlit { 1.0 } else { 0.0 }, mode, cutoff, 0.0],
+            base_uv_rows: rows(&material.base_color_uv),
+            emissive_uv_rows: rows(&material.emissive_uv),
+        }
+    }
+}
 
 /// Format of the main pass's depth-stencil buffer.
 pub const MAIN_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
@@ -52,6 +87,9 @@ pub struct ScenePipelines {
     material_layout: wgpu::BindGroupLayout,
     main: wgpu::RenderPipeline,
     reflected: wgpu::RenderPipeline,
+    /// Alpha-blended variants: same shaders, blending "over", no depth write.
+    main_blend: wgpu::RenderPipeline,
+    reflected_blend: wgpu::RenderPipeline,
     clip_method: ClipMethod,
 }
 
@@ -112,6 +150,22 @@ impl ScenePipelines {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -132,14 +186,17 @@ impl ScenePipelines {
         let vertex_layout = wgpu::VertexBufferLayout {
             array_stride: size_of::<Vertex>() as u64,
             step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2],
+            attributes: &wgpu::vertex_attr_array![
+                0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Unorm16x4
+            ],
         };
         let pipeline = |label: &str,
                         module: &wgpu::ShaderModule,
                         entry: &str,
                         format: wgpu::TextureFormat,
                         depth: wgpu::DepthStencilState,
-                        front_face: wgpu::FrontFace| {
+                        front_face: wgpu::FrontFace,
+                        blend: Option<wgpu::BlendState>| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&layout),
@@ -160,50 +217,84 @@ impl ScenePipelines {
                     module,
                     entry_point: Some("fs_main"),
                     compilation_options: Default::default(),
-                    targets: &[Some(format.into())],
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
                 }),
                 multiview_mask: None,
                 cache: None,
             })
+        };
+        // Blended surfaces test depth but do not write it, so those behind still show.
+        let no_depth_write = |mut depth: wgpu::DepthStencilState| {
+            depth.depth_write_enabled = Some(false);
+            depth
+        };
+        let blend = Some(wgpu::BlendState::ALPHA_BLENDING);
+        let main_depth = wgpu::DepthStencilState {
+            format: MAIN_DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: scene_stencil_state(),
+            bias: wgpu::DepthBiasState::default(),
         };
         let main = pipeline(
             "scene main",
             &plain,
             "vs_main",
             output_format,
-            wgpu::DepthStencilState {
-                format: MAIN_DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: scene_stencil_state(),
-                bias: wgpu::DepthBiasState::default(),
-            },
+            main_depth.clone(),
             wgpu::FrontFace::Ccw,
+            None,
+        );
+        let main_blend = pipeline(
+            "scene main blended",
+            &plain,
+            "vs_main",
+            output_format,
+            no_depth_write(main_depth),
+            wgpu::FrontFace::Ccw,
+            blend,
         );
         let (module, entry) = match &clipped {
             Some(module) => (module, "vs_clipped"),
             None => (&plain, "vs_main"),
+        };
+        let reflected_depth = wgpu::DepthStencilState {
+            format: REFLECTION_DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: wgpu::StencilState::default(),
+            bias: wgpu::DepthBiasState::default(),
         };
         let reflected = pipeline(
             "scene reflected",
             module,
             entry,
             reflection_color_format(device),
-            wgpu::DepthStencilState {
-                format: REFLECTION_DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: wgpu::StencilState::default(),
-                bias: wgpu::DepthBiasState::default(),
-            },
+            reflected_depth.clone(),
             // A reflection flips handedness (ReflectedView::front_face).
             wgpu::FrontFace::Cw,
+            None,
+        );
+        let reflected_blend = pipeline(
+            "scene reflected blended",
+            module,
+            entry,
+            reflection_color_format(device),
+            no_depth_write(reflected_depth),
+            wgpu::FrontFace::Cw,
+            blend,
         );
         Self {
             view_layout,
             material_layout,
             main,
             reflected,
+            main_blend,
+            reflected_blend,
             clip_method,
         }
     }
@@ -243,6 +334,10 @@ struct Draw {
     indices: std::ops::Range<u32>,
     material: usize,
     is_reflector: bool,
+    /// Alpha-blended: drawn after the opaque draws, back to front.
+    blended: bool,
+    /// Centre of the mesh's bounding box in world space, the blended draws' sort key.
+    center_world: Vec3,
 }
 
 /// A scene uploaded to the GPU.
@@ -281,10 +376,23 @@ impl GpuScene {
             let start = indices.len() as u32;
             vertices.extend_from_slice(&mesh.vertices);
             indices.extend(mesh.indices.iter().map(|&ix| ix + base));
+            let mut bounds = glossy_scene::Aabb::EMPTY;
+            for v in &mesh.vertices {
+                bounds.extend(v.position());
+            }
             draws.push(Draw {
                 indices: start..indices.len() as u32,
                 material: mesh.material,
                 is_reflector: Some(i) == reflector_mesh,
+                blended: scene
+                    .materials
+                    .get(mesh.material)
+                    .is_some_and(Material::is_blended),
+                center_world: if bounds.is_empty() {
+                    Vec3::ZERO
+                } else {
+                    bounds.center()
+                },
             });
         }
         let bytes = (vertices.len() * size_of::<Vertex>()) as u64;
@@ -313,17 +421,15 @@ impl GpuScene {
             usage: wgpu::BufferUsages::INDEX,
         });
 
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("scene trilinear repeat"),
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            address_mode_w: wgpu::AddressMode::Repeat,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            anisotropy_clamp: 8,
-            ..Default::default()
-        });
+        let mut samplers: HashMap<Sampler, wgpu::Sampler> = HashMap::new();
+        for m in &scene.materials {
+            for key in [m.base_color_sampler, m.emissive_sampler] {
+                samplers
+                    .entry(key)
+                    .or_insert_with(|| create_sampler(device, &key));
+            }
+        }
+        let default_sampler = create_sampler(device, &Sampler::default());
         let max_side = limits.max_texture_dimension_2d;
         let mut textures = Vec::with_capacity(scene.textures.len());
         for texture in &scene.textures {
@@ -340,49 +446,65 @@ impl GpuScene {
             queue,
             &glossy_scene::solid_color_texture("white", [255, 255, 255, 255]),
         );
-        let material_group =
-            |label: &str, factor: [f32; 4], unlit: bool, view: &wgpu::TextureView| {
-                let uniforms = MaterialUniforms {
-                    base_color_factor: factor,
-                    flags: [if unlit { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0],
-                };
-                let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some(label),
-                    contents: bytemuck::bytes_of(&uniforms),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                });
-                device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some(label),
-                    layout: &pipelines.material_layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: buffer.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: wgpu::BindingResource::TextureView(view),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 2,
-                            resource: wgpu::BindingResource::Sampler(&sampler),
-                        },
-                    ],
-                })
+        let black = upload_texture(
+            device,
+            queue,
+            &glossy_scene::solid_color_texture("black", [0, 0, 0, 255]),
+        );
+        let material_group = |material: &Material| {
+            let base = pick(&textures, material.base_color_texture, &white);
+            // Without an emissive texture the emission is the factor alone (times white).
+            let no_emissive_texture = if material.is_emissive() {
+                &white
+            } else {
+                &black
             };
-        let materials = scene
-            .materials
-            .iter()
-            .map(|m| {
-                let view = m
-                    .base_color_texture
-                    .and_then(|t| textures.get(t))
-                    .unwrap_or(&white);
-                material_group(&m.name, m.base_color_factor, m.unlit, view)
+            let emissive = pick(&textures, material.emissive_texture, no_emissive_texture);
+            let base_sampler = samplers
+                .get(&material.base_color_sampler)
+                .unwrap_or(&default_sampler);
+            let emissive_sampler = samplers
+                .get(&material.emissive_sampler)
+                .unwrap_or(&default_sampler);
+            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(&material.name),
+                contents: bytemuck::bytes_of(&MaterialUniforms::new(material)),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(&material.name),
+                layout: &pipelines.material_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: buffer.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(base),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::Sampler(base_sampler),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: wgpu::BindingResource::TextureView(emissive),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: wgpu::BindingResource::Sampler(emissive_sampler),
+                    },
+                ],
             })
-            .collect();
-        let black_floor =
-            material_group("floor without texture", [0.0, 0.0, 0.0, 1.0], true, &white);
+        };
+        let materials = scene.materials.iter().map(material_group).collect();
+        let black_floor = material_group(&Material {
+            name: "floor without texture".into(),
+            base_color_factor: [0.0, 0.0, 0.0, 1.0],
+            unlit: true,
+            ..Material::default()
+        });
         Ok(Self {
             vertices: vertex_buffer,
             indices: index_buffer,
@@ -404,13 +526,26 @@ impl GpuScene {
         self.triangles - self.reflector_triangles
     }
 
-    /// Draws the scene in the main pass: the reflector with stencil reference
-    /// [`REFLECTOR_STENCIL_REFERENCE`] when `mask_reflector`, everything else with 0.
+    /// The draws in drawing order for an eye at `eye_world`: the opaque ones as the scene
+    /// lists them, then the blended ones from the farthest to the nearest.
+    fn ordered(&self, eye_world: Vec3) -> impl Iterator<Item = &Draw> {
+        let mut blended: Vec<&Draw> = self.draws.iter().filter(|d| d.blended).collect();
+        blended.sort_by(|a, b| {
+            let distance = |d: &Draw| d.center_world.distance_squared(eye_world);
+            distance(b).total_cmp(&distance(a))
+        });
+        self.draws.iter().filter(|d| !d.blended).chain(blended)
+    }
+
+    /// Draws the scene in the main pass, seen from `eye_world` (the blended meshes' order):
+    /// the reflector with stencil reference [`REFLECTOR_STENCIL_REFERENCE`] when
+    /// `mask_reflector`, everything else with 0.
     pub fn draw_main(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         pipelines: &ScenePipelines,
         view: &wgpu::BindGroup,
+        eye_world: Vec3,
         floor_texture: bool,
         mask_reflector: bool,
     ) {
@@ -418,7 +553,12 @@ impl GpuScene {
         pass.set_bind_group(0, view, &[]);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
         pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
-        for draw in &self.draws {
+        let mut blending = false;
+        for draw in self.ordered(eye_world) {
+            if draw.blended && !blending {
+                pass.set_pipeline(&pipelines.main_blend);
+                blending = true;
+            }
             let material = if draw.is_reflector && !floor_texture {
                 &self.black_floor
             } else {
@@ -448,11 +588,66 @@ impl GpuScene {
         pass.set_bind_group(0, view_bind_group, &[]);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
         pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
-        for draw in self.draws.iter().filter(|d| !d.is_reflector) {
+        // Drawing the unmirrored geometry through the mirrored camera is the same as seeing
+        // it from the mirrored eye: that is the blended meshes' sort key here.
+        let mirrored_eye = view.reflected_from_world.transform_point3(view.eye_world);
+        let mut blending = false;
+        for draw in self.ordered(mirrored_eye).filter(|d| !d.is_reflector) {
+            if draw.blended && !blending {
+                pass.set_pipeline(&pipelines.reflected_blend);
+                blending = true;
+            }
             pass.set_bind_group(1, &self.materials[draw.material], &[]);
             pass.draw_indexed(draw.indices.clone(), 0, 0..1);
         }
     }
+}
+
+/// Texture `index` of the scene's uploaded `textures`, or `fallback` without one.
+fn pick<'a>(
+    textures: &'a [wgpu::TextureView],
+    index: Option<usize>,
+    fallback: &'a wgpu::TextureView,
+) -> &'a wgpu::TextureView {
+    index.and_then(|t| textures.get(t)).unwrap_or(fallback)
+}
+
+/// A wgpu sampler for a material's [`Sampler`]. Anisotropic filtering (8x, as before samplers
+/// were read) only where every filter is linear: wgpu requires that.
+fn create_sampler(device: &wgpu::Device, key: &Sampler) -> wgpu::Sampler {
+    let address = |wrap: Wrap| match wrap {
+        Wrap::Repeat => wgpu::AddressMode::Repeat,
+        Wrap::ClampToEdge => wgpu::AddressMode::ClampToEdge,
+        Wrap::MirroredRepeat => wgpu::AddressMode::MirrorRepeat,
+    };
+    let filter = |f: Filter| match f {
+        Filter::Nearest => wgpu::FilterMode::Nearest,
+        Filter::Linear => wgpu::FilterMode::Linear,
+    };
+    let mipmap_filter = match key.mipmap_filter {
+        Some(Filter::Linear) => wgpu::MipmapFilterMode::Linear,
+        _ => wgpu::MipmapFilterMode::Nearest,
+    };
+    let trilinear = key.mag_filter == Filter::Linear
+        && key.min_filter == Filter::Linear
+        && key.mipmap_filter == Some(Filter::Linear);
+    device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("scene material"),
+        address_mode_u: address(key.wrap_u),
+        address_mode_v: address(key.wrap_v),
+        address_mode_w: wgpu::AddressMode::Repeat,
+        mag_filter: filter(key.mag_filter),
+        min_filter: filter(key.min_filter),
+        mipmap_filter,
+        // Without mipmaps (glTF minFilter NEAREST or LINEAR) only level 0 is read.
+        lod_max_clamp: if key.mipmap_filter.is_some() {
+            32.0
+        } else {
+            0.0
+        },
+        anisotropy_clamp: if trilinear { 8 } else { 1 },
+        ..Default::default()
+    })
 }
 
 fn upload_texture(

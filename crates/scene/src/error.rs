@@ -83,8 +83,8 @@ pub enum SceneError {
         texture_count: usize,
     },
 
-    /// A material's colour factor is not finite.
-    #[error("material {material:?} has a non-finite base colour factor")]
+    /// A material's base colour or emissive factor is not finite.
+    #[error("material {material:?} has a non-finite base colour or emissive factor")]
     NonFiniteMaterial {
         /// Name of the offending material.
         material: String,

@@ -351,8 +351,7 @@ fn add_quad(
             srgb_to_linear(options.color_srgb[2]),
             1.0,
         ],
-        base_color_texture: None,
-        unlit: false,
+        ..Material::default()
     });
     let mut mesh = Mesh::new("ground", material);
     for (p, uv) in corners {
@@ -385,6 +384,7 @@ pub fn frame_bounds(bounds: &Aabb, floor_y: f32) -> Option<NamedView> {
         // A little below the centre, so the reflection under the object is in the picture.
         target: center - Vec3::Y * (0.25 * bounds.size().y),
         fov_y_deg: DEFAULT_FOV_DEG,
+        ortho_half_height_m: None,
     };
     view.validate().ok().map(|()| view)
 }

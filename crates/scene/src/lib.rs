@@ -24,7 +24,10 @@ pub use error::SceneError;
 pub use glam::{Mat4, Vec3};
 pub use limits::{fit_to_limits, gpu_bytes, LimitError, SceneLimits};
 pub use mesh::{Mesh, Vertex};
-pub use scene::{Aabb, Material, NamedView, Plane, Reflector, Scene};
+pub use scene::{
+    Aabb, AlphaMode, Filter, FloorPbr, Material, MetallicRoughness, NamedView, Plane, Reflector,
+    Sampler, Scene, UvTransform, Wrap,
+};
 pub use texture::{
     linear_to_srgb, linear_to_srgb8, solid_color_texture, srgb_to_linear, MipLevel, Texture,
 };

@@ -2,7 +2,8 @@
 
 use glam::Vec3;
 
-/// GPU-ready vertex; keep in sync with the renderer's scene.wgsl (location 0 position, 1 normal, 2 uv).
+/// GPU-ready vertex; keep in sync with the renderer's scene.wgsl (location 0 position, 1 normal,
+/// 2 uv, 3 colour).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {
@@ -13,19 +14,40 @@ pub struct Vertex {
     /// Texture coordinate; the built-in scenes use roughly one unit per texture repeat, with the
     /// repeat sized in metres so texel density is uniform across surfaces.
     pub uv: [f32; 2],
+    /// Linear RGBA multiplier of the base colour (glTF `COLOR_0`), 0..=65535 for 0..=1; white
+    /// where a mesh has no vertex colours. 16 bits, not 8: linear dark tones band at 8 bits,
+    /// and f32 would grow every vertex by half for what is usually white.
+    pub color: [u16; 4],
 }
 
-// The renderer's vertex buffer layout hard-codes a 32-byte stride.
-const _: () = assert!(std::mem::size_of::<Vertex>() == 32);
+// The renderer's vertex buffer layout hard-codes a 40-byte stride.
+const _: () = assert!(std::mem::size_of::<Vertex>() == 40);
 
 impl Vertex {
+    /// [`Vertex::color`] of a vertex without colour: opaque white.
+    pub const WHITE: [u16; 4] = [u16::MAX; 4];
+
     /// Builds a vertex from glam types.
     pub fn new(position: Vec3, normal: Vec3, uv: [f32; 2]) -> Self {
         Self {
             position: position.to_array(),
             normal: normal.to_array(),
             uv,
+            color: Self::WHITE,
         }
+    }
+
+    /// The vertex colour as linear RGBA in [0, 1].
+    pub fn color_linear(&self) -> [f32; 4] {
+        self.color.map(|c| f32::from(c) / f32::from(u16::MAX))
+    }
+
+    /// Encodes linear RGBA in [0, 1] (clamped; NaN reads as 1) for [`Vertex::color`].
+    pub fn encode_color(rgba: [f32; 4]) -> [u16; 4] {
+        rgba.map(|c| {
+            let c = if c.is_nan() { 1.0 } else { c.clamp(0.0, 1.0) };
+            (c * f32::from(u16::MAX)).round() as u16
+        })
     }
 
     /// The position as a [`Vec3`].

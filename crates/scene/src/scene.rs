@@ -6,6 +6,11 @@ use glam::{Mat4, Vec3};
 use crate::{Mesh, SceneError, Texture};
 
 /// How a mesh is shaded.
+///
+/// The base colour is `base_color_factor * texture(base_color_uv(uv)) * vertex colour`; lit
+/// materials are Lambert-shaded, then the emission `emissive_factor *
+/// emissive_texture(emissive_uv(uv))` is added unlit (glTF's emissive, already multiplied by
+/// `KHR_materials_emissive_strength`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     /// Human-readable name, for debugging and error messages.
@@ -16,6 +21,44 @@ pub struct Material {
     pub base_color_texture: Option<usize>,
     /// shade without lighting (emitters, markers)
     pub unlit: bool,
+    /// Maps the vertex UV to the base colour texture's coordinates (`KHR_texture_transform`).
+    pub base_color_uv: UvTransform,
+    /// How the base colour texture is sampled.
+    pub base_color_sampler: Sampler,
+    /// Linear RGB emission added after lighting, in the units of the base colour (1 = as bright
+    /// as an unlit white surface); zero for non-emitters.
+    pub emissive_factor: [f32; 3],
+    /// Index into [`Scene::textures`] of the emissive texture (sRGB), if any.
+    pub emissive_texture: Option<usize>,
+    /// Maps the vertex UV to the emissive texture's coordinates.
+    pub emissive_uv: UvTransform,
+    /// How the emissive texture is sampled.
+    pub emissive_sampler: Sampler,
+    /// How alpha (base colour alpha times vertex alpha) is used.
+    pub alpha_mode: AlphaMode,
+    /// glTF's `pbrMetallicRoughness` factors where the material came from a glTF file
+    /// (`None` for the cathedral and for added ground planes); see [`Scene::floor_pbr`].
+    pub metallic_roughness: Option<MetallicRoughness>,
+}
+
+impl Default for Material {
+    /// A lit, opaque, white, untextured material without emission.
+    fn default() -> Self {
+        Self {
+            name: String::new(),
+            base_color_factor: [1.0; 4],
+            base_color_texture: None,
+            unlit: false,
+            base_color_uv: UvTransform::IDENTITY,
+            base_color_sampler: Sampler::default(),
+            emissive_factor: [0.0; 3],
+            emissive_texture: None,
+            emissive_uv: UvTransform::IDENTITY,
+            emissive_sampler: Sampler::default(),
+            alpha_mode: AlphaMode::Opaque,
+            metallic_roughness: None,
+        }
+    }
 }
 
 impl Material {
@@ -23,11 +66,156 @@ impl Material {
     pub fn textured(name: impl Into<String>, texture: usize) -> Self {
         Self {
             name: name.into(),
-            base_color_factor: [1.0; 4],
             base_color_texture: Some(texture),
-            unlit: false,
+            ..Self::default()
         }
     }
+
+    /// Whether the material is drawn in the blended (transparent) group.
+    pub fn is_blended(&self) -> bool {
+        self.alpha_mode == AlphaMode::Blend
+    }
+
+    /// Whether the material emits light.
+    pub fn is_emissive(&self) -> bool {
+        self.emissive_factor.iter().any(|&c| c > 0.0)
+    }
+}
+
+/// How a material's alpha is used (glTF `alphaMode`).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum AlphaMode {
+    /// Alpha is ignored; the surface is opaque.
+    #[default]
+    Opaque,
+    /// Fragments with alpha below `cutoff` are discarded (in the main and mirrored pass), the
+    /// rest are opaque.
+    Mask {
+        /// glTF `alphaCutoff` (default 0.5).
+        cutoff: f32,
+    },
+    /// Alpha-blended over what is behind. An approximation (see the renderer): blended
+    /// meshes are drawn after the opaque ones, sorted back to front by their centre, without
+    /// writing depth; triangles within one mesh are not sorted.
+    Blend,
+}
+
+/// An affine map of texture coordinates, `uv' = [m00 m01 m02; m10 m11 m12] (u, v, 1)`:
+/// `KHR_texture_transform`'s `T * R * S` (translation, rotation, scale).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UvTransform {
+    /// First row: u' = m[0][0] u + m[0][1] v + m[0][2].
+    pub rows: [[f32; 3]; 2],
+}
+
+impl UvTransform {
+    /// The identity.
+    pub const IDENTITY: UvTransform = UvTransform {
+        rows: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+    };
+
+    /// `KHR_texture_transform`: translation `offset`, rotation `rotation_rad` (counter-clockwise
+    /// in UV space, i.e. clockwise as seen on an image with v down, as the spec defines), scale.
+    pub fn from_offset_rotation_scale(
+        offset: [f32; 2],
+        rotation_rad: f32,
+        scale: [f32; 2],
+    ) -> Self {
+        let (s, c) = rotation_rad.sin_cos();
+        // The spec's matrices: T * R * S with R = [c s; -s c].
+        UvTransform {
+            rows: [
+                [c * scale[0], s * scale[1], offset[0]],
+                [-s * scale[0], c * scale[1], offset[1]],
+            ],
+        }
+    }
+
+    /// Applies the map to `uv`.
+    pub fn apply(&self, uv: [f32; 2]) -> [f32; 2] {
+        let [r0, r1] = self.rows;
+        [
+            r0[0] * uv[0] + r0[1] * uv[1] + r0[2],
+            r1[0] * uv[0] + r1[1] * uv[1] + r1[2],
+        ]
+    }
+
+    /// Whether this is the identity.
+    pub fn is_identity(&self) -> bool {
+        *self == Self::IDENTITY
+    }
+}
+
+/// How texture coordinates outside [0, 1] are handled (glTF sampler `wrapS`/`wrapT`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Wrap {
+    /// Tile (glTF's default).
+    #[default]
+    Repeat,
+    /// Use the edge texel.
+    ClampToEdge,
+    /// Tile, mirroring every other copy.
+    MirroredRepeat,
+}
+
+/// Texel filter (glTF sampler `magFilter`/`minFilter`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Filter {
+    /// Nearest texel.
+    Nearest,
+    /// Bilinear.
+    #[default]
+    Linear,
+}
+
+/// How a texture is sampled. The default is what glTF leaves to the implementation when a
+/// sampler is absent: repeat, trilinear.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Sampler {
+    /// Along u (glTF `wrapS`).
+    pub wrap_u: Wrap,
+    /// Along v (glTF `wrapT`).
+    pub wrap_v: Wrap,
+    /// Magnification filter.
+    pub mag_filter: Filter,
+    /// Minification filter within a mip level.
+    pub min_filter: Filter,
+    /// Filter between mip levels; `None` samples level 0 only (glTF's `NEAREST`/`LINEAR`
+    /// minification without mipmaps).
+    pub mipmap_filter: Option<Filter>,
+}
+
+impl Default for Sampler {
+    fn default() -> Self {
+        Self {
+            wrap_u: Wrap::Repeat,
+            wrap_v: Wrap::Repeat,
+            mag_filter: Filter::Linear,
+            min_filter: Filter::Linear,
+            mipmap_filter: Some(Filter::Linear),
+        }
+    }
+}
+
+/// glTF's `pbrMetallicRoughness` factors of a material (textures not included).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MetallicRoughness {
+    /// `roughnessFactor` in [0, 1] (perceptual roughness; GGX alpha is its square).
+    pub perceptual_roughness: f32,
+    /// `metallicFactor` in [0, 1].
+    pub metallic: f32,
+}
+
+/// The PBR description of the reflector's own material, for a physically based reflection
+/// model: where the floor came from glTF triangles, their material's factors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloorPbr {
+    /// glTF `roughnessFactor` in [0, 1] (perceptual roughness; GGX alpha = its square).
+    pub perceptual_roughness: f32,
+    /// glTF `metallicFactor` in [0, 1].
+    pub metallic: f32,
+    /// glTF `baseColorFactor`, linear RGBA (the base colour texture is not folded in).
+    pub base_color: [f32; 4],
 }
 
 /// An infinite plane: the points `p` with `normal.dot(p) + offset == 0`.
@@ -112,8 +300,13 @@ pub struct NamedView {
     pub eye: Vec3,
     /// A point the camera looks at, in metres.
     pub target: Vec3,
-    /// Vertical field of view in degrees.
+    /// Vertical field of view in degrees (of a perspective camera; an orthographic one keeps
+    /// a field of view for interactive use, e.g. the viewer switching to perspective).
     pub fov_y_deg: f32,
+    /// `Some(half height in metres)` for an orthographic camera (glTF `ymag`): the view
+    /// volume is `2 * half height` tall, as wide as the image's aspect ratio makes it.
+    /// `None`: perspective.
+    pub ortho_half_height_m: Option<f32>,
 }
 
 impl NamedView {
@@ -148,6 +341,13 @@ impl NamedView {
         }
         if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
             return Err(invalid("field of view must lie in (0, 180) degrees"));
+        }
+        if let Some(half_height_m) = self.ortho_half_height_m {
+            if !(half_height_m.is_finite() && half_height_m > 0.0) {
+                return Err(invalid(
+                    "an orthographic camera needs a finite, positive height",
+                ));
+            }
         }
         Ok(())
     }
@@ -238,6 +438,20 @@ impl Scene {
         self.reflector.and_then(|r| self.meshes.get(r.mesh))
     }
 
+    /// The glTF PBR factors of the reflector's material: `Some` where the reflector is made of
+    /// a glTF file's own triangles (see [`crate::floor`]), `None` for the cathedral, an added
+    /// ground plane, or no reflector.
+    pub fn floor_pbr(&self) -> Option<FloorPbr> {
+        let mesh = self.reflector_mesh()?;
+        let material = self.materials.get(mesh.material)?;
+        let pbr = material.metallic_roughness?;
+        Some(FloorPbr {
+            perceptual_roughness: pbr.perceptual_roughness,
+            metallic: pbr.metallic,
+            base_color: material.base_color_factor,
+        })
+    }
+
     /// Bounding box of all vertex positions ([`Aabb::EMPTY`] for a scene without vertices).
     pub fn bounds(&self) -> Aabb {
         let mut bounds = Aabb::EMPTY;
@@ -280,6 +494,22 @@ impl Scene {
             let texture = material.base_color_texture.map_or(u64::MAX, |t| t as u64);
             hash.write(&texture.to_le_bytes());
             hash.write(&[u8::from(material.unlit)]);
+            hash.write(
+                format!(
+                    "{:?}",
+                    (
+                        material.base_color_uv,
+                        material.base_color_sampler,
+                        material.emissive_factor,
+                        material.emissive_texture,
+                        material.emissive_uv,
+                        material.emissive_sampler,
+                        material.alpha_mode,
+                        material.metallic_roughness,
+                    )
+                )
+                .as_bytes(),
+            );
         }
         for texture in &self.textures {
             hash.write(texture.name.as_bytes());
@@ -297,6 +527,9 @@ impl Scene {
             hash.write(bytemuck::cast_slice(&view.eye.to_array()));
             hash.write(bytemuck::cast_slice(&view.target.to_array()));
             hash.write(&view.fov_y_deg.to_le_bytes());
+            if let Some(half_height_m) = view.ortho_half_height_m {
+                hash.write(&half_height_m.to_le_bytes());
+            }
         }
         hash.0
     }
@@ -318,12 +551,22 @@ impl Scene {
             }
         }
         for material in &self.materials {
-            if material.base_color_factor.iter().any(|c| !c.is_finite()) {
+            if material
+                .base_color_factor
+                .iter()
+                .chain(&material.emissive_factor)
+                .any(|c| !c.is_finite())
+            {
                 return Err(SceneError::NonFiniteMaterial {
                     material: material.name.clone(),
                 });
             }
-            if let Some(texture) = material.base_color_texture {
+            for texture in material
+                .base_color_texture
+                .iter()
+                .chain(&material.emissive_texture)
+            {
+                let texture = *texture;
                 if texture >= self.textures.len() {
                     return Err(SceneError::InvalidTextureIndex {
                         material: material.name.clone(),

@@ -24,6 +24,10 @@ pub struct Camera {
     pub target: Vec3,
     /// Vertical field of view, degrees.
     pub fov_y_deg: f32,
+    /// For an orthographic view (a glTF file's orthographic camera): its half height divided
+    /// by the eye-target distance, so zooming (which moves the eye) scales the view as it
+    /// does a perspective one. `None`: perspective.
+    pub ortho_half_height_per_m: Option<f32>,
 }
 
 impl Camera {
@@ -33,6 +37,9 @@ impl Camera {
             eye: view.eye,
             target: view.target,
             fov_y_deg: view.fov_y_deg,
+            ortho_half_height_per_m: view
+                .ortho_half_height_m
+                .map(|h| h / view.eye.distance(view.target).max(1e-6)),
         }
     }
 
@@ -43,6 +50,7 @@ impl Camera {
             eye: self.eye,
             target: self.target,
             fov_y_deg: self.fov_y_deg,
+            ortho_half_height_m: self.ortho_half_height_per_m.map(|k| k * self.distance_m()),
         }
     }
 
@@ -134,6 +142,7 @@ mod tests {
             eye: Vec3::new(0.0, 2.0, 10.0),
             target: Vec3::new(0.0, 1.0, 0.0),
             fov_y_deg: 60.0,
+            ortho_half_height_per_m: None,
         }
     }
 
@@ -144,6 +153,7 @@ mod tests {
             eye: Vec3::new(1.5, 1.7, -3.25),
             target: Vec3::new(0.0, 0.5, 8.0),
             fov_y_deg: 55.0,
+            ortho_half_height_m: None,
         };
         let back = Camera::from_view(&view).to_view();
         assert_eq!(

@@ -62,8 +62,8 @@ pub fn flat(name: &str, rgb: [f32; 3]) -> Material {
     Material {
         name: name.into(),
         base_color_factor: [rgb[0], rgb[1], rgb[2], 1.0],
-        base_color_texture: None,
         unlit: true,
+        ..Material::default()
     }
 }
 
@@ -96,6 +96,7 @@ pub fn view(eye: Vec3, target: Vec3) -> NamedView {
         eye,
         target,
         fov_y_deg: 60.0,
+        ortho_half_height_m: None,
     }
 }
 

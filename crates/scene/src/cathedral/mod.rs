@@ -963,6 +963,7 @@ fn views() -> Vec<NamedView> {
         eye: Vec3::from_array(eye),
         target: Vec3::from_array(target),
         fov_y_deg: 60.0,
+        ortho_half_height_m: None,
     };
     vec![
         view("paper", [0.0, 1.65, -2.0], [0.0, 1.0, -40.0]),

@@ -6,13 +6,19 @@
 
 use super::data::Data;
 use super::{images, GltfError};
-use crate::{LimitError, Material, Mesh, NamedView, SceneLimits, Texture, Vertex};
+use crate::{
+    AlphaMode, Filter, LimitError, Material, Mesh, MetallicRoughness, NamedView, Sampler,
+    SceneLimits, Texture, UvTransform, Vertex, Wrap,
+};
 use ::gltf::json;
 use ::gltf::json::mesh::{Mode, Semantic};
 use ::gltf::json::validation::Checked;
 use glam::{Mat3, Mat4, Quat, Vec3};
 use std::collections::{BTreeSet, HashMap};
 use std::path::Path;
+
+/// Field of view kept with an orthographic camera, for the viewer's perspective mode.
+const ORTHO_FALLBACK_FOV_DEG: f32 = 45.0;
 
 /// The default material of glTF (white, lit) for primitives without one.
 const DEFAULT_MATERIAL: usize = usize::MAX;
@@ -25,6 +31,10 @@ pub(super) struct Builder<'a> {
     limits: &'a SceneLimits,
     warnings: Vec<String>,
     warned: BTreeSet<String>,
+    /// What the file uses that glossy ignores, named in one warning at the end.
+    pub(super) unsupported: BTreeSet<String>,
+    /// The UV set each material slot's vertices carry (see [`Builder::material`]).
+    uv_sets: Vec<u32>,
     /// glTF material index (or [`DEFAULT_MATERIAL`]) -> index into `materials`/`meshes`.
     material_map: HashMap<usize, usize>,
     pub(super) materials: Vec<Material>,
@@ -58,6 +68,8 @@ impl<'a> Builder<'a> {
             limits,
             warnings: Vec::new(),
             warned: BTreeSet::new(),
+            unsupported: BTreeSet::new(),
+            uv_sets: Vec::new(),
             material_map: HashMap::new(),
             materials: Vec::new(),
             meshes: Vec::new(),
@@ -83,8 +95,20 @@ impl<'a> Builder<'a> {
         }
     }
 
-    pub(super) fn into_warnings(self) -> Vec<String> {
+    /// The warnings, followed by the one naming everything unsupported the file uses.
+    pub(super) fn into_warnings(mut self) -> Vec<String> {
+        if !self.unsupported.is_empty() {
+            let list: Vec<&str> = self.unsupported.iter().map(String::as_str).collect();
+            self.warnings
+                .push(format!("not supported and ignored: {}", list.join(", ")));
+        }
         self.warnings
+    }
+
+    /// Notes, for the one warning of [`Builder::into_warnings`], what the file uses and glossy
+    /// ignores.
+    pub(super) fn unsupported(&mut self, what: impl Into<String>) {
+        self.unsupported.insert(what.into());
     }
 
     /// Refuses node graphs with a cycle anywhere (iterative depth-first search, so a deep or
@@ -219,11 +243,18 @@ impl<'a> Builder<'a> {
         let Some(json) = self.root.cameras.get(camera) else {
             return;
         };
-        let Some(perspective) = &json.perspective else {
-            self.warn(format!(
-                "camera {camera} (node {node}) is not a perspective camera; it is not offered as a view"
-            ));
-            return;
+        // An orthographic camera keeps its height (`ymag`, half the view volume's height);
+        // its width follows the image's aspect ratio, as for perspective cameras, and the
+        // viewer falls back to this field of view if it switches to perspective.
+        let (fov_y_deg, ortho_half_height_m) = match (&json.perspective, &json.orthographic) {
+            (Some(perspective), _) => (perspective.yfov.to_degrees(), None),
+            (None, Some(ortho)) => (ORTHO_FALLBACK_FOV_DEG, Some(ortho.ymag.abs())),
+            (None, None) => {
+                self.warn(format!(
+                    "camera {camera} (node {node}) is neither perspective nor orthographic; it is not offered as a view"
+                ));
+                return;
+            }
         };
         let eye = world.transform_point3(Vec3::ZERO);
         let forward = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
@@ -231,7 +262,8 @@ impl<'a> Builder<'a> {
             name: name.clone(),
             eye,
             target: eye + forward,
-            fov_y_deg: perspective.yfov.to_degrees(),
+            fov_y_deg,
+            ortho_half_height_m,
         };
         match view.validate() {
             Ok(()) => self.views.push(view),
@@ -273,56 +305,182 @@ impl<'a> Builder<'a> {
                     Some(i) => format!("material {i}"),
                     None => "default".into(),
                 }),
-            base_color_factor: [1.0; 4],
-            base_color_texture: None,
-            unlit: false,
+            ..Material::default()
         };
+        let mut uv_set = 0;
         if let Some(json) = json {
+            let m = index.unwrap_or_default();
             let factor = json.pbr_metallic_roughness.base_color_factor.0;
             if factor.iter().all(|c| c.is_finite()) {
                 material.base_color_factor = factor.map(|c| c.clamp(0.0, 1.0));
             } else {
                 self.warn(format!(
-                    "material {} has a non-finite baseColorFactor; white is used",
-                    index.unwrap_or(0)
+                    "material {m} has a non-finite baseColorFactor; white is used"
                 ));
             }
             material.unlit = json.extensions.as_ref().is_some_and(|e| e.unlit.is_some());
-            if let Some(info) = &json.pbr_metallic_roughness.base_color_texture {
-                let m = index.unwrap_or_default();
-                let t = info.index.value();
-                let Some(texture) = self.root.textures.get(t) else {
-                    return Err(self.dangling(
-                        format!("materials[{m}].pbrMetallicRoughness.baseColorTexture.index"),
-                        t,
-                        "textures",
-                        self.root.textures.len(),
-                    ));
-                };
-                let image = texture.source.value();
-                if image == u32::MAX as usize {
-                    // No `source`: the image comes from an extension (KTX2, WebP, DDS).
-                    self.warn(format!(
-                        "texture {t} has no PNG or JPEG source; material {m} is untextured"
-                    ));
-                } else if image >= self.root.images.len() {
-                    return Err(self.dangling(
-                        format!("textures[{t}].source"),
-                        image,
-                        "images",
-                        self.root.images.len(),
-                    ));
+            let pbr = &json.pbr_metallic_roughness;
+            let unit = |v: f32, default: f32| {
+                if v.is_finite() {
+                    v.clamp(0.0, 1.0)
                 } else {
-                    material.base_color_texture = Some(self.texture(image)?);
+                    default
                 }
+            };
+            material.metallic_roughness = Some(MetallicRoughness {
+                perceptual_roughness: unit(pbr.roughness_factor.0, 1.0),
+                metallic: unit(pbr.metallic_factor.0, 1.0),
+            });
+            material.alpha_mode = match json.alpha_mode {
+                Checked::Valid(json::material::AlphaMode::Mask) => AlphaMode::Mask {
+                    cutoff: json
+                        .alpha_cutoff
+                        .map(|c| c.0)
+                        .filter(|c| c.is_finite())
+                        .unwrap_or(0.5)
+                        .max(0.0),
+                },
+                Checked::Valid(json::material::AlphaMode::Blend) => AlphaMode::Blend,
+                _ => AlphaMode::Opaque,
+            };
+            if material.alpha_mode == AlphaMode::Blend {
+                // One message for the whole file (warn() drops repeats).
+                self.warn(
+                    "alpha mode BLEND is approximated: blended meshes are drawn after the opaque ones, sorted back to front by their centres, without depth writes; triangles within a mesh are not sorted".into(),
+                );
+            }
+            let strength = json
+                .extensions
+                .as_ref()
+                .and_then(|e| e.emissive_strength.as_ref())
+                .map_or(1.0, |s| s.emissive_strength.0);
+            let emissive = json.emissive_factor.0.map(|c| c * strength);
+            if emissive.iter().all(|c| c.is_finite()) {
+                material.emissive_factor = emissive.map(|c| c.max(0.0));
+            } else {
+                self.warn(format!(
+                    "material {m} has a non-finite emissive factor or strength; it does not emit"
+                ));
+            }
+            if let Some(info) = &pbr.base_color_texture {
+                let member = format!("materials[{m}].pbrMetallicRoughness.baseColorTexture");
+                if let Some((texture, sampler, uv, set)) = self.texture_info(info, &member)? {
+                    material.base_color_texture = Some(texture);
+                    material.base_color_sampler = sampler;
+                    material.base_color_uv = uv;
+                    uv_set = set;
+                }
+            }
+            if let Some(info) = &json.emissive_texture {
+                let member = format!("materials[{m}].emissiveTexture");
+                if let Some((texture, sampler, uv, set)) = self.texture_info(info, &member)? {
+                    if material.base_color_texture.is_some() && set != uv_set {
+                        // Vertices carry one UV set, the base colour's.
+                        self.unsupported(format!(
+                            "an emissive texture on another TEXCOORD set than the base colour (material {m}; it uses TEXCOORD_{uv_set})"
+                        ));
+                    } else {
+                        uv_set = set;
+                    }
+                    material.emissive_texture = Some(texture);
+                    material.emissive_sampler = sampler;
+                    material.emissive_uv = uv;
+                }
+            }
+            if pbr.metallic_roughness_texture.is_some() {
+                self.unsupported("metallic-roughness textures");
+            }
+            if json.normal_texture.is_some() {
+                self.unsupported("normal textures");
+            }
+            if json.occlusion_texture.is_some() {
+                self.unsupported("occlusion textures");
+            }
+            if json.double_sided {
+                self.unsupported("doubleSided materials (back faces are culled)");
             }
         }
         let slot = self.materials.len();
         self.materials.push(material);
+        self.uv_sets.push(uv_set);
         self.meshes
             .push(Mesh::new(self.materials[slot].name.clone(), slot));
         self.material_map.insert(key, slot);
         Ok(slot)
+    }
+
+    /// The texture of a material's `info` (JSON path `member`): its slot in the scene's
+    /// textures, its sampler, its `KHR_texture_transform` and the UV set it reads (the
+    /// extension's `texCoord` overrides the info's). `None` when the texture has no PNG or
+    /// JPEG source.
+    fn texture_info(
+        &mut self,
+        info: &json::texture::Info,
+        member: &str,
+    ) -> Result<Option<(usize, Sampler, UvTransform, u32)>, GltfError> {
+        let t = info.index.value();
+        let Some(texture) = self.root.textures.get(t) else {
+            return Err(self.dangling(
+                format!("{member}.index"),
+                t,
+                "textures",
+                self.root.textures.len(),
+            ));
+        };
+        let image = texture.source.value();
+        if image == u32::MAX as usize {
+            // No `source`: the image comes from an extension (KTX2, WebP, DDS).
+            self.warn(format!(
+                "texture {t} has no PNG or JPEG source; {member} is ignored"
+            ));
+            return Ok(None);
+        }
+        if image >= self.root.images.len() {
+            return Err(self.dangling(
+                format!("textures[{t}].source"),
+                image,
+                "images",
+                self.root.images.len(),
+            ));
+        }
+        let sampler = match texture.sampler {
+            None => Sampler::default(),
+            Some(s) => match self.root.samplers.get(s.value()) {
+                Some(json) => sampler(json),
+                None => {
+                    return Err(self.dangling(
+                        format!("textures[{t}].sampler"),
+                        s.value(),
+                        "samplers",
+                        self.root.samplers.len(),
+                    ))
+                }
+            },
+        };
+        let (uv, set) = match info
+            .extensions
+            .as_ref()
+            .and_then(|e| e.texture_transform.as_ref())
+        {
+            Some(transform) => {
+                let uv = UvTransform::from_offset_rotation_scale(
+                    transform.offset.0,
+                    transform.rotation.0,
+                    transform.scale.0,
+                );
+                let uv = if uv.rows.iter().flatten().all(|v| v.is_finite()) {
+                    uv
+                } else {
+                    self.warn(format!(
+                        "{member}: KHR_texture_transform is not finite; ignored"
+                    ));
+                    UvTransform::IDENTITY
+                };
+                (uv, transform.tex_coord.unwrap_or(info.tex_coord))
+            }
+            None => (UvTransform::IDENTITY, info.tex_coord),
+        };
+        Ok(Some((self.texture(image)?, sampler, uv, set)))
     }
 
     fn texture(&mut self, image: usize) -> Result<usize, GltfError> {
@@ -429,12 +587,13 @@ impl<'a> Builder<'a> {
         };
 
         let material = self.material(primitive.material.map(|m| m.value()))?;
-        let textured = self.materials[material].base_color_texture.is_some();
-        let uv_set = primitive
-            .material
-            .and_then(|m| self.root.materials.get(m.value()))
-            .and_then(|m| m.pbr_metallic_roughness.base_color_texture.as_ref())
-            .map_or(0, |info| info.tex_coord);
+        let textured = self.materials[material].base_color_texture.is_some()
+            || self.materials[material].emissive_texture.is_some();
+        let uv_set = self.uv_sets[material];
+        let colors = self.vertex_colors(primitive, &what, vertex_count)?;
+        if primitive.targets.as_ref().is_some_and(|t| !t.is_empty()) {
+            self.unsupported("morph targets");
+        }
         let uvs = match self.attribute(primitive, Semantic::TexCoords(uv_set)) {
             Some(accessor) => {
                 let uvs = self.data.read_f32(accessor, 2)?;
@@ -547,11 +706,27 @@ impl<'a> Builder<'a> {
                 }
             })
         };
-        let out = &mut self.meshes[material];
+        // Blended primitives each get a mesh of their own, which the renderer sorts back to
+        // front; opaque ones share their material's mesh, one draw per material.
+        let target = if self.materials[material].is_blended() {
+            let name = format!(
+                "{} (mesh {mesh} primitive {index})",
+                self.materials[material].name
+            );
+            self.meshes.push(Mesh::new(name, material));
+            self.meshes.len() - 1
+        } else {
+            material
+        };
+        let first_vertex = self.meshes[target].vertices.len();
+        // For each vertex appended, the primitive's vertex it came from (for COLOR_0).
+        let mut source: Vec<u32> = Vec::new();
+        let out = &mut self.meshes[target];
         match normals {
             Some(normals) => {
                 let (vertices, indices, repaired) =
                     smooth_vertices(&triangles, &world_positions, &normals, normal_matrix, uv);
+                source = used_vertices(&triangles, vertex_count);
                 if repaired.renormalised + repaired.replaced > 0 {
                     let message = format!(
                         "{what}: renormalised {} non-unit normals and replaced {} zero-length or non-finite normals with face normals",
@@ -575,11 +750,104 @@ impl<'a> Builder<'a> {
                     for &i in t {
                         let n = out.push_vertex(world_positions[i as usize], normal, uv(i));
                         out.indices.push(n);
+                        source.push(i);
                     }
                 }
             }
         }
+        if let Some(colors) = colors {
+            let out = &mut self.meshes[target];
+            for (vertex, &i) in out.vertices[first_vertex..].iter_mut().zip(&source) {
+                vertex.color = colors[i as usize];
+            }
+        }
         Ok(())
+    }
+
+    /// `COLOR_0` of a primitive, encoded for [`Vertex::color`]: RGB or RGBA, float or
+    /// normalized unsigned byte or short (glTF 3.7.2.1); `None` without it or when it does not
+    /// match the vertex count (with a warning).
+    fn vertex_colors(
+        &mut self,
+        primitive: &json::mesh::Primitive,
+        what: &str,
+        vertex_count: usize,
+    ) -> Result<Option<Vec<[u16; 4]>>, GltfError> {
+        let Some(accessor) = self.attribute(primitive, Semantic::Colors(0)) else {
+            return Ok(None);
+        };
+        let components = match self.root.accessors.get(accessor).map(|a| a.type_) {
+            Some(Checked::Valid(json::accessor::Type::Vec3)) => 3,
+            Some(Checked::Valid(json::accessor::Type::Vec4)) => 4,
+            _ => {
+                self.warn(format!(
+                    "{what}: COLOR_0 is neither VEC3 nor VEC4; vertex colours are ignored"
+                ));
+                return Ok(None);
+            }
+        };
+        let values = self.data.read_f32(accessor, components)?;
+        if values.len() / components != vertex_count {
+            self.warn(format!(
+                "{what}: COLOR_0 has {} elements but POSITION has {vertex_count}; vertex colours are ignored",
+                values.len() / components
+            ));
+            return Ok(None);
+        }
+        Ok(Some(
+            values
+                .chunks_exact(components)
+                .map(|c| Vertex::encode_color([c[0], c[1], c[2], c.get(3).copied().unwrap_or(1.0)]))
+                .collect(),
+        ))
+    }
+}
+
+/// The primitive's vertices in the order [`smooth_vertices`] compacts them to (first use).
+fn used_vertices(triangles: &[[u32; 3]], vertex_count: usize) -> Vec<u32> {
+    let mut seen = vec![false; vertex_count];
+    let mut used = Vec::new();
+    for &i in triangles.iter().flatten() {
+        if !std::mem::replace(&mut seen[i as usize], true) {
+            used.push(i);
+        }
+    }
+    used
+}
+
+/// Our sampler for a glTF sampler: wraps and filters; invalid enum values keep the defaults
+/// (glTF's validator reports them, and repeat/linear is what a viewer does without a sampler).
+fn sampler(json: &json::texture::Sampler) -> Sampler {
+    use json::texture::{MagFilter, MinFilter, WrappingMode};
+    let wrap = |mode: Checked<WrappingMode>| match mode {
+        Checked::Valid(WrappingMode::ClampToEdge) => Wrap::ClampToEdge,
+        Checked::Valid(WrappingMode::MirroredRepeat) => Wrap::MirroredRepeat,
+        _ => Wrap::Repeat,
+    };
+    let mag_filter = match json.mag_filter {
+        Some(Checked::Valid(MagFilter::Nearest)) => Filter::Nearest,
+        _ => Filter::Linear,
+    };
+    let (min_filter, mipmap_filter) = match json.min_filter {
+        Some(Checked::Valid(MinFilter::Nearest)) => (Filter::Nearest, None),
+        Some(Checked::Valid(MinFilter::Linear)) => (Filter::Linear, None),
+        Some(Checked::Valid(MinFilter::NearestMipmapNearest)) => {
+            (Filter::Nearest, Some(Filter::Nearest))
+        }
+        Some(Checked::Valid(MinFilter::LinearMipmapNearest)) => {
+            (Filter::Linear, Some(Filter::Nearest))
+        }
+        Some(Checked::Valid(MinFilter::NearestMipmapLinear)) => {
+            (Filter::Nearest, Some(Filter::Linear))
+        }
+        _ => (Filter::Linear, Some(Filter::Linear)),
+    };
+    Sampler {
+        wrap_u: wrap(json.wrap_s),
+        wrap_v: wrap(json.wrap_t),
+        mag_filter,
+        min_filter,
+        mipmap_filter,
     }
 }
 

@@ -3,9 +3,20 @@
 //!
 //! What is read: the node hierarchy's transforms (matrix or TRS; cycles are an error, nodes
 //! with several parents are drawn once), triangle primitives (lists, strips and fans, indexed
-//! or not), base colour factors and textures (PNG or JPEG, sRGB), `KHR_materials_unlit`, and
-//! perspective cameras, which become views named `gltf:N` (N = the camera's index). Normals
-//! are generated flat when absent; missing texture coordinates read as (0, 0).
+//! or not), base colour factors and textures (PNG or JPEG, sRGB), `COLOR_0` vertex colours
+//! (float or normalized u8/u16, RGB or RGBA), samplers (wrap modes, filters),
+//! `KHR_texture_transform` (offset, rotation, scale, texCoord override), alpha modes (MASK with
+//! `alphaCutoff`, BLEND as the renderer approximates it), emissive factor and texture with
+//! `KHR_materials_emissive_strength`, `KHR_materials_unlit`, `pbrMetallicRoughness`'s metallic
+//! and roughness factors (recorded for the reflector, see [`crate::Scene::floor_pbr`]), and
+//! perspective and orthographic cameras, which become views named `gltf:N` (N = the camera's
+//! index). Normals are generated flat when absent; missing texture coordinates read as (0, 0).
+//! Vertices carry one UV set: the base colour texture's (or, without one, the emissive's).
+//!
+//! What is ignored is named in one warning per file (`not supported and ignored: ...`):
+//! extensions used but not implemented, normal, occlusion and metallic-roughness textures,
+//! double-sided materials, skins, animations, morph targets, an emissive texture on another UV
+//! set than the base colour.
 //!
 //! What is repaired, each with a warning: triangles with vertex indices past the vertex count
 //! or with non-finite positions are dropped, non-unit normals renormalised and zero-length ones
@@ -37,7 +48,11 @@ use ::gltf::json;
 use std::path::Path;
 
 /// Extensions whose meaning this importer implements.
-pub const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_materials_unlit"];
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_materials_unlit",
+    "KHR_texture_transform",
+    "KHR_materials_emissive_strength",
+];
 
 /// How to load a glTF file.
 #[derive(Clone, Debug, Default)]
@@ -124,13 +139,6 @@ pub fn load_bytes(
             });
         }
     }
-    for extension in &root.extensions_used {
-        if !SUPPORTED_EXTENSIONS.contains(&extension.as_str()) {
-            warnings.push(format!(
-                "extension {extension} is not supported; what it adds is ignored"
-            ));
-        }
-    }
     let scene_index = match options.scene {
         Some(index) => Some(index),
         None => root.scene.map(|s| s.value()),
@@ -196,6 +204,17 @@ pub fn load_bytes(
         options.allow_outside_uris,
     );
     let mut builder = build::Builder::new(&root, data, file, &limits);
+    for extension in &root.extensions_used {
+        if !SUPPORTED_EXTENSIONS.contains(&extension.as_str()) {
+            builder.unsupported(format!("extension {extension}"));
+        }
+    }
+    if !root.skins.is_empty() {
+        builder.unsupported("skins (meshes are drawn in their bind pose)");
+    }
+    if !root.animations.is_empty() {
+        builder.unsupported("animations (the scene is drawn at rest)");
+    }
     builder.check_cycles()?;
     builder.add_nodes(scene_index.unwrap_or(0), &roots)?;
     if loose_meshes {
@@ -452,12 +471,16 @@ mod tests {
     #[test]
     fn extensions_warn_when_used_and_fail_when_required() {
         let used = triangle_gltf(
-            r#""extensionsUsed":["KHR_texture_transform"],"#,
+            r#""extensionsUsed":["KHR_materials_clearcoat","KHR_materials_sheen","KHR_texture_transform"],"#,
             r#"{"mesh":0}"#,
         );
         let loaded = load_str(&used).unwrap();
+        // One warning names every unsupported extension; supported ones are not in it.
+        assert_eq!(loaded.warnings.len(), 1, "{:?}", loaded.warnings);
         assert!(
-            loaded.warnings[0].contains("KHR_texture_transform"),
+            loaded.warnings[0].contains("KHR_materials_clearcoat")
+                && loaded.warnings[0].contains("KHR_materials_sheen")
+                && !loaded.warnings[0].contains("KHR_texture_transform"),
             "{:?}",
             loaded.warnings
         );
