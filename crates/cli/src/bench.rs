@@ -298,6 +298,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     };
 
     let gpu = Gpu::new(scene_args::backend(&args.scene))?;
+    let simulate_loss = scene_args::simulate_device_loss();
     let max = gpu.max_texture_side();
     for (size, _) in &points {
         if size[0] > max || size[1] > max {
@@ -383,6 +384,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         // clocks) then touches all modes alike instead of whichever ran at the time.
         for frame in 0..args.warmup + args.frames {
             for (i, mode) in modes.iter().enumerate() {
+                if simulate_loss && frame == 1.min(args.warmup + args.frames - 1) && i == 0 {
+                    // Mid-run, after every mode has rendered a frame (see scene_args).
+                    gpu.simulate_loss();
+                }
                 let sample = render_frame(
                     &gpu,
                     &mut renderers[i],
@@ -674,15 +679,18 @@ fn render_frame(
         timer.resolve(&mut encoder);
     }
     gpu.queue.submit([encoder.finish()]);
-    let timings = match timer {
-        Some(timer) => Some(timer.read(&gpu.device)?),
-        None => {
-            gpu.device
-                .poll(wgpu::PollType::wait_indefinitely())
-                .map_err(|e| anyhow::anyhow!("GPU: {e}"))?;
-            None
-        }
+    let waited = match timer {
+        Some(timer) => timer.read(&gpu.device).map(Some).map_err(Into::into),
+        None => gpu
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| None)
+            .map_err(|e| anyhow::anyhow!("GPU: {e}")),
     };
+    // A lost device fails the wait vaguely or not at all (its timestamps then read as zeros),
+    // so the loss is named before either result is used.
+    gpu.check_lost()?;
+    let timings = waited?;
     Ok(FrameSample {
         report,
         cpu_ms: start.elapsed().as_secs_f64() * 1e3,

@@ -113,6 +113,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), &scene)?;
     let setup_ms = start.elapsed().as_secs_f64() * 1e3;
     let camera = camera_for_view(&view, args.size);
+    if scene_args::simulate_device_loss() {
+        // After the uploads, so the loss strikes a device with everything on it.
+        gpu.simulate_loss();
+    }
     let start = Instant::now();
     let (image, report) = render_to_image(
         &gpu,

@@ -198,3 +198,13 @@ pub fn backend(args: &SceneArgs) -> BackendChoice {
         BackendArg::Gl => BackendChoice::Gl,
     }
 }
+
+/// Environment variable that makes `glossy render` and `glossy bench` lose their GPU device on
+/// purpose (`Device::destroy`) part-way, for the tests of how they fail: with one `error:` line
+/// and no output files. Not for use otherwise; `glossy view` has `--simulate-device-loss-at`.
+pub const SIMULATE_DEVICE_LOSS_ENV: &str = "GLOSSY_SIMULATE_DEVICE_LOSS";
+
+/// Whether [`SIMULATE_DEVICE_LOSS_ENV`] asks for a simulated device loss (set and not `0`).
+pub fn simulate_device_loss() -> bool {
+    std::env::var_os(SIMULATE_DEVICE_LOSS_ENV).is_some_and(|v| !v.is_empty() && v != "0")
+}

@@ -1,10 +1,15 @@
 //! `glossy view`: the interactive viewer (glossy-viewer) with the scene, camera and material
-//! flags of `glossy render`, and its scripted mode for tests and demos.
+//! flags of `glossy render`, and its scripted mode for tests, demos and soak runs (many
+//! frames, resizes every few frames, a JSON report of memory and errors, a simulated device
+//! loss).
 
 use crate::args::{parse_size, SceneArgs, Switch};
+use crate::render::PendingFile;
 use crate::scene_args;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
+use glossy_viewer::report::{MemorySample, Messages};
+use glossy_viewer::RunReport;
 use std::path::{Path, PathBuf};
 
 /// `glossy view`.
@@ -31,6 +36,22 @@ pub struct ViewArgs {
     /// frames and the screenshot have that size.
     #[arg(long, value_parser = parse_size, requires = "frames")]
     pub resize_to: Option<[u32; 2]>,
+    /// Scripted mode (soak): after every K frames, resize the window to the next size of a
+    /// fixed cycle of nine sizes within --size, odd, thin and 1x1 among them; (N-1)/K resizes
+    /// in all. Frames at a stale size while the window catches up are not counted.
+    #[arg(long, value_name = "K", value_parser = parse_frames, requires = "frames", conflicts_with = "resize_to")]
+    pub resize_every: Option<u32>,
+    /// Scripted mode: write a JSON report of the run to this file (atomically, also when the
+    /// run fails): resident memory (now and peak) and wgpu's allocator totals at frame 100 and
+    /// at the end, frames, resizes, time, the GPU errors and error/warning log messages seen,
+    /// and the device losses survived. GPU errors then no longer stop the run at once; it
+    /// fails at its end.
+    #[arg(long, value_name = "FILE.json", requires = "frames")]
+    pub report: Option<PathBuf>,
+    /// For tests: lose the GPU device (`Device::destroy`) after this many frames; the viewer
+    /// recreates it and goes on.
+    #[arg(long, value_name = "N")]
+    pub simulate_device_loss_at: Option<u64>,
     /// Wait for the display's refresh before presenting (also switchable in the panel).
     #[arg(long, value_enum, default_value_t = Switch::On)]
     pub vsync: Switch,
@@ -97,6 +118,17 @@ pub fn run(args: &ViewArgs) -> Result<()> {
     if let Some(path) = &args.screenshot {
         check_png_target(path)?;
     }
+    let report_file = match &args.report {
+        Some(path)
+            if !path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("json")) =>
+        {
+            bail!("report `{}` must be a .json file", path.display())
+        }
+        Some(path) => Some(PendingFile::create(path)?),
+        None => None,
+    };
     if !args.screenshot_dir.is_dir() {
         bail!(
             "screenshot folder `{}` does not exist",
@@ -126,10 +158,15 @@ pub fn run(args: &ViewArgs) -> Result<()> {
             frames,
             screenshot: screenshot.clone(),
             resize_to: args.resize_to,
+            resize_every: args.resize_every,
         }),
         _ => None,
     };
-    let outcome = glossy_viewer::run(glossy_viewer::ViewerConfig {
+    if report_file.is_some() {
+        // wgpu's validation and driver messages arrive as log records: count them.
+        glossy_viewer::report::install_log_counter();
+    }
+    let (outcome, report) = glossy_viewer::run_reporting(glossy_viewer::ViewerConfig {
         scene,
         scene_name,
         view,
@@ -148,7 +185,19 @@ pub fn run(args: &ViewArgs) -> Result<()> {
             ShowArg::BlurredReflection => glossy_viewer::Display::BlurredReflection,
         },
         show_planes: args.plane_lines,
-    })?;
+        simulate_device_loss_at: args.simulate_device_loss_at,
+        report: report_file.is_some(),
+    });
+    for loss in &report.device_losses {
+        eprintln!("{}", loss.note());
+    }
+    if let Some(file) = report_file {
+        let json = report_json(args, &report, outcome.as_ref().err());
+        std::fs::write(file.path(), serde_json::to_string_pretty(&json)? + "\n")
+            .with_context(|| format!("cannot write `{}`", file.target().display()))?;
+        file.commit()?;
+    }
+    let outcome = outcome?;
     eprintln!(
         "adapter: {} ({}); {} frames",
         outcome.adapter, outcome.backend, outcome.frames
@@ -157,4 +206,66 @@ pub fn run(args: &ViewArgs) -> Result<()> {
         eprintln!("wrote {} ({w}x{h})", path.display());
     }
     Ok(())
+}
+
+/// The `--report` file's content.
+fn report_json(
+    args: &ViewArgs,
+    report: &RunReport,
+    error: Option<&glossy_viewer::ViewerError>,
+) -> serde_json::Value {
+    let sample = |m: &Option<MemorySample>| {
+        m.as_ref().map(|m| {
+            serde_json::json!({
+                "frame": m.frame,
+                "rss_bytes": m.rss_bytes,
+                "peak_rss_bytes": m.peak_rss_bytes,
+                "allocator": m.allocator.map(|a| serde_json::json!({
+                    "allocated_bytes": a.allocated_bytes,
+                    "reserved_bytes": a.reserved_bytes,
+                    "allocations": a.allocations,
+                    "blocks": a.blocks,
+                })),
+            })
+        })
+    };
+    let messages = |m: &Messages| serde_json::json!({ "count": m.count, "first": m.first });
+    let rss = |m: &Option<MemorySample>| m.as_ref().and_then(|m| m.rss_bytes);
+    // End against frame 100, the soak's bound.
+    let growth = match (rss(&report.at_frame_100), rss(&report.at_end)) {
+        (Some(a), Some(b)) if a > 0 => Some(b as f64 / a as f64 - 1.0),
+        _ => None,
+    };
+    let mut errors = report.gpu_errors.clone();
+    errors.count += report.log_errors.count;
+    errors.first.extend(report.log_errors.first.iter().cloned());
+    errors.first.truncate(glossy_viewer::report::KEPT_MESSAGES);
+    serde_json::json!({
+        "succeeded": error.is_none(),
+        "error": error.map(|e| e.to_string()),
+        "adapter": report.adapter,
+        "backend": report.backend,
+        "size": args.size,
+        "frames_asked": args.frames,
+        "resize_every": args.resize_every,
+        "frames": report.frames,
+        "resizes": report.resizes,
+        "elapsed_s": report.elapsed_s,
+        "frames_per_s": if report.elapsed_s > 0.0 { Some(report.frames as f64 / report.elapsed_s) } else { None },
+        "rss_bytes_frame_100": rss(&report.at_frame_100),
+        "rss_bytes_end": rss(&report.at_end),
+        "rss_growth_frame_100_to_end": growth,
+        "peak_rss_bytes": report.at_end.as_ref().and_then(|m| m.peak_rss_bytes),
+        "at_frame_100": sample(&report.at_frame_100),
+        "at_end": sample(&report.at_end),
+        "errors": messages(&errors),
+        "gpu_errors": messages(&report.gpu_errors),
+        "log_errors": messages(&report.log_errors),
+        "log_warnings": messages(&report.log_warnings),
+        "log_counted": report.log_counted,
+        "device_losses": report.device_losses.iter().map(|l| serde_json::json!({
+            "frame": l.frame,
+            "reason": l.reason,
+        })).collect::<Vec<_>>(),
+    })
 }

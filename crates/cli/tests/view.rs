@@ -1,7 +1,8 @@
 //! `glossy view` end to end in a real X window (Xvfb) on whatever adapter exists (lavapipe in
 //! CI): its scripted `--no-ui` screenshot against `glossy render` of the same view and size,
-//! a resize during the run, the panel, and bad inputs. Without Xvfb the window tests skip with
-//! a message (CI installs it); the bad-input tests need no display.
+//! a resize during the run, the panel, a short soak (memory and errors over hundreds of frames
+//! and dozens of resizes), a simulated device loss, and bad inputs. Without Xvfb the window
+//! tests skip with a message (CI installs it); the bad-input tests need no display.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -483,6 +484,24 @@ fn bad_inputs_fail_with_one_line() {
         "paper",
         true,
     );
+    assert_view_rejected(
+        "resize_every0",
+        &["--frames", "2", "--resize-every", "0"],
+        "frame count",
+        true,
+    );
+    assert_view_rejected(
+        "resize_both",
+        &["--frames", "4", "--resize-every", "2", "--resize-to", "8x8"],
+        "cannot be used with",
+        true,
+    );
+    assert_view_rejected(
+        "report_not_json",
+        &["--frames", "2", "--report", "report.txt"],
+        ".json",
+        true,
+    );
 }
 
 #[test]
@@ -538,4 +557,190 @@ fn sizes_above_the_adapter_limit_fail_with_one_line() {
         assert!(!lines.iter().any(|l| l.contains("panicked")), "{lines:?}");
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
     }
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Allowed growth of the resident memory from frame 100 to the end of the short soak, as a
+/// fraction: the bound.
+const SOAK_GROWTH: f64 = 0.05;
+
+#[test]
+fn short_soak_keeps_memory_flat_without_errors() {
+    // 521 frames, a resize after every 10: 52 resizes through the cycle of nine sizes within
+    // 160x120 (119x89, 1x1, 80x60, 3x5, 160x1, 1x120, 53x23, 139x30, 160x120), ending on the
+    // 52nd, 53x23. The full target (10,000 frames, 1,000 resizes) is in the README.
+    let dir = temp_dir("soak");
+    let shot = dir.join("view.png");
+    let report_path = dir.join("report.json");
+    let started = std::time::Instant::now();
+    let Some(output) = view_in_xvfb(&[
+        "--size",
+        "160x120",
+        "--frames",
+        "521",
+        "--resize-every",
+        "10",
+        "--vsync",
+        "off",
+        "--no-ui",
+        "--report",
+        report_path.to_str().unwrap(),
+        "--screenshot",
+        shot.to_str().unwrap(),
+    ]) else {
+        return;
+    };
+    eprintln!("short soak: {:.1} s", started.elapsed().as_secs_f64());
+    let lines = errors(&output);
+    let report = read_json(&report_path);
+    eprintln!("{report:#}");
+    assert!(output.status.success(), "view: {lines:?}");
+    assert_eq!(report["succeeded"], true);
+    // Every counted frame, and only stale frames on top.
+    let frames = report["frames"].as_u64().unwrap();
+    assert!((521..=521 + 52 * 3).contains(&frames), "{frames} frames");
+    assert_eq!(report["resizes"], 52);
+    // No GPU error, no error-level log record (wgpu's validation reports through both).
+    assert_eq!(report["log_counted"], true);
+    assert_eq!(report["errors"]["count"], 0, "{:#}", report["errors"]);
+    assert_eq!(report["gpu_errors"]["count"], 0);
+    assert!(report["device_losses"].as_array().unwrap().is_empty());
+    // Memory: flat from frame 100 to the end.
+    let rss_100 = report["rss_bytes_frame_100"]
+        .as_u64()
+        .expect("RSS at frame 100");
+    let rss_end = report["rss_bytes_end"].as_u64().expect("RSS at the end");
+    let peak = report["peak_rss_bytes"].as_u64().expect("peak RSS");
+    assert!(peak >= rss_end && peak >= rss_100, "{report:#}");
+    assert!(
+        rss_end as f64 <= rss_100 as f64 * (1.0 + SOAK_GROWTH),
+        "resident memory grew from {rss_100} to {rss_end} bytes"
+    );
+    // The allocator's report, where the backend has one, is also flat.
+    if let (Some(a), Some(b)) = (
+        report["at_frame_100"]["allocator"]["allocated_bytes"].as_u64(),
+        report["at_end"]["allocator"]["allocated_bytes"].as_u64(),
+    ) {
+        assert!(
+            b as f64 <= a as f64 * (1.0 + SOAK_GROWTH),
+            "GPU allocations grew from {a} to {b} bytes"
+        );
+    }
+    // The last frame has the last size asked for, and is the render of that size: dozens of
+    // resizes left nothing stale behind.
+    let view = image::open(&shot).unwrap().to_rgba8();
+    assert_eq!(view.dimensions(), (53, 23));
+    let reference = render("paper", "53x23", &dir.join("render.png"));
+    assert_view_matches("soak", "soak's last frame vs render", &reference, &view);
+}
+
+/// `glossy view --no-ui --frames 6` of the paper view at 200x150, with `extra` flags.
+fn six_frames(dir: &Path, name: &str, extra: &[&str]) -> Option<(Output, image::RgbaImage)> {
+    let shot = dir.join(format!("{name}.png"));
+    let shot_arg = shot.to_str().unwrap().to_owned();
+    let mut args = vec![
+        "--size",
+        "200x150",
+        "--frames",
+        "6",
+        "--no-ui",
+        "--screenshot",
+        &shot_arg,
+    ];
+    args.extend_from_slice(extra);
+    let output = view_in_xvfb(&args)?;
+    assert!(output.status.success(), "{name}: {:?}", errors(&output));
+    let image = image::open(&shot).unwrap().to_rgba8();
+    Some((output, image))
+}
+
+#[test]
+fn viewer_survives_a_device_loss_and_draws_the_same_frame() {
+    let dir = temp_dir("device_loss");
+    let report_path = dir.join("report.json");
+    let Some((lost, after_loss)) = six_frames(
+        &dir,
+        "lost",
+        &[
+            "--simulate-device-loss-at",
+            "3",
+            "--report",
+            report_path.to_str().unwrap(),
+        ],
+    ) else {
+        return;
+    };
+    let lines = errors(&lost);
+    assert!(
+        lines
+            .iter()
+            .any(|l| l == "device lost at frame 3 (destroyed), recreated"),
+        "{lines:?}"
+    );
+    assert!(lines.iter().all(|l| !l.starts_with("error")), "{lines:?}");
+    let report = read_json(&report_path);
+    assert_eq!(
+        report["device_losses"],
+        serde_json::json!([{ "frame": 3, "reason": "destroyed" }])
+    );
+    // It went on: all six frames, three of them on the new device, and no GPU error.
+    assert_eq!(report["frames"], 6);
+    assert_eq!(report["gpu_errors"]["count"], 0, "{report:#}");
+    let Some((_, unbroken)) = six_frames(&dir, "unbroken", &[]) else {
+        return;
+    };
+    // The same frame without a loss: the new device draws what the old one would have (the
+    // bound is the one against `glossy render`; both are the same renderer on the same
+    // adapter, so the images are expected identical).
+    assert_view_matches(
+        "device-loss",
+        "after loss vs unbroken",
+        &unbroken,
+        &after_loss,
+    );
+}
+
+#[test]
+fn panel_comes_back_after_a_device_loss() {
+    // The panel's renderer, fonts included, is rebuilt on the new device: the frame after the
+    // loss still has the panel over its left edge and the scene at its right.
+    let dir = temp_dir("device_loss_panel");
+    let shot = dir.join("view.png");
+    let Some(output) = view_in_xvfb(&[
+        "--size",
+        "480x320",
+        "--frames",
+        "4",
+        "--simulate-device-loss-at",
+        "2",
+        "--screenshot",
+        shot.to_str().unwrap(),
+    ]) else {
+        return;
+    };
+    let lines = errors(&output);
+    assert!(output.status.success(), "view: {lines:?}");
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.starts_with("device lost at frame 2")),
+        "{lines:?}"
+    );
+    let view = image::open(&shot).unwrap().to_rgba8();
+    let reference = render("paper", "480x320", &dir.join("render.png"));
+    let differs = |x0: u32, x1: u32| {
+        let mut n = 0u32;
+        for y in 0..320 {
+            for x in x0..x1 {
+                n += u32::from(view.get_pixel(x, y) != reference.get_pixel(x, y));
+            }
+        }
+        n as f32 / ((x1 - x0) * 320) as f32
+    };
+    let (left, right) = (differs(0, 60), differs(420, 480));
+    assert!(left > 0.5, "panel: only {left} of the left edge differs");
+    assert!(right < 0.01, "{right} of the right edge differs");
 }

@@ -1,7 +1,10 @@
 //! Adapter and device selection: Vulkan first, then GL, on whatever adapter exists (a real GPU,
-//! or Mesa's lavapipe / llvmpipe on the CPU).
+//! or Mesa's lavapipe / llvmpipe on the CPU), and the device's loss: every [`Gpu`] records
+//! wgpu's device-lost callback, so a caller can tell a lost device from any other failure
+//! ([`Gpu::lost`]) and, in tests, lose it on purpose ([`Gpu::simulate_loss`]).
 
 use crate::RenderError;
+use std::sync::{Arc, Mutex};
 
 /// Which wgpu backend to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -41,6 +44,8 @@ pub struct Gpu {
     pub queue: wgpu::Queue,
     /// Adapter name, driver and backend.
     pub info: wgpu::AdapterInfo,
+    /// Why the device was lost, once wgpu's device-lost callback has said so.
+    lost: Arc<Mutex<Option<String>>>,
 }
 
 impl Gpu {
@@ -96,12 +101,31 @@ impl Gpu {
         }))
         .map_err(|e| e.to_string())?;
         let info = adapter.get_info();
+        // wgpu holds one device-lost callback per device; it is this one, so that the viewer,
+        // `glossy render` and `glossy bench` all learn of a loss the same way.
+        let lost = Arc::new(Mutex::new(None::<String>));
+        let sink = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            let reason = match reason {
+                wgpu::DeviceLostReason::Destroyed => "destroyed".to_string(),
+                wgpu::DeviceLostReason::Unknown => "unknown reason".to_string(),
+            };
+            let text = if message.trim().is_empty() {
+                reason
+            } else {
+                format!("{reason}: {}", message.trim())
+            };
+            if let Ok(mut slot) = sink.lock() {
+                slot.get_or_insert(text);
+            }
+        });
         Ok(Self {
             instance,
             adapter,
             device,
             queue,
             info,
+            lost,
         })
     }
 
@@ -133,6 +157,29 @@ impl Gpu {
     /// Lowercase backend name: `vulkan`, `gl`, ...
     pub fn backend_name(&self) -> String {
         self.info.backend.to_string().to_lowercase()
+    }
+
+    /// Why the device was lost, if wgpu has reported it lost. wgpu reports a loss from its
+    /// maintenance, so this turns `Some` after a `poll` or `submit` that follows the loss.
+    pub fn lost(&self) -> Option<String> {
+        self.lost.lock().ok().and_then(|slot| slot.clone())
+    }
+
+    /// Fails with [`RenderError::DeviceLost`] if the device has been lost.
+    pub fn check_lost(&self) -> Result<(), RenderError> {
+        match self.lost() {
+            Some(reason) => Err(RenderError::DeviceLost(reason)),
+            None => Ok(()),
+        }
+    }
+
+    /// Loses the device on purpose, as a driver reset would, for tests of the paths that must
+    /// survive or report it: `Device::destroy`, then a poll so that wgpu runs the device-lost
+    /// callback now rather than at some later call.
+    pub fn simulate_loss(&self) {
+        self.device.destroy();
+        // The poll's own result says nothing the callback does not.
+        let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
     }
 
     /// The largest texture side the device accepts.

@@ -57,6 +57,10 @@ pub enum RenderError {
     /// The GPU failed while reading back or waiting.
     #[error("GPU: {0}")]
     Gpu(String),
+    /// The device was lost (driver reset, GPU removed, or `Device::destroy`); nothing made on
+    /// it works any more.
+    #[error("the GPU device was lost ({0})")]
+    DeviceLost(String),
 }
 
 /// The camera of a named view for an image of `size`: perspective, or orthographic where the

@@ -102,9 +102,11 @@ pub fn read_texture(
     buffer.map_async(wgpu::MapMode::Read, .., move |result| {
         let _ = sender.send(result);
     });
-    gpu.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| RenderError::Gpu(e.to_string()))?;
+    let polled = gpu.device.poll(wgpu::PollType::wait_indefinitely());
+    // On a lost device the copy never ran and the poll's or the mapping's error would only
+    // say so vaguely: name the loss.
+    gpu.check_lost()?;
+    polled.map_err(|e| RenderError::Gpu(e.to_string()))?;
     receiver
         .recv()
         .map_err(|e| RenderError::Gpu(e.to_string()))?

@@ -1,11 +1,18 @@
-//! The winit application: window, surface, per-frame rendering, input and the scripted mode.
+//! The winit application: window, surface, per-frame rendering, input, the scripted mode, and
+//! surviving a lost device.
+//!
+//! Everything made on the device lives in [`Gfx`], next to the window it draws into; the
+//! camera, settings and script live in [`App`]. A lost device (wgpu's device-lost callback,
+//! recorded by [`Gpu`]) therefore costs one `Gfx`: it is dropped, surface first, and rebuilt
+//! on a new device for the same window, and the run goes on from the same state.
 
 use crate::blit::{Blit, BlitParams};
 use crate::camera::{fly_speed_mps, Camera};
 use crate::planes_overlay;
+use crate::report::{self, DeviceLoss, MemorySample, Messages, RunReport};
 use crate::screenshot;
 use crate::ui::{self, Display, Settings, FRAME_HISTORY};
-use crate::{Outcome, Script, ViewerConfig, ViewerError};
+use crate::{resize_cycle, Outcome, Script, ViewerConfig, ViewerError};
 use glossy_renderer::{
     camera_for_view, read_texture, reflector_plane, FrameReport, Gpu, GpuScene, GpuTimer, Mode,
     RenderError, Renderer, OFFSCREEN_FORMAT,
@@ -33,35 +40,36 @@ const TIMING_INTERVAL: u64 = 4;
 const TIMED_PASSES: u32 = 64;
 /// Orbit and look speed, radians per pixel of mouse movement.
 const TURN_RAD_PER_PX: f32 = 0.005;
+/// The frame after which the report's first memory sample is taken: late enough that the
+/// start-up allocations (pipelines, scene upload, first targets, allocator pools) are done.
+const REPORT_FRAME: u64 = 100;
+/// A device lost again within this many frames of being recreated is not usable; the run
+/// stops instead of recreating it forever.
+const RELOST_FRAMES: u64 = 3;
 
-pub(crate) fn run(config: ViewerConfig) -> Result<Outcome, ViewerError> {
-    let event_loop = EventLoop::new().map_err(|e| ViewerError::NoDisplay(e.to_string()))?;
+pub(crate) fn run(config: ViewerConfig) -> (Result<Outcome, ViewerError>, RunReport) {
+    let event_loop = match EventLoop::new() {
+        Ok(event_loop) => event_loop,
+        Err(e) => {
+            return (
+                Err(ViewerError::NoDisplay(e.to_string())),
+                RunReport::default(),
+            )
+        }
+    };
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App::new(config);
-    event_loop
+    let looped = event_loop
         .run_app(&mut app)
-        .map_err(|e| ViewerError::EventLoop(e.to_string()))?;
-    if let Some(error) = app.error.take() {
-        return Err(error);
+        .map_err(|e| ViewerError::EventLoop(e.to_string()));
+    if app.at_end.is_none() {
+        app.at_end = app
+            .gfx
+            .as_ref()
+            .map(|g| report::sample(app.frames, &g.gpu.device));
     }
-    let (adapter, backend) = match &app.gfx {
-        Some(g) => (g.gpu.info.name.clone(), g.gpu.backend_name()),
-        None => return Err(ViewerError::Window("the window never opened".into())),
-    };
-    if let Some(script) = &app.script {
-        if !script.done {
-            return Err(ViewerError::Script(format!(
-                "the window was closed after {} of {} frames",
-                app.frames, script.script.frames
-            )));
-        }
-    }
-    Ok(Outcome {
-        frames: app.frames,
-        adapter,
-        backend,
-        screenshot_size: app.script.as_ref().and_then(|s| s.screenshot_size),
-    })
+    let report = app.report();
+    (looped.and_then(|()| app.outcome()), report)
 }
 
 /// Progress of a scripted run.
@@ -69,9 +77,15 @@ struct ScriptState {
     script: Script,
     /// Frames that count towards `script.frames`.
     counted: u32,
-    /// When the resize was asked for, until the window has the new size.
-    resize_asked: Option<Instant>,
-    resized: bool,
+    /// The size asked for and when, until the window has it.
+    pending: Option<([u32; 2], Instant)>,
+    /// `script.resize_to` was asked for.
+    resized_once: bool,
+    /// The sizes of `script.resize_every`, and the index of the next one.
+    cycle: Vec<[u32; 2]>,
+    next_size: usize,
+    /// Resizes the window took.
+    resizes: u32,
     last_progress: Instant,
     done: bool,
     screenshot_size: Option<[u32; 2]>,
@@ -93,8 +107,6 @@ struct Gfx {
     /// GPU timestamp timer of the renderer's passes (the one `glossy bench` uses), where the
     /// adapter has timestamp queries.
     timer: Option<GpuTimer>,
-    /// The first wgpu error no error scope caught; wgpu's default would panic.
-    gpu_error: Arc<Mutex<Option<String>>>,
 }
 
 struct EguiGfx {
@@ -136,16 +148,36 @@ struct App {
     screenshot_requested: bool,
     screenshot_counter: u32,
     minimised: bool,
+    /// Adapter and backend of the current (or last) device.
+    adapter: Option<(String, String)>,
+    /// wgpu errors no error scope caught, from every device of the run; wgpu's default
+    /// handler would panic.
+    gpu_errors: Arc<Mutex<Messages>>,
+    /// `config.simulate_device_loss_at` has struck.
+    loss_simulated: bool,
+    device_losses: Vec<DeviceLoss>,
+    /// The panel's line about the last device loss.
+    device_note: Option<String>,
+    opened_at: Option<Instant>,
+    last_presented_at: Option<Instant>,
+    at_report_frame: Option<MemorySample>,
+    at_end: Option<MemorySample>,
 }
 
 impl App {
     fn new(mut config: ViewerConfig) -> Self {
         let scene = std::mem::replace(&mut config.scene, empty_scene());
         let script = config.script.clone().map(|script| ScriptState {
+            cycle: script
+                .resize_every
+                .map(|_| resize_cycle(config.window_size))
+                .unwrap_or_default(),
             script,
             counted: 0,
-            resize_asked: None,
-            resized: false,
+            pending: None,
+            resized_once: false,
+            next_size: 0,
+            resizes: 0,
             last_progress: Instant::now(),
             done: false,
             screenshot_size: None,
@@ -177,6 +209,79 @@ impl App {
             screenshot_requested: false,
             screenshot_counter: 0,
             minimised: false,
+            adapter: None,
+            gpu_errors: Arc::new(Mutex::new(Messages::default())),
+            loss_simulated: false,
+            device_losses: Vec::new(),
+            device_note: None,
+            opened_at: None,
+            last_presented_at: None,
+            at_report_frame: None,
+            at_end: None,
+        }
+    }
+
+    /// The run's result once the event loop has ended.
+    fn outcome(&mut self) -> Result<Outcome, ViewerError> {
+        if let Some(error) = self.error.take() {
+            return Err(error);
+        }
+        let Some((adapter, backend)) = self.adapter.clone() else {
+            return Err(ViewerError::Window("the window never opened".into()));
+        };
+        if let Some(script) = &self.script {
+            if !script.done {
+                return Err(ViewerError::Script(format!(
+                    "the window was closed after {} of {} frames",
+                    self.frames, script.script.frames
+                )));
+            }
+        }
+        // A run with a report went on after GPU errors so as to count them; it fails now.
+        let errors = self
+            .gpu_errors
+            .lock()
+            .map(|m| m.clone())
+            .unwrap_or_default();
+        if errors.count > 0 {
+            return Err(ViewerError::GpuErrors {
+                count: errors.count,
+                first: errors.first.first().cloned().unwrap_or_default(),
+            });
+        }
+        Ok(Outcome {
+            frames: self.frames,
+            adapter,
+            backend,
+            screenshot_size: self.script.as_ref().and_then(|s| s.screenshot_size),
+            device_losses: self.device_losses.clone(),
+        })
+    }
+
+    /// What the run measured so far.
+    fn report(&self) -> RunReport {
+        let (log_errors, log_warnings, log_counted) = report::log_messages();
+        let (adapter, backend) = self.adapter.clone().unwrap_or_default();
+        RunReport {
+            adapter,
+            backend,
+            frames: self.frames,
+            resizes: self.script.as_ref().map_or(0, |s| s.resizes),
+            elapsed_s: match (self.opened_at, self.last_presented_at) {
+                (Some(a), Some(b)) => b.duration_since(a).as_secs_f64(),
+                _ => 0.0,
+            },
+            at_frame_100: self.at_report_frame.clone(),
+            at_end: self.at_end.clone(),
+            gpu_errors: self
+                .gpu_errors
+                .lock()
+                .map(|m| m.clone())
+                .unwrap_or_default(),
+            log_errors,
+            log_warnings,
+            log_counted,
+            device_losses: self.device_losses.clone(),
         }
     }
 
@@ -197,6 +302,13 @@ impl App {
                 .create_window(attributes)
                 .map_err(|e| ViewerError::Window(e.to_string()))?,
         );
+        self.opened_at = Some(Instant::now());
+        self.open_gpu(window)
+    }
+
+    /// Everything on the device for `window`: a new device, its surface, pipelines, the scene
+    /// upload, the panel's renderer and the timer. Used at the start and after a device loss.
+    fn open_gpu(&mut self, window: Arc<Window>) -> Result<Gfx, ViewerError> {
         let gpu = Gpu::new(self.config.backend)?;
         let max = gpu.max_texture_side();
         let sizes = std::iter::once(self.config.window_size)
@@ -206,12 +318,11 @@ impl App {
                 return Err(RenderError::InvalidSize { width, height, max }.into());
             }
         }
-        let gpu_error = Arc::new(Mutex::new(None::<String>));
-        let sink = gpu_error.clone();
+        let sink = self.gpu_errors.clone();
         gpu.device
             .on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-                if let Ok(mut slot) = sink.lock() {
-                    slot.get_or_insert_with(|| e.to_string());
+                if let Ok(mut errors) = sink.lock() {
+                    errors.push(&e.to_string());
                 }
             }));
         let surface = gpu
@@ -289,9 +400,10 @@ impl App {
             }
         });
         let timer = GpuTimer::new(&gpu.device, &gpu.queue, TIMED_PASSES);
-        if timer.is_none() {
-            self.gpu_note = Some("no GPU pass times: the adapter lacks timestamp queries".into());
-        }
+        self.gpu_note = timer
+            .is_none()
+            .then(|| "no GPU pass times: the adapter lacks timestamp queries".into());
+        self.adapter = Some((gpu.info.name.clone(), gpu.backend_name()));
         let mut gfx = Gfx {
             window,
             gpu,
@@ -304,7 +416,6 @@ impl App {
             to_frame,
             egui,
             timer,
-            gpu_error,
         };
         if size.width > 0 && size.height > 0 {
             gfx.configure();
@@ -312,6 +423,59 @@ impl App {
             self.minimised = true;
         }
         Ok(gfx)
+    }
+
+    /// Loses the device at the configured frame, lets wgpu report a loss, and recovers from
+    /// one. Runs before each frame, so a frame is always drawn on a live device.
+    fn watch_device(&mut self) -> Result<(), ViewerError> {
+        let Some(gfx) = &self.gfx else {
+            return Ok(());
+        };
+        if !self.loss_simulated && self.config.simulate_device_loss_at == Some(self.frames) {
+            self.loss_simulated = true;
+            gfx.gpu.simulate_loss();
+        }
+        // wgpu runs the device-lost callback from its maintenance; a cheap poll makes that
+        // happen now for a loss the driver reported since the last frame.
+        let _ = gfx.gpu.device.poll(wgpu::PollType::Poll);
+        match gfx.gpu.lost() {
+            Some(reason) => self.recover(reason),
+            None => Ok(()),
+        }
+    }
+
+    /// Replaces everything made on the lost device, keeping the window, camera and settings.
+    fn recover(&mut self, reason: String) -> Result<(), ViewerError> {
+        let frame = self.frames;
+        if let Some(last) = self.device_losses.last() {
+            if frame < last.frame + RELOST_FRAMES {
+                return Err(ViewerError::DeviceLost(format!(
+                    "the GPU device was lost again at frame {frame} ({reason}), {} frame(s) \
+                     after being recreated",
+                    frame - last.frame
+                )));
+            }
+        }
+        let Some(old) = self.gfx.take() else {
+            return Ok(());
+        };
+        let window = old.window.clone();
+        // All of it, surface included, before the new device's surface claims the window
+        // (Vulkan allows one swapchain per window).
+        drop(old);
+        let gfx = self.open_gpu(window).map_err(|e| {
+            ViewerError::DeviceLost(format!(
+                "the GPU device was lost at frame {frame} ({reason}) and could not be \
+                 recreated: {e}"
+            ))
+        })?;
+        gfx.window.request_redraw();
+        self.gfx = Some(gfx);
+        let loss = DeviceLoss { frame, reason };
+        self.device_note = Some(loss.note());
+        log::warn!("{}", loss.note());
+        self.device_losses.push(loss);
+        Ok(())
     }
 
     /// egui is set up unless the panel is off for the whole run (scripted `--no-ui`); an
@@ -455,6 +619,7 @@ impl App {
         }
         self.last_frame = Some(now);
         self.fly(dt_s);
+        self.watch_device()?;
 
         let Some(gfx) = self.gfx.as_mut() else {
             return Ok(());
@@ -622,6 +787,7 @@ impl App {
                 frame_ms: &self.frame_ms,
                 gpu_pass_ms: &self.gpu_pass_ms,
                 gpu_note: self.gpu_note.as_deref(),
+                device_note: self.device_note.as_deref(),
                 report: self.report.as_ref(),
                 message: &self.message,
                 plane_segments: &segments,
@@ -702,7 +868,9 @@ impl App {
         );
 
         let script_last = self.script.as_ref().is_some_and(|s| {
-            s.counted + 1 >= s.script.frames && (s.script.resize_to.is_none() || s.resized)
+            s.counted + 1 >= s.script.frames
+                && s.pending.is_none()
+                && (s.script.resize_to.is_none() || s.resized_once)
         });
         let want_shot = actions.screenshot || self.screenshot_requested || script_last;
         self.screenshot_requested = false;
@@ -751,6 +919,10 @@ impl App {
         gfx.window.pre_present_notify();
         queue.present(surface_texture);
         self.frames += 1;
+        self.last_presented_at = Some(Instant::now());
+        if self.frames == REPORT_FRAME {
+            self.at_report_frame = Some(report::sample(self.frames, &gfx.gpu.device));
+        }
 
         if let Some(i) = actions.view {
             self.go_to_view(i);
@@ -759,37 +931,65 @@ impl App {
             self.camera.frame(&self.scene.bounds());
         }
         self.advance_script(size);
+        if self.script.as_ref().is_some_and(|s| s.done) {
+            if let Some(gfx) = &self.gfx {
+                self.at_end = Some(report::sample(self.frames, &gfx.gpu.device));
+            }
+        }
         Ok(())
     }
 
-    /// Counts a presented frame of a scripted run and asks for the resize half-way.
+    /// Counts a presented frame of a scripted run and asks for its resizes: `resize_to` half-way,
+    /// or the next size of the cycle every `resize_every` frames.
     fn advance_script(&mut self, size: [u32; 2]) {
         let Some(s) = self.script.as_mut() else {
             return;
         };
-        s.last_progress = Instant::now();
-        match s.script.resize_to {
-            Some(target) if !s.resized => {
-                if s.resize_asked.is_some() {
-                    if size == target {
-                        s.resized = true;
-                        s.counted += 1;
-                    }
-                    // Frames at the old size while the window manager catches up do not count.
-                } else {
+        let now = Instant::now();
+        s.last_progress = now;
+        match s.pending {
+            Some((target, _)) => {
+                if size == target {
+                    s.pending = None;
+                    s.resizes += 1;
                     s.counted += 1;
-                    if s.counted >= (s.script.frames / 2).max(1) {
-                        s.resize_asked = Some(Instant::now());
-                        if let Some(gfx) = &self.gfx {
-                            // `Some` means the size was applied at once; Resized follows either way.
-                            let _ = gfx
-                                .window
-                                .request_inner_size(PhysicalSize::new(target[0], target[1]));
-                        }
+                }
+                // Frames at the old size while the window manager catches up do not count.
+            }
+            None => s.counted += 1,
+        }
+        if s.pending.is_none() {
+            let frames = s.script.frames;
+            let next = match (s.script.resize_to, s.script.resize_every) {
+                (Some(target), _) => {
+                    (!s.resized_once && s.counted >= (frames / 2).max(1)).then(|| {
+                        s.resized_once = true;
+                        target
+                    })
+                }
+                // The last frames keep the size they reached: no resize is left pending at the
+                // end, so the screenshot's frame is counted like any other.
+                (None, Some(every)) if s.counted < frames && s.counted % every.max(1) == 0 => {
+                    let target = s.cycle.get(s.next_size % s.cycle.len().max(1)).copied();
+                    s.next_size += 1;
+                    target
+                }
+                _ => None,
+            };
+            if let Some(target) = next {
+                if target == size {
+                    // The window has it already; waiting for a Resized would stall the run.
+                    s.resizes += 1;
+                } else {
+                    s.pending = Some((target, now));
+                    if let Some(gfx) = &self.gfx {
+                        // `Some` means the size was applied at once; Resized follows either way.
+                        let _ = gfx
+                            .window
+                            .request_inner_size(PhysicalSize::new(target[0], target[1]));
                     }
                 }
             }
-            _ => s.counted += 1,
         }
         if s.screenshot_size.is_some() {
             s.done = true;
@@ -805,9 +1005,8 @@ impl App {
             event_loop.exit();
             return;
         }
-        if let Some(asked) = s.resize_asked {
-            if !s.resized && asked.elapsed() > RESIZE_TIMEOUT {
-                let target = s.script.resize_to.unwrap_or_default();
+        if let Some((target, asked)) = s.pending {
+            if asked.elapsed() > RESIZE_TIMEOUT {
                 let error = ViewerError::Script(format!(
                     "the window did not take the size {}x{} within {} s",
                     target[0],
@@ -829,19 +1028,29 @@ impl App {
 }
 
 impl App {
-    /// Turns an error wgpu reported outside any error scope into the viewer's error.
+    /// Turns an error wgpu reported outside any error scope into the viewer's error, unless
+    /// the run has a report: then it goes on, counting them, and fails at its end.
     fn check_gpu_error(&self) -> Result<(), ViewerError> {
-        let Some(gfx) = &self.gfx else {
+        if self.config.report {
             return Ok(());
-        };
-        let error = gfx.gpu_error.lock().ok().and_then(|mut slot| slot.take());
-        match error {
-            Some(e) => Err(ViewerError::Surface(format!(
-                "GPU error: {}",
-                e.split_whitespace().collect::<Vec<_>>().join(" ")
-            ))),
+        }
+        let first = self
+            .gpu_errors
+            .lock()
+            .ok()
+            .and_then(|errors| errors.first.first().cloned());
+        match first {
+            Some(e) => Err(ViewerError::Surface(format!("GPU error: {e}"))),
             None => Ok(()),
         }
+    }
+
+    /// Whether the current device has been lost (an error of the frame is then its symptom).
+    fn device_lost(&self) -> bool {
+        self.gfx.as_ref().is_some_and(|g| {
+            let _ = g.gpu.device.poll(wgpu::PollType::Poll);
+            g.gpu.lost().is_some()
+        })
     }
 }
 
@@ -977,8 +1186,13 @@ impl ApplicationHandler for App {
                 self.controls.looking = false;
             }
             WindowEvent::RedrawRequested => {
-                let result = self.frame().and_then(|()| self.check_gpu_error());
-                if let Err(e) = result {
+                let result = match self.frame() {
+                    // The device went while the frame was drawn: the next frame recovers and
+                    // draws it again (a scripted run counts only presented frames).
+                    Err(_) if self.device_lost() => self.watch_device(),
+                    other => other,
+                };
+                if let Err(e) = result.and_then(|()| self.check_gpu_error()) {
                     self.fail(event_loop, e);
                 }
             }

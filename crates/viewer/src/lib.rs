@@ -9,7 +9,15 @@
 //! for the same camera and size.
 //!
 //! A [`Script`] makes the viewer render a number of frames, optionally resize its window on
-//! the way, write a screenshot and close: the mode the tests and demos use.
+//! the way (once, or every few frames through [`resize_cycle`] for soak runs), write a
+//! screenshot and close: the mode the tests and demos use. [`run_reporting`] also hands back a
+//! [`RunReport`]: resident memory and wgpu's allocator totals at frame 100 and at the end, the
+//! GPU errors and log messages seen, and the device losses survived.
+//!
+//! A lost GPU device (driver reset, GPU removed; `ViewerConfig::simulate_device_loss_at` for
+//! tests) is survived: the viewer opens a new device and rebuilds the surface, pipelines, scene
+//! upload, panel renderer and frame state on the same window, goes on from the same camera and
+//! settings, and says so in the panel.
 //!
 //! The crate knows no command line; [`ViewerConfig`] carries everything, including a loader
 //! for files dropped on the window.
@@ -18,10 +26,12 @@ mod app;
 mod blit;
 pub mod camera;
 pub mod planes_overlay;
+pub mod report;
 mod screenshot;
 mod ui;
 
 pub use blit::BLIT_SHADER;
+pub use report::{DeviceLoss, RunReport};
 pub use ui::Display;
 
 use glossy_renderer::{BackendChoice, RenderOptions};
@@ -41,6 +51,49 @@ pub struct Script {
     pub screenshot: PathBuf,
     /// Window size in pixels to ask for after half of the frames.
     pub resize_to: Option<[u32; 2]>,
+    /// Soak runs: after every this many counted frames, ask for the next size of
+    /// [`resize_cycle`] of the initial size (the last frames keep the size they reached).
+    /// Frames at a stale size while the window catches up are presented but not counted.
+    pub resize_every: Option<u32>,
+}
+
+/// The window sizes a `resize_every` script cycles through, for an initial size of `base`:
+/// fixed and deterministic, none larger than `base`, odd and even, square and thin, down to
+/// 1x1, so that every size-dependent target (reflection buffer at a fraction of the frame,
+/// blur, readback row padding) is rebuilt at the sizes most likely to break it. Consecutive
+/// sizes differ, also from the last back to the first.
+pub fn resize_cycle(base: [u32; 2]) -> Vec<[u32; 2]> {
+    let [w, h] = [base[0].max(1), base[1].max(1)];
+    // The odd number at or just below `v` (at least 1).
+    let odd = |v: u32| {
+        if v % 2 == 0 {
+            v.saturating_sub(1).max(1)
+        } else {
+            v
+        }
+    };
+    let sizes = [
+        [odd(w * 3 / 4), odd(h * 3 / 4)],
+        [1, 1],
+        [(w / 2).max(1), (h / 2).max(1)],
+        [3.min(w), 5.min(h)],
+        [w, 1],
+        [1, h],
+        [odd(w / 3), odd(h / 5)],
+        [odd(w - w / 8), (h / 4).max(1)],
+        [w, h],
+    ];
+    let mut cycle: Vec<[u32; 2]> = Vec::with_capacity(sizes.len());
+    for size in sizes {
+        // Tiny bases make some entries coincide; a resize to the current size never arrives.
+        if cycle.last() != Some(&size) {
+            cycle.push(size);
+        }
+    }
+    if cycle.len() > 1 && cycle.first() == cycle.last() {
+        cycle.pop();
+    }
+    cycle
 }
 
 /// Everything the viewer starts from.
@@ -71,6 +124,12 @@ pub struct ViewerConfig {
     pub display: Display,
     /// Draw the attenuation planes as lines at the start (with the panel).
     pub show_planes: bool,
+    /// Lose the device (`Device::destroy`) when this many frames have been presented, to test
+    /// that the viewer survives it.
+    pub simulate_device_loss_at: Option<u64>,
+    /// A run report is wanted: a scripted run then goes on after a GPU error instead of
+    /// stopping at the first, so that the report counts them all, and fails at its end.
+    pub report: bool,
 }
 
 impl std::fmt::Debug for ViewerConfig {
@@ -88,6 +147,8 @@ impl std::fmt::Debug for ViewerConfig {
             .field("screenshot_dir", &self.screenshot_dir)
             .field("display", &self.display)
             .field("show_planes", &self.show_planes)
+            .field("simulate_device_loss_at", &self.simulate_device_loss_at)
+            .field("report", &self.report)
             .finish_non_exhaustive()
     }
 }
@@ -103,6 +164,8 @@ pub struct Outcome {
     pub backend: String,
     /// Size of the scripted screenshot, when one was written.
     pub screenshot_size: Option<[u32; 2]>,
+    /// Device losses survived, in order.
+    pub device_losses: Vec<DeviceLoss>,
 }
 
 /// Everything that can stop the viewer.
@@ -134,9 +197,55 @@ pub enum ViewerError {
     /// The event loop failed.
     #[error("event loop: {0}")]
     EventLoop(String),
+    /// The device was lost and could not be replaced, or was lost again at once.
+    #[error("{0}")]
+    DeviceLost(String),
+    /// A run with a report went on after GPU errors; it fails at its end.
+    #[error("{count} GPU error(s) during the run; the first: {first}")]
+    GpuErrors {
+        /// How many.
+        count: u64,
+        /// The first one.
+        first: String,
+    },
 }
 
 /// Opens the window and runs until it is closed or the script is done.
 pub fn run(config: ViewerConfig) -> Result<Outcome, ViewerError> {
+    app::run(config).0
+}
+
+/// As [`run`], and what the run measured, whether it succeeded or not.
+pub fn run_reporting(config: ViewerConfig) -> (Result<Outcome, ViewerError>, RunReport) {
     app::run(config)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resize_cycle_is_varied_and_never_repeats_a_size() {
+        for base in [[320, 240], [256, 192], [1, 1], [2, 3], [7, 1], [4096, 17]] {
+            let cycle = resize_cycle(base);
+            assert!(!cycle.is_empty(), "{base:?}");
+            for (i, size) in cycle.iter().enumerate() {
+                let next = cycle[(i + 1) % cycle.len()];
+                assert!(cycle.len() == 1 || *size != next, "{base:?}: {cycle:?}");
+                assert!(size[0] >= 1 && size[1] >= 1, "{base:?}: {cycle:?}");
+                assert!(
+                    size[0] <= base[0] && size[1] <= base[1],
+                    "{base:?}: {cycle:?}"
+                );
+            }
+        }
+        let cycle = resize_cycle([320, 240]);
+        assert!(cycle.contains(&[1, 1]));
+        assert!(cycle.contains(&[320, 240]));
+        assert!(cycle
+            .iter()
+            .any(|s| s[0] % 2 == 1 && s[1] % 2 == 1 && s[0] > 100));
+        assert!(cycle.iter().any(|s| s[0] == 1 && s[1] == 240));
+        assert_eq!(cycle.len(), 9);
+    }
 }

@@ -136,6 +136,8 @@ pub struct Info<'a> {
     pub gpu_pass_ms: &'a [(String, f64)],
     /// Why there are no GPU pass times, when there are none.
     pub gpu_note: Option<&'a str>,
+    /// The last device loss survived, if any.
+    pub device_note: Option<&'a str>,
     /// What the last frame drew.
     pub report: Option<&'a FrameReport>,
     /// The latest message (screenshot written, file dropped, errors).
@@ -171,6 +173,9 @@ pub fn panel(
             egui::ScrollArea::vertical().show(ui, |ui| {
                 ui.heading("glossy view");
                 ui.label(format!("{} ({})", info.adapter, info.backend));
+                if let Some(note) = info.device_note {
+                    ui.colored_label(ui.visuals().warn_fg_color, note);
+                }
                 ui.label(format!(
                     "{}: {} triangles, {}x{} px",
                     info.scene, info.triangles, info.size[0], info.size[1]
