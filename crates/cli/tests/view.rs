@@ -579,6 +579,11 @@ fn short_soak_keeps_memory_flat_without_errors() {
     let Some(output) = view_in_xvfb(&[
         "--size",
         "160x120",
+        // A quarter of the cathedral's detail keeps the run to about a minute on lavapipe in
+        // a debug build (full detail: about 5 minutes); the resizes and the frame loop are
+        // the same.
+        "--detail",
+        "0.25",
         "--frames",
         "521",
         "--resize-every",
@@ -633,7 +638,20 @@ fn short_soak_keeps_memory_flat_without_errors() {
     // resizes left nothing stale behind.
     let view = image::open(&shot).unwrap().to_rgba8();
     assert_eq!(view.dimensions(), (53, 23));
-    let reference = render("paper", "53x23", &dir.join("render.png"));
+    let reference_path = dir.join("render.png");
+    let mut command = glossy();
+    command.args([
+        "render",
+        "--detail",
+        "0.25",
+        "--size",
+        "53x23",
+        "--out",
+        reference_path.to_str().unwrap(),
+    ]);
+    let rendered = run(command);
+    assert!(rendered.status.success(), "render: {:?}", errors(&rendered));
+    let reference = image::open(&reference_path).unwrap().to_rgba8();
     assert_view_matches("soak", "soak's last frame vs render", &reference, &view);
 }
 

@@ -66,6 +66,9 @@ pub fn read_texture(
     texture: &wgpu::Texture,
     size: [u32; 2],
 ) -> Result<image::RgbaImage, RenderError> {
+    // On a lost device the readback buffer would be invalid, and mapping an invalid buffer
+    // is a validation error (a panic under wgpu's default handler): name the loss instead.
+    gpu.check_lost()?;
     let [width, height] = size;
     let unpadded = 4 * width;
     let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
@@ -98,6 +101,9 @@ pub fn read_texture(
         },
     );
     gpu.queue.submit([encoder.finish()]);
+    // A loss during the frame: wgpu reports it from its maintenance, which this poll runs.
+    let _ = gpu.device.poll(wgpu::PollType::Poll);
+    gpu.check_lost()?;
     let (sender, receiver) = std::sync::mpsc::channel();
     buffer.map_async(wgpu::MapMode::Read, .., move |result| {
         let _ = sender.send(result);
