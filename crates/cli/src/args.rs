@@ -212,12 +212,15 @@ pub struct SceneArgs {
     #[arg(long, value_enum, default_value_t = ModelArg::Ggx)]
     pub model: ModelArg,
     /// GGX roughness alpha of the floor in [0, 1] (ggx model): glTF's perceptual roughness
-    /// squared (perceptual 0.22 gives 0.05); 0 is a sharp Fresnel mirror. Default 0.05
-    /// (polished stone).
+    /// squared (perceptual 0.22 gives 0.05); 0 is a sharp Fresnel mirror. Default: where the
+    /// floor is a glTF file's own triangles, their material's roughnessFactor squared; else
+    /// 0.05 (polished stone).
     #[arg(long, value_parser = parse_unit_roughness, allow_hyphen_values = true)]
     pub roughness: Option<f32>,
     /// glTF metallic factor of the floor in [0, 1] (ggx model): 1 reflects like a white metal
-    /// (the lobe's masking loss only), 0 like a dielectric of --ior. Default 0.
+    /// (the lobe's masking loss only), 0 like a dielectric of --ior. Default: where the floor
+    /// is a glTF file's own triangles, their material's metallicFactor (its baseColorFactor
+    /// the metal's colour); else 0.
     #[arg(long, value_parser = parse_unit_metallic, allow_hyphen_values = true)]
     pub metallic: Option<f32>,
     /// Fading of the glossy reflection (paper model).

@@ -379,7 +379,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             scene.triangle_count() / 1000
         ));
         let mut samples: Vec<Samples> = modes.iter().map(|_| Samples::default()).collect();
-        let options: Vec<RenderOptions> = modes.iter().map(|m| m.options(&base_options)).collect();
+        let scene_options = scene_args::with_floor_pbr(base_options, &args.scene, scene);
+        scene_options.glossy.validate()?;
+        let options: Vec<RenderOptions> = modes.iter().map(|m| m.options(&scene_options)).collect();
         // Frame by frame, every mode in turn: a change in the machine's load (other processes,
         // clocks) then touches all modes alike instead of whichever ran at the time.
         for frame in 0..args.warmup + args.frames {

@@ -33,6 +33,8 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     let scene = scene_args::load_scene(&args.scene)?;
     scene.validate().context("the scene is not valid")?;
     let view = scene_args::view(&args.scene, &scene)?;
+    let options = scene_args::with_floor_pbr(options, &args.scene, &scene);
+    options.glossy.validate()?;
     let out = &args.out_dir;
     if out.exists() && !args.overwrite {
         bail!(
@@ -190,7 +192,7 @@ pub fn write_export(
             .materials
             .get(m.material)
             .map_or(UvTransform::IDENTITY, |material| material.base_color_uv);
-        write_ply_with_uv(&dir.join(&file), m, &uv)
+        write_ply(&dir.join(&file), m, &uv)
             .with_context(|| format!("writing mesh `{}`", m.name))?;
         meshes.push(json!({
             "name": m.name,
@@ -354,16 +356,11 @@ fn emissive_uv_relative(m: &Material) -> Option<UvTransform> {
     (!identity).then_some(relative)
 }
 
-/// A mesh as binary little-endian PLY: `x y z nx ny nz u v` floats per vertex, `uchar int` index
-/// lists of 3 per face.
-pub fn write_ply(path: &Path, m: &Mesh) -> Result<()> {
-    write_ply_with_uv(path, m, &UvTransform::IDENTITY)
-}
-
-/// [`write_ply`] with `uv` (the material's base colour `KHR_texture_transform`) applied to
-/// the UVs, and, where the mesh has vertex colours, `r g b a` floats (linear, in [0, 1])
-/// after them.
-pub fn write_ply_with_uv(path: &Path, m: &Mesh, uv: &UvTransform) -> Result<()> {
+/// A mesh as binary little-endian PLY: `x y z nx ny nz u v` floats per vertex (with `uv`, the
+/// material's base colour `KHR_texture_transform`, applied to the UVs), then, where the mesh
+/// has vertex colours, `r g b a` floats (linear, in [0, 1]); `uchar int` index lists of 3 per
+/// face.
+pub fn write_ply(path: &Path, m: &Mesh, uv: &UvTransform) -> Result<()> {
     let colors = has_vertex_colors(m);
     let header = format!(
         "ply\nformat binary_little_endian 1.0\ncomment glossy export: {}\nelement vertex {}\n\
@@ -420,7 +417,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("glossy-ply-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("t.ply");
-        write_ply(&p, &m).unwrap();
+        write_ply(&p, &m, &UvTransform::IDENTITY).unwrap();
         let bytes = std::fs::read(&p).unwrap();
         let text = String::from_utf8_lossy(&bytes);
         let end = text.find("end_header\n").unwrap() + "end_header\n".len();

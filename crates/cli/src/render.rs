@@ -88,6 +88,8 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     options.glossy.validate()?;
     let mut scene = scene_args::load_scene(&args.scene)?;
     let view = scene_args::view(&args.scene, &scene)?;
+    let options = scene_args::with_floor_pbr(options, &args.scene, &scene);
+    options.glossy.validate()?;
     let image_file = PendingFile::create(&args.out)?;
     let stats_file = args.stats.as_deref().map(PendingFile::create).transpose()?;
 

@@ -190,6 +190,31 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
     }
 }
 
+/// `options` with the GGX material of the scene's own floor where the flags leave it open:
+/// a floor made of a glTF file's triangles ([`Scene::floor_pbr`]) gives the roughness (GGX
+/// alpha = its perceptual `roughnessFactor` squared) where there is no `--roughness`, and its
+/// `metallicFactor` (with its base colour as the metal's colour) where there is no
+/// `--metallic`. The cathedral and an added ground plane keep the flags' defaults.
+pub fn with_floor_pbr(
+    mut options: RenderOptions,
+    args: &SceneArgs,
+    scene: &Scene,
+) -> RenderOptions {
+    let Some(pbr) = scene.floor_pbr() else {
+        return options;
+    };
+    if args.roughness.is_none() {
+        options.glossy.ggx.roughness =
+            glossy_optics::ggx_alpha_from_perceptual(f64::from(pbr.perceptual_roughness)) as f32;
+    }
+    if args.metallic.is_none() {
+        options.glossy.ggx.metallic = pbr.metallic.clamp(0.0, 1.0);
+        let [r, g, b, _] = pbr.base_color;
+        options.glossy.ggx.metal_color = [r, g, b].map(|c| c.clamp(0.0, 1.0));
+    }
+    options
+}
+
 /// The backend choice from `--backend`.
 pub fn backend(args: &SceneArgs) -> BackendChoice {
     match args.backend {

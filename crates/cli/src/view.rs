@@ -139,6 +139,8 @@ pub fn run(args: &ViewArgs) -> Result<()> {
     options.glossy.validate()?;
     let scene = scene_args::load_scene(&args.scene)?;
     let view = scene_args::view(&args.scene, &scene)?;
+    let options = scene_args::with_floor_pbr(options, &args.scene, &scene);
+    options.glossy.validate()?;
     let scene_name = if args.scene.scene == "cathedral" {
         "cathedral".to_string()
     } else {

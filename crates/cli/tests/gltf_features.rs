@@ -235,8 +235,9 @@ fn alpha_blend_mixes_and_sorts_back_to_front() {
     }
     let (blend, opaque) = (&renders[0], &renders[1]);
     let (main, mirror) = (project(centre), project(mirrored(centre)));
-    let background = at(blend, (2, 2));
-    let [b, o] = [at(blend, main), at(opaque, main)];
+    // As i32: the sums below would overflow u8.
+    let background = at(blend, (2, 2)).map(i32::from);
+    let [b, o] = [at(blend, main), at(opaque, main)].map(|c| c.map(i32::from));
     assert!(
         b[1] > background[1] || b[0] + 30 < background[0],
         "{b:?} vs {background:?}"
@@ -245,7 +246,7 @@ fn alpha_blend_mixes_and_sorts_back_to_front() {
         b[0] > o[0] + 30 && b[2] > o[2] + 30,
         "blended {b:?}, opaque {o:?}"
     );
-    let [b, o] = [at(blend, mirror), at(opaque, mirror)];
+    let [b, o] = [at(blend, mirror), at(opaque, mirror)].map(|c| c.map(i32::from));
     assert!(
         b[1] > 40 && b[1] + 30 < o[1],
         "reflection: blended {b:?}, opaque {o:?}"
@@ -276,7 +277,7 @@ fn alpha_blend_mixes_and_sorts_back_to_front() {
     let (image, _) = render(&dir, "sorted", &scene, &[]);
     let overlap = Vec3::new(0.0, 0.7, 0.0);
     for (what, p) in [("image", overlap), ("reflection", mirrored(overlap))] {
-        let c = at(&image, project(p));
+        let c = at(&image, project(p)).map(i32::from);
         assert!(
             c[0] > c[2] + 20,
             "{what}: overlap {c:?} is not red over blue"
@@ -474,7 +475,10 @@ fn emission_is_added_unlit_with_factor_texture_and_strength() {
                 }
                 _ => {
                     assert!(
-                        left[0] > 150 && left[1] > 60 && left[1] + 30 < left[0] && left[2] < 40,
+                        left[0] > 150
+                            && left[1] > 60
+                            && u16::from(left[1]) + 30 < u16::from(left[0])
+                            && left[2] < 40,
                         "{name} {what}: {left:?} is not orange"
                     );
                 }
@@ -761,4 +765,105 @@ fn export_bakes_uv_transforms_and_vertex_colours_and_records_emission() {
         "uv ({u}, {v})"
     );
     assert_eq!([f(8), f(9), f(10), f(11)], [1.0, 0.0, 0.0, 1.0]);
+}
+
+/// The GGX model takes the glTF floor's own `pbrMetallicRoughness` where no flag sets it: a
+/// floor of roughnessFactor 0.5 and metallicFactor 0.25 renders (per `--stats`) at GGX alpha
+/// 0.25 (perceptual squared) and metallic 0.25, and `glossy export` records the same in its
+/// render options; `--roughness 0.1 --metallic 0` override both; a file without a floor of its
+/// own (an added ground plane) keeps the defaults, 0.05 and 0.
+#[test]
+fn the_gltf_floor_sets_the_ggx_roughness_and_metallic_unless_flags_do() {
+    let dir = temp_dir("gltf_feature_floor_pbr");
+    let stats = |name: &str, scene: &Path, extra: &[&str]| {
+        let out = dir.join(format!("{name}.png"));
+        let stats = dir.join(format!("{name}.json"));
+        let mut args = vec![
+            "render",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--size",
+            "64x48",
+            "--out",
+            out.to_str().unwrap(),
+            "--stats",
+            stats.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let output = glossy(&args);
+        assert!(output.status.success(), "{name}: {:?}", errors(&output));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        (
+            json["roughness"].as_f64().expect("roughness in the stats"),
+            json["metallic"].as_f64().expect("metallic in the stats"),
+        )
+    };
+    let close = |(r, m): (f64, f64), want: (f64, f64), what: &str| {
+        assert!(
+            (r - want.0).abs() < 1e-6 && (m - want.1).abs() < 1e-6,
+            "{what}: roughness {r}, metallic {m}, want {want:?}"
+        );
+    };
+
+    let mut doc = Doc::default();
+    let floor = doc.material(json!({"pbrMetallicRoughness": {
+        "baseColorFactor": [0.2, 0.4, 0.6, 1], "roughnessFactor": 0.5, "metallicFactor": 0.25}}));
+    doc.quad(
+        [
+            [-10.0, 0.0, 10.0],
+            [10.0, 0.0, 10.0],
+            [10.0, 0.0, -10.0],
+            [-10.0, 0.0, -10.0],
+        ],
+        [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
+        Some(floor),
+        json!({}),
+    );
+    wall(&mut doc, [-1.0, 1.0], [0.2, 1.2], 0.0, [0.0, 1.0], None);
+    let with_floor = doc.write(&dir, "floor");
+    close(
+        stats("from_file", &with_floor, &[]),
+        (0.25, 0.25),
+        "the file's floor",
+    );
+    close(
+        stats(
+            "flags",
+            &with_floor,
+            &["--roughness", "0.1", "--metallic", "0"],
+        ),
+        (0.1, 0.0),
+        "flags over the file",
+    );
+
+    let out = dir.join("export");
+    let output = glossy(&[
+        "export",
+        "--scene",
+        with_floor.to_str().unwrap(),
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{:?}", errors(&output));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("scene.json")).unwrap()).unwrap();
+    let render = &json["render"];
+    close(
+        (
+            render["roughness"].as_f64().unwrap(),
+            render["metallic"].as_f64().unwrap(),
+        ),
+        (0.25, 0.25),
+        "export",
+    );
+
+    let mut doc = Doc::default();
+    wall(&mut doc, [-1.0, 1.0], [0.2, 1.2], 0.0, [0.0, 1.0], None);
+    let no_floor = doc.write(&dir, "no_floor");
+    close(
+        stats("ground", &no_floor, &[]),
+        (0.05, 0.0),
+        "added ground plane",
+    );
 }

@@ -98,3 +98,16 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     }
     return vec4<f32>(color, alpha);
 }
+
+// The mirrored pass's blended surfaces mark their pixels covered (the pipeline writes alpha
+// only) before their colour is blended: the reflection buffer is premultiplied by coverage,
+// and a transparent surface over a hole must not be divided back to opaque by the composite.
+@fragment
+fn fs_coverage(in: VertexOut) -> @location(0) vec4<f32> {
+    let texel = textureSample(base_color, base_sampler,
+        transform_uv(material.base_uv_row0, material.base_uv_row1, in.uv));
+    if (texel * material.base_color_factor * in.color).a <= 0.0 {
+        discard;
+    }
+    return vec4<f32>(0.0, 0.0, 0.0, 1.0);
+}

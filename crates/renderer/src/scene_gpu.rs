@@ -9,7 +9,9 @@
 //! but no depth write. Triangles within one mesh are not sorted, so a self-overlapping
 //! transparent mesh can show its far side over its near side. In the main pass blended
 //! surfaces write the stencil like opaque ones, so the floor's reflection does not show
-//! through a transparent object standing in front of it.
+//! through a transparent object standing in front of it. In the mirrored pass they first mark
+//! their pixels covered (the reflection buffer is premultiplied by coverage), so a transparent
+//! object reflected over empty space stays transparent.
 
 use crate::RenderError;
 use glam::Vec3;
@@ -89,6 +91,8 @@ pub struct ScenePipelines {
     reflected: wgpu::RenderPipeline,
     /// Alpha-blended variants: same shaders, blending "over", no depth write.
     main_blend: wgpu::RenderPipeline,
+    /// The mirrored pass's blended meshes mark their pixels covered with this first.
+    reflected_coverage: wgpu::RenderPipeline,
     reflected_blend: wgpu::RenderPipeline,
     clip_method: ClipMethod,
 }
@@ -196,7 +200,9 @@ impl ScenePipelines {
                         format: wgpu::TextureFormat,
                         depth: wgpu::DepthStencilState,
                         front_face: wgpu::FrontFace,
-                        blend: Option<wgpu::BlendState>| {
+                        fragment_entry: &str,
+                        blend: Option<wgpu::BlendState>,
+                        write_mask: wgpu::ColorWrites| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&layout),
@@ -215,12 +221,12 @@ impl ScenePipelines {
                 multisample: wgpu::MultisampleState::default(),
                 fragment: Some(wgpu::FragmentState {
                     module,
-                    entry_point: Some("fs_main"),
+                    entry_point: Some(fragment_entry),
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
                         format,
                         blend,
-                        write_mask: wgpu::ColorWrites::ALL,
+                        write_mask,
                     })],
                 }),
                 multiview_mask: None,
@@ -247,7 +253,9 @@ impl ScenePipelines {
             output_format,
             main_depth.clone(),
             wgpu::FrontFace::Ccw,
+            "fs_main",
             None,
+            wgpu::ColorWrites::ALL,
         );
         let main_blend = pipeline(
             "scene main blended",
@@ -256,7 +264,9 @@ impl ScenePipelines {
             output_format,
             no_depth_write(main_depth),
             wgpu::FrontFace::Ccw,
+            "fs_main",
             blend,
+            wgpu::ColorWrites::ALL,
         );
         let (module, entry) = match &clipped {
             Some(module) => (module, "vs_clipped"),
@@ -277,7 +287,25 @@ impl ScenePipelines {
             reflected_depth.clone(),
             // A reflection flips handedness (ReflectedView::front_face).
             wgpu::FrontFace::Cw,
+            "fs_main",
             None,
+            wgpu::ColorWrites::ALL,
+        );
+        // The reflection buffer is premultiplied by coverage (alpha), and the composite divides
+        // by it: a blended surface over a hole (no mirrored geometry behind it) must cover it,
+        // or the division would undo its transparency. So the blended meshes first mark their
+        // pixels covered (alpha 1, colour untouched), then blend their colour over what is
+        // there, leaving alpha as it is.
+        let reflected_coverage = pipeline(
+            "scene reflected blended coverage",
+            module,
+            entry,
+            reflection_color_format(device),
+            no_depth_write(reflected_depth.clone()),
+            wgpu::FrontFace::Cw,
+            "fs_coverage",
+            None,
+            wgpu::ColorWrites::ALPHA,
         );
         let reflected_blend = pipeline(
             "scene reflected blended",
@@ -286,7 +314,20 @@ impl ScenePipelines {
             reflection_color_format(device),
             no_depth_write(reflected_depth),
             wgpu::FrontFace::Cw,
-            blend,
+            "fs_main",
+            Some(wgpu::BlendState {
+                color: wgpu::BlendComponent {
+                    src_factor: wgpu::BlendFactor::SrcAlpha,
+                    dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+                    operation: wgpu::BlendOperation::Add,
+                },
+                alpha: wgpu::BlendComponent {
+                    src_factor: wgpu::BlendFactor::Zero,
+                    dst_factor: wgpu::BlendFactor::One,
+                    operation: wgpu::BlendOperation::Add,
+                },
+            }),
+            wgpu::ColorWrites::ALL,
         );
         Self {
             view_layout,
@@ -294,6 +335,7 @@ impl ScenePipelines {
             main,
             reflected,
             main_blend,
+            reflected_coverage,
             reflected_blend,
             clip_method,
         }
@@ -594,6 +636,12 @@ impl GpuScene {
         let mut blending = false;
         for draw in self.ordered(mirrored_eye).filter(|d| !d.is_reflector) {
             if draw.blended && !blending {
+                // Coverage of every blended mesh first (see `reflected_coverage`).
+                pass.set_pipeline(&pipelines.reflected_coverage);
+                for d in self.draws.iter().filter(|d| d.blended && !d.is_reflector) {
+                    pass.set_bind_group(1, &self.materials[d.material], &[]);
+                    pass.draw_indexed(d.indices.clone(), 0, 0..1);
+                }
                 pass.set_pipeline(&pipelines.reflected_blend);
                 blending = true;
             }
