@@ -1,8 +1,8 @@
 //! Fuzz target: arbitrary bytes through the glTF/GLB importer, then, for what loads, the
 //! reflector placement, the unit normalisation and the adapter-limit fitting that every
 //! command runs next. Any panic, hang or runaway allocation is a bug (the importer's contract
-//! is an error, never a panic). Regression tests for what it found: crates/scene/tests/
-//! gltf_fuzz_regressions.rs.
+//! is an error, never a panic). What it finds becomes a regression test in
+//! crates/scene/tests/gltf_fuzz_regressions.rs (no crash found so far; docs/fuzzing.md).
 
 #![no_main]
 
