@@ -66,7 +66,7 @@ pub fn resize_cycle(base: [u32; 2]) -> Vec<[u32; 2]> {
     let [w, h] = [base[0].max(1), base[1].max(1)];
     // The odd number at or just below `v` (at least 1).
     let odd = |v: u32| {
-        if v % 2 == 0 {
+        if v.is_multiple_of(2) {
             v.saturating_sub(1).max(1)
         } else {
             v

@@ -36,9 +36,7 @@ impl Doc {
         normalized: bool,
         extra: Value,
     ) -> usize {
-        while self.bin.len() % 4 != 0 {
-            self.bin.push(0);
-        }
+        self.bin.resize(self.bin.len().next_multiple_of(4), 0);
         let offset = self.bin.len();
         self.bin.extend_from_slice(bytes);
         self.views.push(json!({
