@@ -88,6 +88,8 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     options.glossy.validate()?;
     let mut scene = scene_args::load_scene(&args.scene)?;
     let view = scene_args::view(&args.scene, &scene)?;
+    let options = scene_args::with_floor_pbr(options, &args.scene, &scene);
+    options.glossy.validate()?;
     let image_file = PendingFile::create(&args.out)?;
     let stats_file = args.stats.as_deref().map(PendingFile::create).transpose()?;
 
@@ -113,6 +115,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), &scene)?;
     let setup_ms = start.elapsed().as_secs_f64() * 1e3;
     let camera = camera_for_view(&view, args.size);
+    if scene_args::simulate_device_loss() {
+        // After the uploads, so the loss strikes a device with everything on it.
+        gpu.simulate_loss();
+    }
     let start = Instant::now();
     let (image, report) = render_to_image(
         &gpu,

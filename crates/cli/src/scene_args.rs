@@ -106,6 +106,7 @@ pub fn view(args: &SceneArgs, scene: &Scene) -> Result<NamedView> {
             eye,
             target,
             fov_y_deg: DEFAULT_FOV_DEG,
+            ortho_half_height_m: None,
         },
         // A file's scene has no `paper` view: the flag's default then means the scene's first
         // view (its first camera, else `default`).
@@ -116,6 +117,7 @@ pub fn view(args: &SceneArgs, scene: &Scene) -> Result<NamedView> {
                 eye: Vec3::new(0.0, 1.6, 4.0),
                 target: Vec3::ZERO,
                 fov_y_deg: DEFAULT_FOV_DEG,
+                ortho_half_height_m: None,
             },
         },
         _ => scene.view(&args.view)?.clone(),
@@ -188,6 +190,31 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
     }
 }
 
+/// `options` with the GGX material of the scene's own floor where the flags leave it open:
+/// a floor made of a glTF file's triangles ([`Scene::floor_pbr`]) gives the roughness (GGX
+/// alpha = its perceptual `roughnessFactor` squared) where there is no `--roughness`, and its
+/// `metallicFactor` (with its base colour as the metal's colour) where there is no
+/// `--metallic`. The cathedral and an added ground plane keep the flags' defaults.
+pub fn with_floor_pbr(
+    mut options: RenderOptions,
+    args: &SceneArgs,
+    scene: &Scene,
+) -> RenderOptions {
+    let Some(pbr) = scene.floor_pbr() else {
+        return options;
+    };
+    if args.roughness.is_none() {
+        options.glossy.ggx.roughness =
+            glossy_optics::ggx_alpha_from_perceptual(f64::from(pbr.perceptual_roughness)) as f32;
+    }
+    if args.metallic.is_none() {
+        options.glossy.ggx.metallic = pbr.metallic.clamp(0.0, 1.0);
+        let [r, g, b, _] = pbr.base_color;
+        options.glossy.ggx.metal_color = [r, g, b].map(|c| c.clamp(0.0, 1.0));
+    }
+    options
+}
+
 /// The backend choice from `--backend`.
 pub fn backend(args: &SceneArgs) -> BackendChoice {
     match args.backend {
@@ -197,4 +224,14 @@ pub fn backend(args: &SceneArgs) -> BackendChoice {
         BackendArg::Dx12 => BackendChoice::Dx12,
         BackendArg::Gl => BackendChoice::Gl,
     }
+}
+
+/// Environment variable that makes `glossy render` and `glossy bench` lose their GPU device on
+/// purpose (`Device::destroy`) part-way, for the tests of how they fail: with one `error:` line
+/// and no output files. Not for use otherwise; `glossy view` has `--simulate-device-loss-at`.
+pub const SIMULATE_DEVICE_LOSS_ENV: &str = "GLOSSY_SIMULATE_DEVICE_LOSS";
+
+/// Whether [`SIMULATE_DEVICE_LOSS_ENV`] asks for a simulated device loss (set and not `0`).
+pub fn simulate_device_loss() -> bool {
+    std::env::var_os(SIMULATE_DEVICE_LOSS_ENV).is_some_and(|v| !v.is_empty() && v != "0")
 }
