@@ -7,7 +7,7 @@
 // which the eye sees delta * L / (D + L) away on screen (D: eye to P): the projection below
 // measures that offset exactly, per texel, for both axes of the lobe. Taps are placed at the
 // quantiles of the lobe's along-streak (plane of incidence) distribution from the GgxTable of
-// glossy-optics: each of its 8 equal-energy strata is covered by up to 8 fetches from the
+// glossy-optics: each of its 8 equal-energy strata is covered by up to 4 fetches from the
 // coverage-premultiplied mip chain, at the level whose blur matches the lobe's across-streak
 // width. Each stratum is weighted by the depth at its centre (scatter as gather): content nearer
 // to the floor than the centre's is seen with a narrower lobe, so it is fetched sharper and
