@@ -271,6 +271,11 @@ pub struct SceneArgs {
     /// Show a debug view instead of the image.
     #[arg(long, value_enum, default_value_t = DebugViewArg::Off)]
     pub debug_view: DebugViewArg,
+    /// Skip objects no pass can show (outside the view, or outside the floor's footprint in
+    /// the mirrored pass) and the whole reflection when the floor is out of view. The image is
+    /// the same; `off` draws everything, for comparison.
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub culling: Switch,
 }
 
 /// `glossy render`.

@@ -197,6 +197,71 @@ pub struct ModeReport {
     pub plane_fit_ms: Option<f64>,
     /// Per-pass medians (empty on the CPU clock).
     pub passes: Vec<PassReport>,
+    /// What culling left to draw, averaged over the measured frames.
+    pub culling: CullingReport,
+}
+
+/// The culling counters of one mode ([`glossy_renderer::culling`]), per frame on average over
+/// the measured frames (the camera moves, so they vary).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct CullingReport {
+    /// `--culling on`.
+    pub enabled: bool,
+    /// Objects drawn in the main pass.
+    pub main_objects: f64,
+    /// Objects the main pass could have drawn.
+    pub main_objects_total: f64,
+    /// Triangles drawn in the main pass.
+    pub main_triangles: f64,
+    /// Objects drawn in the mirrored pass(es) (accum-16: all 16 renders together).
+    pub reflected_objects: f64,
+    /// Objects the mirrored pass(es) could have drawn.
+    pub reflected_objects_total: f64,
+    /// Triangles drawn in the mirrored pass(es).
+    pub reflected_triangles: f64,
+    /// Share of the frames that ran a mirrored pass at all (0 in mode `none`, and where the
+    /// floor is out of view).
+    pub reflected_pass_share: f64,
+}
+
+impl CullingReport {
+    fn of(enabled: bool, frames: &[glossy_renderer::FrameReport]) -> Self {
+        let n = frames.len().max(1) as f64;
+        let mean = |f: &dyn Fn(&glossy_renderer::FrameReport) -> u64| {
+            frames.iter().map(|r| f(r) as f64).sum::<f64>() / n
+        };
+        let reflected = |f: fn(&glossy_renderer::DrawCounts) -> u64| {
+            move |r: &glossy_renderer::FrameReport| r.reflected.as_ref().map_or(0, f)
+        };
+        Self {
+            enabled,
+            main_objects: mean(&|r| r.main.objects),
+            main_objects_total: mean(&|r| r.main.objects_total),
+            main_triangles: mean(&|r| r.main.triangles),
+            reflected_objects: mean(&reflected(|c| c.objects)),
+            reflected_objects_total: mean(&reflected(|c| c.objects_total)),
+            reflected_triangles: mean(&reflected(|c| c.triangles)),
+            reflected_pass_share: mean(&|r| u64::from(r.reflected.is_some())),
+        }
+    }
+}
+
+/// The culling counters of one frame, for `glossy render --stats`.
+pub fn culling_json(enabled: bool, report: &glossy_renderer::FrameReport) -> serde_json::Value {
+    let counts = |c: &glossy_renderer::DrawCounts| {
+        serde_json::json!({
+            "objects": c.objects,
+            "objects_total": c.objects_total,
+            "triangles": c.triangles,
+            "draw_calls": c.draw_calls,
+        })
+    };
+    serde_json::json!({
+        "enabled": enabled,
+        "main": counts(&report.main),
+        "reflected": report.reflected.as_ref().map(counts),
+        "reflected_scissor": report.reflected_scissor,
+    })
 }
 
 /// One measured configuration: a scene at a size, every mode.
@@ -414,7 +479,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         let mut reports: Vec<ModeReport> = modes
             .iter()
             .zip(samples)
-            .map(|(mode, samples)| samples.summarise(mode))
+            .zip(&options)
+            .map(|((mode, samples), options)| samples.summarise(mode, options.culling))
             .collect::<Result<_>>()?;
         let mirror_ms = reports
             .iter()
@@ -567,6 +633,7 @@ struct Samples {
     cpu_ms: Vec<f64>,
     passes: Vec<(String, Vec<f64>)>,
     last_report: Option<glossy_renderer::FrameReport>,
+    reports: Vec<glossy_renderer::FrameReport>,
     plane_fit_ms: Option<f64>,
 }
 
@@ -598,10 +665,11 @@ impl Samples {
                 }
             }
         }
+        self.reports.push(sample.report);
         self.last_report = Some(sample.report);
     }
 
-    fn summarise(self, mode: &BenchMode) -> Result<ModeReport> {
+    fn summarise(self, mode: &BenchMode, culling: bool) -> Result<ModeReport> {
         let Some(report) = self.last_report else {
             bail!("mode {}: no frame was measured", mode.name);
         };
@@ -632,6 +700,7 @@ impl Samples {
                     ms_median: median(&times),
                 })
                 .collect(),
+            culling: CullingReport::of(culling, &self.reports),
         })
     }
 }

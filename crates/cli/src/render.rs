@@ -173,6 +173,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             "triangles_scene": report.triangles_scene,
             "triangles_drawn": report.triangles_drawn,
             "triangles_reflector_passes": reflection.triangles,
+            "culling": crate::bench::culling_json(options.culling, &report),
             "clip_method": match report.clip_method {
                 ClipMethod::ClipDistance => "clip-distances",
                 ClipMethod::ObliqueNearPlane => "oblique-near-plane",

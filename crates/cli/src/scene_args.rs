@@ -187,6 +187,7 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
             DebugViewArg::Off | DebugViewArg::Footprint => DebugView::Off,
             DebugViewArg::StencilMask => DebugView::StencilMask,
         },
+        culling: args.culling.on(),
     }
 }
 

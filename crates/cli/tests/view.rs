@@ -561,24 +561,33 @@ const SOAK_GROWTH: f64 = 0.05;
 /// The CI soak: the paper model, whose memory is flat on lavapipe.
 #[test]
 fn short_soak_keeps_memory_flat_without_errors() {
-    short_soak("soak", &["--model", "paper"]);
+    short_soak("soak", &["--model", "paper"], &[]);
 }
 
-/// The same soak with the default GGX model (roughness 0.05). It fails on lavapipe's Vulkan
-/// driver: the resident memory grows by about 1.4 MB a frame (279 MB at frame 100, 912 MB at
-/// frame 522), while wgpu's allocator report stays flat. The growth comes from the GGX filter
-/// pass (not the mip chain; it is absent at roughness 0 and in the footprint view, and on the
-/// GL backend), `glossy bench --modes ggx` shows it too, so it is below the viewer; see
-/// docs/robustness.md. Run it with `--ignored` once that is found.
+/// Mesa's llvmpipe (lavapipe 22.3, LLVM 15) leaks about 1.4 MB a frame running the GGX
+/// filter's `fs_main` with 256-bit vectors, and nothing with 128-bit ones: the soak of the
+/// default model runs with `LP_NATIVE_VECTOR_WIDTH=128`, so it checks our side (docs/robustness.md).
+/// Other drivers ignore the variable.
+const LLVMPIPE_WITHOUT_THE_LEAK: (&str, &str) = ("LP_NATIVE_VECTOR_WIDTH", "128");
+
+/// The same soak with the default GGX model (roughness 0.05), on llvmpipe's 128-bit path.
 #[test]
-#[ignore = "known failure: RSS grows ~1.4 MB/frame in the GGX filter pass on lavapipe Vulkan (docs/robustness.md)"]
 fn short_soak_of_the_ggx_model_keeps_memory_flat() {
-    short_soak("soak_ggx", &[]);
+    short_soak("soak_ggx", &[], &[LLVMPIPE_WITHOUT_THE_LEAK]);
+}
+
+/// The driver's leak itself: the GGX soak on llvmpipe's default 256-bit path. It fails on
+/// lavapipe 22.3 (279 MB at frame 100, 912 MB at frame 522); run it with `--ignored` to see
+/// whether a driver still has it.
+#[test]
+#[ignore = "Mesa 22.3 llvmpipe leaks ~1.4 MB/frame in the GGX filter at 256-bit vectors (docs/robustness.md)"]
+fn short_soak_of_the_ggx_model_on_llvmpipes_256_bit_path() {
+    short_soak("soak_ggx_256", &[], &[]);
 }
 
 /// 521 frames of `glossy view` with a resize after every 10, with `model` flags: no error,
 /// memory flat from frame 100 to the end, and the last frame equal to `glossy render`.
-fn short_soak(name: &str, model: &[&str]) {
+fn short_soak(name: &str, model: &[&str], env: &[(&str, &str)]) {
     // 521 frames, a resize after every 10: 52 resizes through the cycle of nine sizes within
     // 160x120 (119x89, 1x1, 80x60, 3x5, 160x1, 1x120, 53x23, 139x30, 160x120), ending on the
     // 52nd, 53x23. The full target (10,000 frames, 1,000 resizes) is in the README.
@@ -607,7 +616,7 @@ fn short_soak(name: &str, model: &[&str]) {
         shot.to_str().unwrap(),
     ];
     args.extend_from_slice(model);
-    let Some(output) = view_in_xvfb(&args) else {
+    let Some(output) = view_in_xvfb_with(&args, env) else {
         return;
     };
     eprintln!("short soak: {:.1} s", started.elapsed().as_secs_f64());
@@ -662,7 +671,8 @@ fn short_soak(name: &str, model: &[&str]) {
             "--out",
             reference_path.to_str().unwrap(),
         ])
-        .args(model);
+        .args(model)
+        .envs(env.iter().copied());
     let rendered = run(command);
     assert!(rendered.status.success(), "render: {:?}", errors(&rendered));
     let reference = image::open(&reference_path).unwrap().to_rgba8();

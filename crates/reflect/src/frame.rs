@@ -741,6 +741,23 @@ impl PreparedFrame<'_> {
         &self.recorded
     }
 
+    /// How far around a pixel, in texels of the reflection buffer, the composite's value there
+    /// is read from: the paper model's 4x4 blur and the composite's bilinear upsampling reach
+    /// 4 texels (2 without blur), the sharp GGX floor (roughness 0) 3. Anything the mirrored
+    /// pass draws farther than that outside the floor's screen rectangle is never seen, so a
+    /// caller may cull and scissor the mirrored pass to that rectangle grown by this much.
+    /// `None` for a rough GGX floor, whose lobe (read from the whole mip chain) has no fixed
+    /// reach: cull against the whole mirrored view there.
+    pub fn reach_texels(&self) -> Option<u32> {
+        let settings = &self.frame.settings;
+        match settings.model {
+            ReflectionModel::Paper if settings.blur => Some(4),
+            ReflectionModel::Paper => Some(2),
+            ReflectionModel::Ggx if settings.ggx.roughness == 0.0 => Some(3),
+            ReflectionModel::Ggx => None,
+        }
+    }
+
     fn list_passes(&self) -> Vec<ReflectionPass> {
         let settings = &self.frame.settings;
         let mips = self.records_mip_chain();

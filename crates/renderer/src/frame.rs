@@ -4,8 +4,9 @@
 //! peer technique of [`crate::peers`] (the glossy-peers crate), built by the first frame that
 //! needs it.
 
+use crate::culling::{screen_rect, Frustum, NdcRect};
 use crate::peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
-use crate::scene_gpu::{GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
+use crate::scene_gpu::{DrawCounts, GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
 use crate::timing::GpuTimer;
 use crate::RenderError;
 use glossy_reflect::fullscreen::{
@@ -13,7 +14,8 @@ use glossy_reflect::fullscreen::{
 };
 use glossy_reflect::{
     CameraView, ClipMethod, CompositeTarget, FrameInputs, FrameStats, GlossyReflector,
-    GlossySettings, ReflectionFrame, ReflectorDescriptor, ReflectorPlane, StencilMask,
+    GlossySettings, ReflectedView, ReflectionFrame, ReflectorDescriptor, ReflectorPlane,
+    StencilMask,
 };
 
 /// Which reflection the floor shows.
@@ -128,6 +130,11 @@ pub struct RenderOptions {
     pub clip_method: ClipMethod,
     /// Debug view.
     pub debug: DebugView,
+    /// Skip what no pass can show: objects outside the view volume in the main pass, outside
+    /// the mirrored view (narrowed to the floor's footprint on screen where the reflection's
+    /// reach allows) in the mirrored pass, and the whole reflection when the floor is out of
+    /// view ([`crate::culling`]). The image is the same either way; off is for comparison.
+    pub culling: bool,
 }
 
 impl Default for RenderOptions {
@@ -139,6 +146,7 @@ impl Default for RenderOptions {
             lit: true,
             clip_method: ClipMethod::ClipDistance,
             debug: DebugView::Off,
+            culling: true,
         }
     }
 }
@@ -157,6 +165,14 @@ pub struct FrameReport {
     /// The peer technique's statistics (peer modes only; `reflection` then carries its
     /// reflection size and own triangles too).
     pub peer: Option<PeerStats>,
+    /// What the main pass drew after culling.
+    pub main: DrawCounts,
+    /// What the mirrored pass drew after culling, summed over a peer's mirrored renders
+    /// (`None` when no mirrored pass ran: mode `none`, or the floor out of view).
+    pub reflected: Option<DrawCounts>,
+    /// The scissor of the mirrored pass in texels of the reflection buffer, `[x, y, width,
+    /// height]` (`None`: the whole buffer).
+    pub reflected_scissor: Option<[u32; 4]>,
 }
 
 /// Direction towards the light of the `lit` shading.
@@ -317,6 +333,14 @@ impl Renderer {
             Mode::Glossy => Some(options.glossy),
             Mode::MirrorFresnel | Mode::GaussFullres | Mode::KawaseDepth | Mode::Accum16 => None,
         };
+        // The floor's footprint on screen; a floor out of view costs no reflection at all.
+        let floor_rect = match (options.culling, plane) {
+            (true, Some(_)) => scene
+                .reflector_bounds()
+                .and_then(|bounds| screen_rect(&bounds, camera.clip_from_world())),
+            _ => Some(NdcRect::FULL),
+        };
+        let plane = plane.filter(|_| floor_rect.is_some());
         let peer_settings = options.mode.peer_settings(&options.glossy);
         let peer = match (options.mode.peer(), plane) {
             (Some(technique), Some(plane)) if options.debug != DebugView::StencilMask => {
@@ -372,6 +396,7 @@ impl Renderer {
             }),
         );
 
+        let main_counts;
         encoder.push_debug_group("main scene");
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -400,13 +425,17 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            scene.draw_main(
+            let frustum = options
+                .culling
+                .then(|| Frustum::from_clip(camera.clip_from_world()));
+            main_counts = scene.draw_main(
                 &mut pass,
                 &self.pipelines,
                 &self.main_view.1,
                 camera.eye_world(),
                 options.floor_texture,
                 reflected.is_some() || peer.is_some() || options.debug == DebugView::StencilMask,
+                frustum.as_ref(),
             );
         }
         encoder.pop_debug_group();
@@ -416,15 +445,19 @@ impl Renderer {
 
         let mut report = FrameReport {
             triangles_scene: scene.triangles(),
-            triangles_drawn: scene.triangles(),
+            triangles_drawn: main_counts.triangles,
             reflection: None,
             clip_method: self.pipelines.clip_method(),
             peer: None,
+            main: main_counts,
+            reflected: None,
+            reflected_scissor: None,
         };
         if let (Some(inputs), Some(peers)) = (peer, self.peers.as_mut()) {
             let pipelines = &self.pipelines;
             let peer_views = &peers.views;
             let mut next = 0usize;
+            let mut counts = DrawCounts::default();
             let stats = peers.frame.record(
                 device,
                 queue,
@@ -450,11 +483,18 @@ impl Renderer {
                             light_dir,
                         }),
                     );
-                    scene.draw_reflected(pass, pipelines, bind_group, view);
+                    // Peers blur at full resolution with wide kernels: cull against the whole
+                    // mirrored view only.
+                    let frustum = options
+                        .culling
+                        .then(|| mirrored_frustum(view, NdcRect::FULL));
+                    let drawn =
+                        scene.draw_reflected(pass, pipelines, bind_group, view, frustum.as_ref());
+                    counts = counts.add(drawn);
                 },
             )?;
-            report.triangles_drawn +=
-                u64::from(stats.reflected_renders) * scene.reflected_triangles();
+            report.triangles_drawn += counts.triangles;
+            report.reflected = Some(counts);
             report.reflection = Some(FrameStats {
                 reflection_size: stats.reflection_size,
                 triangles: stats.triangles,
@@ -477,6 +517,16 @@ impl Renderer {
             let pipelines = &self.pipelines;
             let view_bind_group = &self.reflected_view.1;
             let timestamps = timer.and_then(|t| t.reflector_timestamps(prepared.recorded_passes()));
+            let (rect, scissor) = match (options.culling, floor_rect) {
+                (true, Some(floor)) => {
+                    let reflection_size = prepared.targets().size();
+                    let rect = reach_rect(floor, prepared.reach_texels(), size, reflection_size);
+                    (rect, rect.scissor(reflection_size))
+                }
+                _ => (NdcRect::FULL, None),
+            };
+            let culled = options.culling.then(|| mirrored_frustum(view, rect));
+            let mut counts = DrawCounts::default();
             prepared.record(
                 device,
                 encoder,
@@ -486,13 +536,49 @@ impl Renderer {
                     depth: &depth_stencil,
                 },
                 timestamps,
-                |pass, view| scene.draw_reflected(pass, pipelines, view_bind_group, view),
+                |pass, view| {
+                    if let Some([x, y, width, height]) = scissor {
+                        pass.set_scissor_rect(x, y, width, height);
+                    }
+                    counts = scene.draw_reflected(
+                        pass,
+                        pipelines,
+                        view_bind_group,
+                        view,
+                        culled.as_ref(),
+                    );
+                },
             );
-            report.triangles_drawn += scene.reflected_triangles();
+            report.triangles_drawn += counts.triangles;
+            report.reflected = Some(counts);
+            report.reflected_scissor = scissor.filter(|s| s[2..] != prepared.targets().size());
             report.reflection = Some(prepared.stats());
         }
         Ok(report)
     }
+}
+
+/// The mirrored view's volume through `rect` of the screen, cut below the reflector.
+fn mirrored_frustum(view: &ReflectedView, rect: NdcRect) -> Frustum {
+    Frustum::narrowed(view.clip_from_world, rect).with_plane(view.clip_plane_world)
+}
+
+/// The floor's screen rectangle `floor` grown by the reflection's reach (`reach_texels` texels
+/// of a `reflection_size` buffer under a `size` screen, plus a pixel for rounding), or the
+/// whole screen where the reach has no bound.
+fn reach_rect(
+    floor: NdcRect,
+    reach_texels: Option<u32>,
+    size: [u32; 2],
+    reflection_size: [u32; 2],
+) -> NdcRect {
+    let Some(texels) = reach_texels else {
+        return NdcRect::FULL;
+    };
+    let px_per_texel = (0..2)
+        .map(|i| size[i] as f32 / reflection_size[i].max(1) as f32)
+        .fold(1.0, f32::max);
+    floor.expanded(texels as f32 * px_per_texel + 1.0, size)
 }
 
 /// Shows the floor's stencil mask: white inside, black outside.

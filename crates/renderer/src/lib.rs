@@ -7,6 +7,7 @@
 //! mirrored pass uses flipped winding and clip distances (`scene_clip.wgsl`) or the oblique near
 //! plane.
 
+pub mod culling;
 mod frame;
 mod gpu;
 mod offscreen;
@@ -20,7 +21,7 @@ pub use gpu::{BackendChoice, Gpu};
 pub use offscreen::{read_texture, render_to_image, OFFSCREEN_FORMAT};
 pub use peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
 pub use scene_gpu::{
-    scene_shader_with_clip_distances, GpuScene, ScenePipelines, MAIN_DEPTH_FORMAT,
+    scene_shader_with_clip_distances, DrawCounts, GpuScene, ScenePipelines, MAIN_DEPTH_FORMAT,
     SCENE_CLIP_SHADER, SCENE_SHADER,
 };
 pub use timing::{FrameTimings, GpuTimer, PassTime};

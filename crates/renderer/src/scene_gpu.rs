@@ -13,6 +13,7 @@
 //! their pixels covered (the reflection buffer is premultiplied by coverage), so a transparent
 //! object reflected over empty space stays transparent.
 
+use crate::culling::Frustum;
 use crate::RenderError;
 use glam::Vec3;
 use glossy_reflect::{ClipMethod, ReflectedView, StencilMask, REFLECTION_DEPTH_FORMAT};
@@ -368,16 +369,81 @@ impl ScenePipelines {
     }
 }
 
-/// One draw: a range of the shared index buffer with its material.
+/// One draw: a range of the shared index buffer with its material, made of objects that are
+/// culled one by one.
 #[derive(Debug, Clone)]
 struct Draw {
-    indices: std::ops::Range<u32>,
+    /// The mesh's objects ([`glossy_scene::Mesh::objects`]), in index order, tiling the draw.
+    objects: Vec<DrawObject>,
     material: usize,
     is_reflector: bool,
     /// Alpha-blended: drawn after the opaque draws, back to front.
     blended: bool,
     /// Centre of the mesh's bounding box in world space, the blended draws' sort key.
     center_world: Vec3,
+}
+
+/// An object of a [`Draw`]: its range of the index buffer and its world-space bounds.
+#[derive(Debug, Clone)]
+struct DrawObject {
+    indices: std::ops::Range<u32>,
+    bounds: glossy_scene::Aabb,
+}
+
+/// What one pass drew of the scene, after culling.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DrawCounts {
+    /// Objects drawn.
+    pub objects: u64,
+    /// Objects the pass could have drawn (all but the reflector in the mirrored pass).
+    pub objects_total: u64,
+    /// Triangles drawn.
+    pub triangles: u64,
+    /// `draw_indexed` calls issued (adjacent visible objects of one mesh share one).
+    pub draw_calls: u64,
+}
+
+impl DrawCounts {
+    /// Counts of several passes together (accum-16's mirrored renders).
+    pub fn add(self, other: DrawCounts) -> DrawCounts {
+        DrawCounts {
+            objects: self.objects + other.objects,
+            objects_total: self.objects_total + other.objects_total,
+            triangles: self.triangles + other.triangles,
+            draw_calls: self.draw_calls + other.draw_calls,
+        }
+    }
+}
+
+/// Issues `draw`'s objects that `frustum` keeps (all without one), merging runs of adjacent
+/// visible objects into one `draw_indexed`, and counts them into `counts`.
+fn draw_culled(
+    pass: &mut wgpu::RenderPass<'_>,
+    draw: &Draw,
+    frustum: Option<&Frustum>,
+    counts: &mut DrawCounts,
+) {
+    let mut run: Option<std::ops::Range<u32>> = None;
+    for object in &draw.objects {
+        counts.objects_total += 1;
+        if frustum.is_some_and(|f| !f.intersects(&object.bounds)) {
+            if let Some(range) = run.take() {
+                pass.draw_indexed(range, 0, 0..1);
+                counts.draw_calls += 1;
+            }
+            continue;
+        }
+        counts.objects += 1;
+        counts.triangles += u64::from((object.indices.end - object.indices.start) / 3);
+        run = Some(match run {
+            Some(range) => range.start..object.indices.end,
+            None => object.indices.clone(),
+        });
+    }
+    if let Some(range) = run {
+        pass.draw_indexed(range, 0, 0..1);
+        counts.draw_calls += 1;
+    }
 }
 
 /// A scene uploaded to the GPU.
@@ -417,11 +483,25 @@ impl GpuScene {
             vertices.extend_from_slice(&mesh.vertices);
             indices.extend(mesh.indices.iter().map(|&ix| ix + base));
             let mut bounds = glossy_scene::Aabb::EMPTY;
-            for v in &mesh.vertices {
-                bounds.extend(v.position());
-            }
+            let objects: Vec<DrawObject> = mesh
+                .objects()
+                .into_iter()
+                .map(|range| {
+                    let mut object_bounds = glossy_scene::Aabb::EMPTY;
+                    for &ix in &mesh.indices[range.clone()] {
+                        if let Some(v) = mesh.vertices.get(ix as usize) {
+                            object_bounds.extend(v.position());
+                        }
+                    }
+                    bounds.extend_box(&object_bounds);
+                    DrawObject {
+                        indices: start + range.start as u32..start + range.end as u32,
+                        bounds: object_bounds,
+                    }
+                })
+                .collect();
             draws.push(Draw {
-                indices: start..indices.len() as u32,
+                objects,
                 material: mesh.material,
                 is_reflector: Some(i) == reflector_mesh,
                 blended: scene
@@ -577,9 +657,21 @@ impl GpuScene {
         self.draws.iter().filter(|d| !d.blended).chain(blended)
     }
 
+    /// World-space bounds of the reflector's triangles (`None` without a reflector).
+    pub fn reflector_bounds(&self) -> Option<glossy_scene::Aabb> {
+        let mut bounds = glossy_scene::Aabb::EMPTY;
+        for draw in self.draws.iter().filter(|d| d.is_reflector) {
+            for object in &draw.objects {
+                bounds.extend_box(&object.bounds);
+            }
+        }
+        (!bounds.is_empty()).then_some(bounds)
+    }
+
     /// Draws the scene in the main pass, seen from `eye_world` (the blended meshes' order):
     /// the reflector with stencil reference [`StencilMask::DEFAULT`]'s reference when
-    /// `mask_reflector`, everything else with 0.
+    /// `mask_reflector`, everything else with 0; objects outside `frustum` are skipped.
+    #[allow(clippy::too_many_arguments)]
     pub fn draw_main(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
@@ -588,11 +680,13 @@ impl GpuScene {
         eye_world: Vec3,
         floor_texture: bool,
         mask_reflector: bool,
-    ) {
+        frustum: Option<&Frustum>,
+    ) -> DrawCounts {
         pass.set_pipeline(&pipelines.main);
         pass.set_bind_group(0, view, &[]);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
         pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+        let mut counts = DrawCounts::default();
         let mut blending = false;
         for draw in self.ordered(eye_world) {
             if draw.blended && !blending {
@@ -611,18 +705,22 @@ impl GpuScene {
             };
             pass.set_stencil_reference(reference);
             pass.set_bind_group(1, material, &[]);
-            pass.draw_indexed(draw.indices.clone(), 0, 0..1);
+            draw_culled(pass, draw, frustum, &mut counts);
         }
+        counts
     }
 
-    /// Draws everything but the reflector into the mirrored pass.
+    /// Draws everything but the reflector into the mirrored pass; objects outside `frustum`
+    /// (in world space, unmirrored: the mirrored view's volume through
+    /// `view.clip_from_world`) are skipped.
     pub fn draw_reflected(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         pipelines: &ScenePipelines,
         view_bind_group: &wgpu::BindGroup,
         view: &ReflectedView,
-    ) {
+        frustum: Option<&Frustum>,
+    ) -> DrawCounts {
         debug_assert_eq!(view.front_face, wgpu::FrontFace::Cw);
         pass.set_pipeline(&pipelines.reflected);
         pass.set_bind_group(0, view_bind_group, &[]);
@@ -631,21 +729,25 @@ impl GpuScene {
         // Drawing the unmirrored geometry through the mirrored camera is the same as seeing
         // it from the mirrored eye: that is the blended meshes' sort key here.
         let mirrored_eye = view.reflected_from_world.transform_point3(view.eye_world);
+        let mut counts = DrawCounts::default();
         let mut blending = false;
         for draw in self.ordered(mirrored_eye).filter(|d| !d.is_reflector) {
             if draw.blended && !blending {
-                // Coverage of every blended mesh first (see `reflected_coverage`).
+                // Coverage of every blended mesh first (see `reflected_coverage`); not
+                // counted, it draws the blended objects a second time.
                 pass.set_pipeline(&pipelines.reflected_coverage);
+                let mut coverage = DrawCounts::default();
                 for d in self.draws.iter().filter(|d| d.blended && !d.is_reflector) {
                     pass.set_bind_group(1, &self.materials[d.material], &[]);
-                    pass.draw_indexed(d.indices.clone(), 0, 0..1);
+                    draw_culled(pass, d, frustum, &mut coverage);
                 }
                 pass.set_pipeline(&pipelines.reflected_blend);
                 blending = true;
             }
             pass.set_bind_group(1, &self.materials[draw.material], &[]);
-            pass.draw_indexed(draw.indices.clone(), 0, 0..1);
+            draw_culled(pass, draw, frustum, &mut counts);
         }
+        counts
     }
 }
 

@@ -72,6 +72,11 @@ pub struct Mesh {
     pub indices: Vec<u32>,
     /// Index into [`crate::Scene::materials`].
     pub material: usize,
+    /// Where each of the mesh's objects begins, as an offset into [`Mesh::indices`]
+    /// (ascending multiples of 3, the first 0): the meaningful pieces (one column, one bay of
+    /// vault) that a renderer culls one by one. Empty: the whole mesh is one object. Set with
+    /// [`Mesh::begin_object`]; read with [`Mesh::objects`].
+    pub object_starts: Vec<u32>,
 }
 
 impl Mesh {
@@ -90,11 +95,50 @@ impl Mesh {
     }
 
     /// Appends another mesh's geometry (its material is ignored), so many parts with one material
-    /// become one draw call.
+    /// become one draw call; its objects stay objects of their own.
     pub fn append(&mut self, other: &Mesh) {
         let base = self.vertices.len() as u32;
+        let offset = self.indices.len() as u32;
+        for range in other.objects() {
+            self.push_object_start(offset + range.start as u32);
+        }
         self.vertices.extend_from_slice(&other.vertices);
         self.indices.extend(other.indices.iter().map(|&i| i + base));
+    }
+
+    /// Starts a new object at the next triangle: what was added before belongs to the previous
+    /// object (see [`Mesh::object_starts`]).
+    pub fn begin_object(&mut self) {
+        self.push_object_start(self.indices.len() as u32);
+    }
+
+    fn push_object_start(&mut self, start: u32) {
+        if self.object_starts.is_empty() && start > 0 {
+            self.object_starts.push(0);
+        }
+        if self.object_starts.last() != Some(&start) {
+            self.object_starts.push(start);
+        }
+    }
+
+    /// The mesh's objects as ranges of [`Mesh::indices`], in order, none empty: one range over
+    /// everything when the mesh has no [`Mesh::object_starts`]. Starts that are out of order or
+    /// out of range (a hand-built mesh) are ignored, so the ranges always tile the indices.
+    pub fn objects(&self) -> Vec<std::ops::Range<usize>> {
+        let len = self.indices.len();
+        let mut starts: Vec<usize> = vec![0];
+        for &start in &self.object_starts {
+            let start = (start as usize).min(len) / 3 * 3;
+            if start > *starts.last().unwrap_or(&0) {
+                starts.push(start);
+            }
+        }
+        starts.push(len);
+        starts
+            .windows(2)
+            .filter(|w| w[1] > w[0])
+            .map(|w| w[0]..w[1])
+            .collect()
     }
 
     /// Adds a vertex and returns its index.
@@ -146,5 +190,50 @@ impl Mesh {
                 self.push_triangle(p00, p11, p01);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn triangle(mesh: &mut Mesh) {
+        let a = mesh.push_vertex(Vec3::ZERO, Vec3::Y, [0.0; 2]);
+        mesh.push_triangle(a, a, a);
+    }
+
+    #[test]
+    fn a_mesh_without_objects_is_one_object() {
+        let mut mesh = Mesh::new("m", 0);
+        assert!(mesh.objects().is_empty(), "no triangles, no object");
+        triangle(&mut mesh);
+        triangle(&mut mesh);
+        assert_eq!(mesh.objects(), vec![0..6]);
+    }
+
+    #[test]
+    fn objects_tile_the_indices() {
+        let mut mesh = Mesh::new("m", 0);
+        triangle(&mut mesh);
+        mesh.begin_object();
+        mesh.begin_object(); // an empty object is no object
+        triangle(&mut mesh);
+        triangle(&mut mesh);
+        mesh.begin_object();
+        triangle(&mut mesh);
+        assert_eq!(mesh.objects(), vec![0..3, 3..9, 9..12]);
+        let mut whole = Mesh::new("whole", 0);
+        triangle(&mut whole);
+        whole.append(&mesh);
+        assert_eq!(whole.objects(), vec![0..3, 3..6, 6..12, 12..15]);
+    }
+
+    #[test]
+    fn bad_object_starts_are_ignored() {
+        let mut mesh = Mesh::new("m", 0);
+        triangle(&mut mesh);
+        triangle(&mut mesh);
+        mesh.object_starts = vec![3, 1, 99];
+        assert_eq!(mesh.objects(), vec![0..3, 3..6]);
     }
 }

@@ -375,6 +375,14 @@ impl Aabb {
         self.max = self.max.max(p);
     }
 
+    /// Grows the box to hold `other` too (nothing for an empty `other`).
+    pub fn extend_box(&mut self, other: &Aabb) {
+        if !other.is_empty() {
+            self.min = self.min.min(other.min);
+            self.max = self.max.max(other.max);
+        }
+    }
+
     /// Whether the box contains no point.
     pub fn is_empty(&self) -> bool {
         self.min.cmpgt(self.max).any()

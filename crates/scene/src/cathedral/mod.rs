@@ -321,6 +321,7 @@ fn columns(t: &Tessellation) -> Mesh {
     let mut mesh = Mesh::new("columns", material::MARBLE);
     let profile = column_profile(t);
     for base_center in column_positions() {
+        mesh.begin_object();
         add_lathe(
             &mut mesh,
             &Lathe {
@@ -340,6 +341,7 @@ fn columns(t: &Tessellation) -> Mesh {
 fn column_blocks() -> Mesh {
     let mut mesh = Mesh::new("column_blocks", material::DARK_STONE);
     for c in column_positions() {
+        mesh.begin_object();
         let plinth = Vec3::new(PLINTH_HALF_WIDTH_M, 0.0, PLINTH_HALF_WIDTH_M);
         add_cuboid(
             &mut mesh,
@@ -361,6 +363,7 @@ fn column_blocks() -> Mesh {
     // shafts under the vault ribs, so no arch or rib end hangs open in the air.
     for side in SIDES {
         for k in 1..=COLUMNS_PER_ROW {
+            mesh.begin_object();
             let z = column_z(k);
             let (xa, xb) = (side * (PILASTER_FACE_X_M - 0.4), side * PILASTER_FACE_X_M);
             add_cuboid(
@@ -386,6 +389,7 @@ fn column_blocks() -> Mesh {
             (0.0, -respond_depth_m),
             (-LENGTH_M, -LENGTH_M + respond_depth_m),
         ] {
+            mesh.begin_object();
             let x = side * ARCADE_X_M;
             add_cuboid(
                 &mut mesh,
@@ -449,6 +453,7 @@ fn arcade_arches(t: &Tessellation) -> Mesh {
     );
     for side in SIDES {
         for j in 0..BAYS {
+            mesh.begin_object();
             add_arc_sweep(
                 &mut mesh,
                 &ArcSweep {
@@ -477,6 +482,7 @@ fn aisle_arches(t: &Tessellation) -> Mesh {
     let section = arch_section(radius - 0.25, radius + 0.25, 0.3, t);
     for side in SIDES {
         for k in 1..=COLUMNS_PER_ROW {
+            mesh.begin_object();
             add_arc_sweep(
                 &mut mesh,
                 &ArcSweep {
@@ -506,6 +512,7 @@ fn nave_walls(t: &Tessellation) -> Mesh {
     let uv = |p: Vec3| [-p.z * WALL_UV_PER_M, p.y * WALL_UV_PER_M];
     for side in SIDES {
         for j in 0..BAYS {
+            mesh.begin_object();
             let zc = bay_center_z(j);
             let samples: Vec<(f32, f32)> = (0..=t.spandrel_pieces)
                 .map(|i| {
@@ -545,6 +552,7 @@ fn wall_shafts(t: &Tessellation) -> Mesh {
     let height = NAVE_WALL_TOP_Y_M - SPRING_Y_M;
     let run = subdivide_polyline(&[[radius, 0.0], [radius, height]], t.layers);
     for base in column_positions() {
+        mesh.begin_object();
         // Half sunk into the wall, so it reads as engaged.
         let x = base.x.signum() * (VAULT_RADIUS_M - 0.1);
         add_lathe(
@@ -570,6 +578,7 @@ fn vault_ribs(t: &Tessellation) -> Mesh {
     // +depth side, edge, intrados, edge, -depth side: the extrados and its edges stay hidden.
     let section: Vec<Vec<[f32; 2]>> = [6, 7, 0, 1, 2].iter().map(|&i| closed[i].clone()).collect();
     for k in 1..=COLUMNS_PER_ROW {
+        mesh.begin_object();
         add_arc_sweep(
             &mut mesh,
             &ArcSweep {
@@ -590,21 +599,26 @@ fn vault_ribs(t: &Tessellation) -> Mesh {
 fn vault(t: &Tessellation) -> Mesh {
     let mut mesh = Mesh::new("vault", material::VAULT);
     let pieces = t.layers * BAYS;
-    // i runs along +z and j over the arc from +x over the top to -x, so dP/di x dP/dj points
-    // towards the axis: the inside faces the nave.
-    mesh.push_grid(pieces, t.vault_segments, |i, j| {
-        let z = -LENGTH_M + LENGTH_M * i as f32 / pieces as f32;
-        let angle = PI * j as f32 / t.vault_segments as f32;
-        let (sin, cos) = angle.sin_cos();
-        let position = Vec3::new(
-            VAULT_RADIUS_M * cos,
-            NAVE_WALL_TOP_Y_M + VAULT_RADIUS_M * sin,
-            z,
-        );
-        let normal = Vec3::new(-cos, -sin, 0.0);
-        let uv = [-z * VAULT_UV_PER_M, angle * VAULT_RADIUS_M * VAULT_UV_PER_M];
-        (position, normal, uv)
-    });
+    // One grid per bay (an object each), positions as of one grid over the whole length. i runs
+    // along +z and j over the arc from +x over the top to -x, so dP/di x dP/dj points towards
+    // the axis: the inside faces the nave.
+    for bay in 0..BAYS {
+        mesh.begin_object();
+        mesh.push_grid(t.layers, t.vault_segments, |i, j| {
+            let i = bay * t.layers + i;
+            let z = -LENGTH_M + LENGTH_M * i as f32 / pieces as f32;
+            let angle = PI * j as f32 / t.vault_segments as f32;
+            let (sin, cos) = angle.sin_cos();
+            let position = Vec3::new(
+                VAULT_RADIUS_M * cos,
+                NAVE_WALL_TOP_Y_M + VAULT_RADIUS_M * sin,
+                z,
+            );
+            let normal = Vec3::new(-cos, -sin, 0.0);
+            let uv = [-z * VAULT_UV_PER_M, angle * VAULT_RADIUS_M * VAULT_UV_PER_M];
+            (position, normal, uv)
+        });
+    }
     mesh
 }
 
@@ -618,15 +632,19 @@ fn aisle_ceilings(t: &Tessellation) -> Mesh {
         } else {
             (-AISLE_WALL_X_M, -inner)
         };
-        // u along +x, v along +z: u x v = -y.
-        add_rect(
-            &mut mesh,
-            Vec3::new(x0, AISLE_CEILING_Y_M, -LENGTH_M),
-            Vec3::X * (x1 - x0),
-            Vec3::Z * LENGTH_M,
-            [t.layers, t.layers * BAYS],
-            VAULT_UV_PER_M,
-        );
+        // One rectangle (an object) per bay; u along +x, v along +z: u x v = -y.
+        for bay in 0..BAYS {
+            mesh.begin_object();
+            let bay_length_m = LENGTH_M / BAYS as f32;
+            add_rect(
+                &mut mesh,
+                Vec3::new(x0, AISLE_CEILING_Y_M, -LENGTH_M + bay as f32 * bay_length_m),
+                Vec3::X * (x1 - x0),
+                Vec3::Z * bay_length_m,
+                [t.layers, t.layers],
+                VAULT_UV_PER_M,
+            );
+        }
     }
     mesh
 }
@@ -673,6 +691,7 @@ fn aisle_walls(t: &Tessellation) -> Mesh {
         let inward = -side;
         let uv = |q: Vec3| [-q.z * WALL_UV_PER_M, q.y * WALL_UV_PER_M];
         for j in 0..BAYS {
+            mesh.begin_object();
             let zc = bay_center_z(j);
             let (z0, z1) = (zc - 0.5 * BAY_M, zc + 0.5 * BAY_M);
             let (w0, w1) = (zc - WINDOW_HALF_WIDTH_M, zc + WINDOW_HALF_WIDTH_M);
@@ -768,6 +787,7 @@ fn pilasters() -> Mesh {
     let mut mesh = Mesh::new("pilasters", material::WALL);
     for side in SIDES {
         for k in 1..=COLUMNS_PER_ROW {
+            mesh.begin_object();
             let z = column_z(k);
             let (xa, xb) = (side * PILASTER_FACE_X_M, side * AISLE_WALL_X_M);
             add_cuboid(
@@ -807,6 +827,7 @@ fn end_walls(t: &Tessellation) -> Mesh {
     xs.sort_by(f32::total_cmp);
     xs.dedup_by(|a, b| (*a - *b).abs() < 1e-4);
     for (z, facing) in [(0.0, Vec3::NEG_Z), (-LENGTH_M, Vec3::Z)] {
+        mesh.begin_object();
         // At a profile step, two samples share x: one below and one above the step.
         let mut bottom = Vec::new();
         let mut top = Vec::new();
@@ -855,6 +876,7 @@ fn windows(t: &Tessellation) -> Mesh {
         let x = side * (AISLE_WALL_X_M + WINDOW_RECESS_M);
         let uv = |p: Vec3| [-p.z * GLASS_UV_PER_M, p.y * GLASS_UV_PER_M];
         for j in 0..BAYS {
+            mesh.begin_object();
             let zc = bay_center_z(j);
             let zs = window_samples(zc, t.window_pieces);
             let sill: Vec<Vec3> = zs
