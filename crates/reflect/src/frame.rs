@@ -12,7 +12,8 @@ use crate::{
 };
 use glam::{Mat4, Vec3};
 use glossy_optics::{fit_planes, OpticsParams, PlaneFit, PlaneOrientation, FOLD_HEIGHT_M};
-use std::time::Instant;
+// std::time::Instant panics on wasm32; web-time is it on native and the browser clock there.
+use web_time::Instant;
 
 /// Keep in sync with `PlaneUniforms` in attenuation.wgsl.
 #[repr(C)]

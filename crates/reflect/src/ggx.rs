@@ -243,7 +243,7 @@ impl GgxFrame {
         let key = (material.roughness.to_bits(), inputs.ior.to_bits());
         let mut table_ms = None;
         if self.table_key != Some(key) {
-            let start = std::time::Instant::now();
+            let start = web_time::Instant::now();
             let table = GgxTable::compute(f64::from(material.roughness), f64::from(inputs.ior))?;
             table_ms = Some(start.elapsed().as_secs_f64() * 1e3);
             queue.write_buffer(

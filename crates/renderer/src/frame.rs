@@ -257,6 +257,12 @@ impl Renderer {
         &self.reflection
     }
 
+    /// The reflection buffer's format on this device (`Rgba32Float` with 32-bit float blending
+    /// and filtering, else `Rgba16Float`), for reports such as the web page's.
+    pub fn reflection_color_format(&self) -> wgpu::TextureFormat {
+        self.reflector.reflection_color_format()
+    }
+
     fn depth_stencil_view(&mut self, device: &wgpu::Device, size: [u32; 2]) -> wgpu::TextureView {
         if let Some((s, view)) = &self.depth_stencil {
             if *s == size {

@@ -155,20 +155,39 @@ impl Gpu {
         } else {
             (instance, adapter)
         };
+        pollster::block_on(Self::request(instance, adapter))
+    }
+
+    /// Opens a device on `adapter` of `instance` as [`Gpu::new`] does (the same features, limits
+    /// and device-lost callback), without blocking: a browser cannot wait on a promise, so the
+    /// web app (crates/web) picks its adapter itself (WebGPU, or WebGL2 on its canvas) and
+    /// awaits this.
+    pub async fn from_adapter(
+        instance: wgpu::Instance,
+        adapter: wgpu::Adapter,
+    ) -> Result<Self, RenderError> {
+        Self::request(instance, adapter)
+            .await
+            .map_err(|reason| RenderError::Gpu(format!("cannot open a device: {reason}")))
+    }
+
+    async fn request(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<Self, String> {
         let wanted = wgpu::Features::CLIP_DISTANCES
             | wgpu::Features::TIMESTAMP_QUERY
             | wgpu::Features::FLOAT32_BLENDABLE
             | wgpu::Features::FLOAT32_FILTERABLE;
         let features = adapter.features() & wanted;
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("glossy device"),
-            required_features: features,
-            required_limits: adapter.limits(),
-            experimental_features: wgpu::ExperimentalFeatures::disabled(),
-            memory_hints: wgpu::MemoryHints::Performance,
-            trace: wgpu::Trace::Off,
-        }))
-        .map_err(|e| e.to_string())?;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("glossy device"),
+                required_features: features,
+                required_limits: adapter.limits(),
+                experimental_features: wgpu::ExperimentalFeatures::disabled(),
+                memory_hints: wgpu::MemoryHints::Performance,
+                trace: wgpu::Trace::Off,
+            })
+            .await
+            .map_err(|e| e.to_string())?;
         let info = adapter.get_info();
         // wgpu holds one device-lost callback per device; it is this one, so that the viewer,
         // `glossy render` and `glossy bench` all learn of a loss the same way.

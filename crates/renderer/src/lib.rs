@@ -7,6 +7,8 @@
 //! mirrored pass uses flipped winding and clip distances (`scene_clip.wgsl`) or the oblique near
 //! plane.
 
+pub mod blit;
+pub mod camera;
 mod frame;
 mod gpu;
 mod offscreen;
@@ -17,7 +19,7 @@ pub use frame::{DebugView, FrameReport, Mode, RenderOptions, Renderer, BACKGROUN
 /// The peer techniques (the glossy-peers crate), which the renderer draws in its peer modes.
 pub use glossy_peers as peers;
 pub use gpu::{BackendChoice, Gpu};
-pub use offscreen::{read_texture, render_to_image, OFFSCREEN_FORMAT};
+pub use offscreen::{read_texture, render_to_image, Readback, OFFSCREEN_FORMAT};
 pub use peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
 pub use scene_gpu::{
     scene_shader_with_clip_distances, GpuScene, ScenePipelines, MAIN_DEPTH_FORMAT,

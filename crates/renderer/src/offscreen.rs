@@ -69,45 +69,17 @@ pub fn read_texture(
     // On a lost device the readback buffer would be invalid, and mapping an invalid buffer
     // is a validation error (a panic under wgpu's default handler): name the loss instead.
     gpu.check_lost()?;
-    let [width, height] = size;
-    let unpadded = 4 * width;
-    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let padded = unpadded.div_ceil(align) * align;
-    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("offscreen readback"),
-        size: u64::from(padded) * u64::from(height),
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    encoder.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo {
-            texture,
-            mip_level: 0,
-            origin: wgpu::Origin3d::ZERO,
-            aspect: wgpu::TextureAspect::All,
-        },
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(height),
-            },
-        },
-        wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-    );
+    let readback = Readback::record(&gpu.device, &mut encoder, texture, size);
     gpu.queue.submit([encoder.finish()]);
     // A loss during the frame: wgpu reports it from its maintenance, which this poll runs.
     let _ = gpu.device.poll(wgpu::PollType::Poll);
     gpu.check_lost()?;
     let (sender, receiver) = std::sync::mpsc::channel();
-    buffer.map_async(wgpu::MapMode::Read, .., move |result| {
-        let _ = sender.send(result);
-    });
+    readback
+        .buffer()
+        .map_async(wgpu::MapMode::Read, .., move |result| {
+            let _ = sender.send(result);
+        });
     let polled = gpu.device.poll(wgpu::PollType::wait_indefinitely());
     // On a lost device the copy never ran and the poll's or the mapping's error would only
     // say so vaguely: name the loss.
@@ -117,15 +89,86 @@ pub fn read_texture(
         .recv()
         .map_err(|e| RenderError::Gpu(e.to_string()))?
         .map_err(|e| RenderError::Gpu(e.to_string()))?;
-    let mapped = buffer
-        .get_mapped_range(..)
-        .map_err(|e| RenderError::Gpu(e.to_string()))?;
-    let mut pixels = Vec::with_capacity((unpadded * height) as usize);
-    for row in mapped.chunks_exact(padded as usize) {
-        pixels.extend_from_slice(&row[..unpadded as usize]);
+    readback.to_image()
+}
+
+/// An RGBA8 texture's copy on its way to the CPU: a buffer with rows padded to wgpu's copy
+/// alignment. [`read_texture`] maps it by blocking on the device; a browser, which cannot
+/// block, awaits the mapping instead (crates/web). Either way [`to_image`](Self::to_image)
+/// then unpads it.
+#[derive(Debug)]
+pub struct Readback {
+    buffer: wgpu::Buffer,
+    size: [u32; 2],
+    padded_row_bytes: u32,
+}
+
+impl Readback {
+    /// Records the copy of `texture` (RGBA8, `size`) into a new mappable buffer.
+    pub fn record(
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        texture: &wgpu::Texture,
+        size: [u32; 2],
+    ) -> Self {
+        let [width, height] = size;
+        let unpadded = 4 * width;
+        let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded = unpadded.div_ceil(align) * align;
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("offscreen readback"),
+            size: u64::from(padded) * u64::from(height),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+        );
+        Self {
+            buffer,
+            size,
+            padded_row_bytes: padded,
+        }
     }
-    drop(mapped);
-    buffer.unmap();
-    image::RgbaImage::from_raw(width, height, pixels)
-        .ok_or_else(|| RenderError::Gpu("readback size mismatch".into()))
+
+    /// The buffer to map for reading once the copy is submitted.
+    pub fn buffer(&self) -> &wgpu::Buffer {
+        &self.buffer
+    }
+
+    /// The pixels (rows top to bottom) of the mapped buffer, which it unmaps.
+    pub fn to_image(&self) -> Result<image::RgbaImage, RenderError> {
+        let [width, height] = self.size;
+        let unpadded = 4 * width;
+        let mapped = self
+            .buffer
+            .get_mapped_range(..)
+            .map_err(|e| RenderError::Gpu(e.to_string()))?;
+        let mut pixels = Vec::with_capacity((unpadded * height) as usize);
+        for row in mapped.chunks_exact(self.padded_row_bytes as usize) {
+            pixels.extend_from_slice(&row[..unpadded as usize]);
+        }
+        drop(mapped);
+        self.buffer.unmap();
+        image::RgbaImage::from_raw(width, height, pixels)
+            .ok_or_else(|| RenderError::Gpu("readback size mismatch".into()))
+    }
 }

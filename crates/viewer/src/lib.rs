@@ -23,8 +23,9 @@
 //! for files dropped on the window.
 
 mod app;
-mod blit;
-pub mod camera;
+// The blit and the camera live in the renderer, which the web app shares them from.
+use glossy_renderer::blit;
+pub use glossy_renderer::camera;
 pub mod planes_overlay;
 pub mod report;
 mod screenshot;

@@ -1,5 +1,6 @@
 //! Nearest-texel copies between textures of any size and format (blit.wgsl): the frame onto
-//! the window's surface, and the reflection buffer onto the frame for its debug view.
+//! the viewer's window surface or the web app's canvas, and (in the viewer) the reflection
+//! buffer onto the frame for its debug view.
 
 use glossy_reflect::fullscreen::{Fullscreen, FullscreenPipeline};
 

@@ -1,6 +1,7 @@
-//! The viewer's camera: an eye and a target point in world metres (so a named view is
-//! reproduced exactly, as `glossy render` sees it), moved by orbiting around the target,
-//! flying (the target travels with the eye), zooming and framing the scene.
+//! The interactive camera of `glossy view` and the web app (crates/web): an eye and a target
+//! point in world metres (so a named view is reproduced exactly, as `glossy render` sees it),
+//! moved by orbiting around the target, flying (the target travels with the eye), zooming and
+//! framing the scene.
 
 use glam::{Quat, Vec3};
 use glossy_scene::{Aabb, NamedView};

@@ -1,0 +1,217 @@
+// The web app in a real headless Chromium (playwright-core driving the system's browser), run by
+// scripts/web-test, which serves nothing itself: this file serves the built site on 127.0.0.1,
+// opens each case's URL, and writes what it saw for scripts/web-test to judge with FLIP.
+//
+//   node browser.mjs --site DIR --out DIR --npm-prefix DIR [--chromium PATH] [--bench FRAMES]
+//
+// --npm-prefix is where `npm install --prefix` put playwright-core (ES modules ignore NODE_PATH).
+//
+// Cases (each in a fresh browser, since WebGPU on or off is a launch flag):
+//   webgpu      the paper view at 640x512 on WebGPU (SwiftShader): must report api webgpu.
+//   webgl2      the same with WebGPU disabled: the page must fall back to WebGL2 by itself.
+//   bad-gltf    a broken .gltf given to the file input: the error is shown in the page, and the
+//               next frame renders (its picture written for comparison with the one before).
+//   good-gltf   a valid embedded .gltf: loaded, its notes shown, a different picture rendered.
+//   bench       (--bench N) N frames on WebGPU for the frame time (not a pass/fail check).
+// Every case fails on a console error, an uncaught exception, or a title other than
+// "glossy: done". Writes OUT/CASE.png, OUT/CASE-after.png, OUT/browser.json.
+import { createRequire } from 'node:module';
+import { createServer } from 'node:http';
+import { readFile, writeFile, mkdir } from 'node:fs/promises';
+import { extname, join, normalize } from 'node:path';
+
+function args() {
+  const out = { chromium: '/usr/bin/chromium', bench: 0 };
+  const argv = process.argv.slice(2);
+  for (let i = 0; i < argv.length; i += 2) {
+    const [key, value] = [argv[i], argv[i + 1]];
+    if (value === undefined) throw new Error(`${key} needs a value`);
+    if (key === '--site') out.site = value;
+    else if (key === '--out') out.out = value;
+    else if (key === '--chromium') out.chromium = value;
+    else if (key === '--npm-prefix') out.npmPrefix = value;
+    else if (key === '--bench') out.bench = Number(value);
+    else throw new Error(`unknown argument ${key}`);
+  }
+  if (!out.site || !out.out || !out.npmPrefix) {
+    throw new Error('usage: browser.mjs --site DIR --out DIR --npm-prefix DIR');
+  }
+  return out;
+}
+
+const TYPES = {
+  '.html': 'text/html; charset=utf-8',
+  '.js': 'text/javascript; charset=utf-8',
+  '.css': 'text/css; charset=utf-8',
+  '.wasm': 'application/wasm',
+};
+
+// A static server for the site folder: what `scripts/web --serve` does with python3.
+function serve(site) {
+  const server = createServer(async (request, response) => {
+    const path = normalize(decodeURIComponent(new URL(request.url, 'http://x').pathname));
+    const file = join(site, path.endsWith('/') ? `${path}index.html` : path);
+    try {
+      const body = await readFile(file);
+      response.writeHead(200, { 'content-type': TYPES[extname(file)] || 'application/octet-stream' });
+      response.end(body);
+    } catch {
+      response.writeHead(404);
+      response.end();
+    }
+  });
+  return new Promise((resolve) => server.listen(0, '127.0.0.1', () => resolve(server)));
+}
+
+// Chromium on SwiftShader: WebGPU (unsafe flags, as no GPU is on the machine) or none. WebGPU
+// also needs the compositor on Vulkan (SwiftShader's): with ANGLE's GL the GPU process finds no
+// shared-image backing for the WebGPU canvas and crashes at its first present ("A valid external
+// Instance reference no longer exists"), even for a canvas that is only cleared.
+const BASE_FLAGS = ['--headless=new', '--no-sandbox', '--enable-unsafe-swiftshader'];
+const WEBGPU_FLAGS = [
+  '--enable-unsafe-webgpu', '--use-webgpu-adapter=swiftshader',
+  '--use-angle=vulkan', '--enable-features=Vulkan', '--use-vulkan=swiftshader',
+];
+const NO_WEBGPU_FLAGS = ['--use-angle=swiftshader', '--disable-features=WebGPU'];
+
+async function launch(options, webgpu) {
+  const { chromium } = createRequire(join(options.npmPrefix, 'package.json'))('playwright-core');
+  return chromium.launch({
+    executablePath: options.chromium,
+    // Playwright's own `headless` means the old headless mode, which has no WebGPU.
+    headless: false,
+    args: [...BASE_FLAGS, ...(webgpu ? WEBGPU_FLAGS : NO_WEBGPU_FLAGS)],
+  });
+}
+
+async function waitDone(page, timeoutMs) {
+  await page.waitForFunction(
+    () => document.title === 'glossy: done' || document.title.startsWith('glossy: error'),
+    null,
+    { timeout: timeoutMs, polling: 100 },
+  );
+  const title = await page.title();
+  if (title !== 'glossy: done') throw new Error(`page says: ${title}`);
+}
+
+async function savePng(page, file) {
+  const url = await page.textContent('#result');
+  const prefix = 'data:image/png;base64,';
+  if (!url || !url.startsWith(prefix)) throw new Error('no PNG data URL in <pre id="result">');
+  await writeFile(file, Buffer.from(url.slice(prefix.length), 'base64'));
+}
+
+// A valid glTF with embedded data: one 4 m quad (the importer makes it the floor) and a
+// coloured triangle standing on it.
+function goodGltf() {
+  const positions = new Float32Array([
+    -2, 0, -2, 2, 0, -2, 2, 0, 2, -2, 0, 2, // quad
+    -0.5, 0, 0, 0.5, 0, 0, 0, 1, 0, // triangle
+  ]);
+  const indices = new Uint16Array([0, 2, 1, 0, 3, 2, 4, 5, 6, 0]);
+  const bin = Buffer.concat([Buffer.from(positions.buffer), Buffer.from(indices.buffer)]);
+  return JSON.stringify({
+    asset: { version: '2.0' },
+    buffers: [{ byteLength: bin.length, uri: `data:application/octet-stream;base64,${bin.toString('base64')}` }],
+    bufferViews: [
+      { buffer: 0, byteOffset: 0, byteLength: positions.byteLength },
+      { buffer: 0, byteOffset: positions.byteLength, byteLength: 18 },
+    ],
+    accessors: [
+      { bufferView: 0, componentType: 5126, count: 7, type: 'VEC3', min: [-2, 0, -2], max: [2, 1, 2] },
+      { bufferView: 1, componentType: 5123, count: 9, type: 'SCALAR' },
+    ],
+    materials: [{ pbrMetallicRoughness: { baseColorFactor: [0.9, 0.3, 0.1, 1], roughnessFactor: 0.3 } }],
+    meshes: [{ primitives: [{ attributes: { POSITION: 0 }, indices: 1, material: 0 }] }],
+    nodes: [{ mesh: 0 }],
+    scenes: [{ nodes: [0] }],
+    scene: 0,
+  });
+}
+
+async function runCase(options, origin, spec) {
+  const browser = await launch(options, spec.webgpu);
+  const problems = [];
+  const warnings = [];
+  try {
+    const page = await browser.newPage({ viewport: spec.viewport });
+    page.on('console', (message) => {
+      const line = `${message.type()}: ${message.text()}`;
+      if (message.type() === 'error') problems.push(`console ${line}`);
+      else if (message.type() === 'warning') warnings.push(line);
+    });
+    page.on('pageerror', (error) => problems.push(`uncaught: ${error.message}`));
+    const started = Date.now();
+    await page.goto(`${origin}/?${spec.query}`);
+    await waitDone(page, spec.timeoutMs);
+    const wallMs = Date.now() - started;
+    await savePng(page, join(options.out, `${spec.name}.png`));
+    const stats = JSON.parse(await page.textContent('#stats'));
+    const report = { name: spec.name, query: spec.query, wallMs, stats, warnings, problems };
+    if (spec.expectApi && stats.api !== spec.expectApi) {
+      problems.push(`rendered with ${stats.api}, expected ${spec.expectApi}`);
+    }
+    if (spec.file) {
+      await page.setInputFiles('#file', spec.file);
+      await page.waitForFunction(
+        () => document.getElementById('message').textContent !== '' && document.title !== 'glossy: loading',
+        null,
+        { timeout: spec.timeoutMs, polling: 100 },
+      );
+      await waitDone(page, spec.timeoutMs);
+      report.message = await page.textContent('#message');
+      report.messageIsError = await page.$eval('#message', (e) => e.classList.contains('error'));
+      await savePng(page, join(options.out, `${spec.name}-after.png`));
+      const ok = spec.expectError
+        ? report.messageIsError && report.message.includes(spec.file.name)
+        : !report.messageIsError && report.message.startsWith(`loaded ${spec.file.name}`);
+      if (!ok) problems.push(`unexpected message after loading ${spec.file.name}: ${report.message}`);
+    }
+    return report;
+  } catch (error) {
+    problems.push(String(error.message || error));
+    return { name: spec.name, query: spec.query, warnings, problems };
+  } finally {
+    await browser.close();
+  }
+}
+
+async function main() {
+  const options = args();
+  await mkdir(options.out, { recursive: true });
+  const server = await serve(options.site);
+  const origin = `http://127.0.0.1:${server.address().port}`;
+  const paper = 'view=paper&mode=glossy&size=640x512&frames=3';
+  const small = 'view=paper&mode=glossy&size=320x256&frames=1';
+  const timeoutMs = 180_000;
+  const cases = [
+    { name: 'webgpu', query: paper, webgpu: true, expectApi: 'webgpu', timeoutMs },
+    { name: 'webgl2', query: paper, webgpu: false, expectApi: 'webgl2', timeoutMs },
+    {
+      name: 'bad-gltf', query: small, webgpu: true, timeoutMs, expectError: true,
+      file: { name: 'bad.gltf', mimeType: 'model/gltf+json', buffer: Buffer.from('{"asset": {"version": "2.0"}, "meshes": [') },
+    },
+    {
+      name: 'good-gltf', query: small, webgpu: true, timeoutMs, expectError: false,
+      file: { name: 'good.gltf', mimeType: 'model/gltf+json', buffer: Buffer.from(goodGltf()) },
+    },
+  ];
+  if (options.bench > 0) {
+    cases.push({ name: 'bench', query: `view=paper&mode=glossy&size=640x512&frames=${options.bench}`, webgpu: true, expectApi: 'webgpu', timeoutMs: 600_000 });
+  }
+  const reports = [];
+  for (const spec of cases) {
+    const report = await runCase(options, origin, spec);
+    const verdict = report.problems.length === 0 ? 'ok' : `FAILED: ${report.problems.join('; ')}`;
+    console.log(`browser: ${spec.name}: ${verdict}`);
+    reports.push(report);
+  }
+  server.close();
+  await writeFile(join(options.out, 'browser.json'), `${JSON.stringify(reports, null, 2)}\n`);
+  process.exit(reports.every((r) => r.problems.length === 0) ? 0 : 1);
+}
+
+main().catch((error) => {
+  console.error(`error: ${error.message || error}`);
+  process.exit(1);
+});
