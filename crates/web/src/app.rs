@@ -249,9 +249,8 @@ impl State {
             self.configure(size);
         }
         let surface_texture = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
-                t
-            }
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
             wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
                 return Ok(false)
             }
@@ -353,10 +352,15 @@ impl App {
     pub fn adapter(&self) -> String {
         let state = self.state.borrow();
         let info = &state.gpu.info;
-        format!("{} ({})", info.name, info.driver_info)
-            .replace(" ()", "")
-            .trim()
-            .to_owned()
+        // Browsers may withhold the adapter's name (WebGPU's adapter info is opt-in).
+        let name = match info.name.trim() {
+            "" => "unnamed adapter",
+            name => name,
+        };
+        match info.driver_info.trim() {
+            "" => name.to_owned(),
+            driver => format!("{name} ({driver})"),
+        }
     }
 
     /// How the mirrored pass clips below the floor: `clip-distances` or `oblique-near-plane`.
@@ -484,7 +488,11 @@ impl App {
     #[wasm_bindgen(js_name = resetView)]
     pub fn reset_view(&self) -> Result<(), JsValue> {
         let mut state = self.state.borrow_mut();
-        let view = state.scene.view(&state.config.view).map_err(js_error)?.clone();
+        let view = state
+            .scene
+            .view(&state.config.view)
+            .map_err(js_error)?
+            .clone();
         state.set_view(&view);
         Ok(())
     }

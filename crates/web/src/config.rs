@@ -67,7 +67,16 @@ impl BackendPref {
 
 /// The keys the page knows, in the order of the docs.
 pub const KEYS: [&str; 10] = [
-    "view", "mode", "model", "roughness", "planes", "alpha", "fade", "scale", "size", "frames",
+    "view",
+    "mode",
+    "model",
+    "roughness",
+    "planes",
+    "alpha",
+    "fade",
+    "scale",
+    "size",
+    "frames",
 ];
 
 /// The key that picks the backend; read once, when the page opens its device.
@@ -147,10 +156,9 @@ impl PageConfig {
                     .parse::<u32>()
                     .map_err(|_| bad("planes", format!("`{value}` is not a whole number")))?;
                 self.glossy.attenuation = match self.glossy.attenuation {
-                    Attenuation::Planes { orientation, .. } => Attenuation::Planes {
-                        count,
-                        orientation,
-                    },
+                    Attenuation::Planes { orientation, .. } => {
+                        Attenuation::Planes { count, orientation }
+                    }
                     _ => Attenuation::Planes {
                         count,
                         orientation: glossy_reflect::PlaneOrientation::Tilted,
@@ -226,7 +234,11 @@ fn number(key: &'static str, value: &str) -> Result<f32, ConfigError> {
 
 /// `WxH` in pixels, each side in 1..=[`MAX_SIDE_PX`].
 fn parse_size(value: &str) -> Result<[u32; 2], ConfigError> {
-    let side = |s: &str| s.parse::<u32>().ok().filter(|n| (1..=MAX_SIDE_PX).contains(n));
+    let side = |s: &str| {
+        s.parse::<u32>()
+            .ok()
+            .filter(|n| (1..=MAX_SIDE_PX).contains(n))
+    };
     value
         .split_once('x')
         .and_then(|(w, h)| Some([side(w)?, side(h)?]))

@@ -3,6 +3,7 @@
 // opens each case's URL, and writes what it saw for scripts/web-test to judge with FLIP.
 //
 //   node browser.mjs --site DIR --out DIR --npm-prefix DIR [--chromium PATH] [--bench FRAMES]
+//                    [--screenshot FILE.png]
 //
 // --npm-prefix is where `npm install --prefix` put playwright-core (ES modules ignore NODE_PATH).
 //
@@ -13,6 +14,7 @@
 //               next frame renders (its picture written for comparison with the one before).
 //   good-gltf   a valid embedded .gltf: loaded, its notes shown, a different picture rendered.
 //   bench       (--bench N) N frames on WebGPU for the frame time (not a pass/fail check).
+// --screenshot FILE writes the interactive page (panel and all, 1024x640) for the docs instead.
 // Every case fails on a console error, an uncaught exception, or a title other than
 // "glossy: done". Writes OUT/CASE.png, OUT/CASE-after.png, OUT/browser.json.
 import { createRequire } from 'node:module';
@@ -31,6 +33,7 @@ function args() {
     else if (key === '--chromium') out.chromium = value;
     else if (key === '--npm-prefix') out.npmPrefix = value;
     else if (key === '--bench') out.bench = Number(value);
+    else if (key === '--screenshot') out.screenshot = value;
     else throw new Error(`unknown argument ${key}`);
   }
   if (!out.site || !out.out || !out.npmPrefix) {
@@ -198,6 +201,18 @@ async function main() {
   ];
   if (options.bench > 0) {
     cases.push({ name: 'bench', query: `view=paper&mode=glossy&size=640x512&frames=${options.bench}`, webgpu: true, expectApi: 'webgpu', timeoutMs: 600_000 });
+  }
+  if (options.screenshot) {
+    const browser = await launch(options, true);
+    const page = await browser.newPage({ viewport: { width: 1024, height: 640 } });
+    await page.goto(`${origin}/?view=paper`);
+    // The frame time shows once frames are being drawn; a few more let it settle.
+    await page.waitForFunction(() => document.getElementById('time').textContent !== '', null, { timeout: 300_000 });
+    await page.waitForTimeout(3000);
+    await page.screenshot({ path: options.screenshot });
+    await browser.close();
+    server.close();
+    return;
   }
   const reports = [];
   for (const spec of cases) {
