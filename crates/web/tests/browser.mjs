@@ -13,6 +13,8 @@
 //   bad-gltf    a broken .gltf given to the file input: the error is shown in the page, and the
 //               next frame renders (its picture written for comparison with the one before).
 //   good-gltf   a valid embedded .gltf: loaded, its notes shown, a different picture rendered.
+//   modes-webgpu, modes-webgl2: every mode (and the paper model, and another view) at 160x128
+//               renders one frame on each API (one browser each, a page per setting).
 //   bench       (--bench N) N frames on WebGPU for the frame time (not a pass/fail check).
 // --screenshot FILE writes the interactive page (panel and all, 1024x640) for the docs instead.
 // Every case fails on a console error, an uncaught exception, or a title other than
@@ -179,6 +181,40 @@ async function runCase(options, origin, spec) {
   }
 }
 
+// Every mode of the panel, the paper model and another view: each must finish with a clean console.
+const MODE_QUERIES = [
+  'mode=none', 'mode=mirror', 'mode=glossy&model=paper', 'mode=glossy&model=paper&planes=128',
+  'mode=mirror-fresnel', 'mode=gauss-fullres', 'mode=kawase-depth', 'mode=accum-16',
+  'view=overview&roughness=0.2',
+];
+
+async function runModes(options, origin, name, webgpu, timeoutMs) {
+  const browser = await launch(options, webgpu);
+  const problems = [];
+  try {
+    for (const query of MODE_QUERIES) {
+      const page = await browser.newPage();
+      page.on('console', (message) => {
+        if (message.type() === 'error') problems.push(`${query}: console error: ${message.text()}`);
+      });
+      page.on('pageerror', (error) => problems.push(`${query}: uncaught: ${error.message}`));
+      try {
+        await page.goto(`${origin}/?size=160x128&frames=1&${query}`);
+        await waitDone(page, timeoutMs);
+        const stats = JSON.parse(await page.textContent('#stats'));
+        const api = webgpu ? 'webgpu' : 'webgl2';
+        if (stats.api !== api) problems.push(`${query}: rendered with ${stats.api}, expected ${api}`);
+      } catch (error) {
+        problems.push(`${query}: ${error.message || error}`);
+      }
+      await page.close();
+    }
+  } finally {
+    await browser.close();
+  }
+  return { name, queries: MODE_QUERIES, warnings: [], problems };
+}
+
 async function main() {
   const options = args();
   await mkdir(options.out, { recursive: true });
@@ -219,6 +255,12 @@ async function main() {
     const report = await runCase(options, origin, spec);
     const verdict = report.problems.length === 0 ? 'ok' : `FAILED: ${report.problems.join('; ')}`;
     console.log(`browser: ${spec.name}: ${verdict}`);
+    reports.push(report);
+  }
+  for (const [name, webgpu] of [['modes-webgpu', true], ['modes-webgl2', false]]) {
+    const report = await runModes(options, origin, name, webgpu, timeoutMs);
+    const verdict = report.problems.length === 0 ? 'ok' : `FAILED: ${report.problems.join('; ')}`;
+    console.log(`browser: ${name}: ${verdict}`);
     reports.push(report);
   }
   server.close();
