@@ -46,7 +46,14 @@ fn render_writes_a_png_and_stats() {
     assert_eq!(json["planes"], 0);
     let scene = json["triangles_scene"].as_u64().unwrap();
     let drawn = json["triangles_drawn"].as_u64().unwrap();
-    assert!(drawn > scene && drawn < 2 * scene, "{drawn} vs {scene}");
+    assert!(drawn < 2 * scene, "{drawn} vs {scene}");
+    // Culling's counters: what the two passes drew is what was drawn.
+    let culling = &json["culling"];
+    assert_eq!(culling["enabled"], true, "{json}");
+    let main = culling["main"]["triangles"].as_u64().unwrap();
+    let reflected = culling["reflected"]["triangles"].as_u64().unwrap();
+    assert_eq!(main + reflected, drawn, "{json}");
+    assert!(main > 0 && reflected > 0 && main <= scene, "{json}");
     // Nothing but the two outputs in the folder: no temporary files left over.
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2);
 }
@@ -158,4 +165,43 @@ fn a_backend_missing_on_this_platform_fails_with_one_line() {
         assert_eq!(error_lines.len(), 1, "bench {backend}: {lines:?}");
         assert!(error_lines[0].contains(backend), "{}", error_lines[0]);
     }
+}
+
+/// A floor behind the camera (looking up into the vault) records no mirrored pass with culling:
+/// the stats JSON's counters say so, and the image is the one without culling.
+#[test]
+fn a_floor_out_of_view_costs_no_mirrored_pass() {
+    let dir = temp_dir("hidden_floor");
+    let mut images = Vec::new();
+    for culling in ["on", "off"] {
+        let out = dir.join(format!("{culling}.png"));
+        let stats = dir.join(format!("{culling}.json"));
+        let output = glossy(&[
+            "render",
+            "--size",
+            "96x64",
+            "--detail",
+            "0.25",
+            "--eye",
+            "0,2,-20",
+            "--target",
+            "0,20,-20.5",
+            "--culling",
+            culling,
+            "--out",
+            out.to_str().unwrap(),
+            "--stats",
+            stats.to_str().unwrap(),
+        ]);
+        assert!(output.status.success(), "{:?}", errors(&output));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        let reflected = &json["culling"]["reflected"];
+        match culling {
+            "on" => assert!(reflected.is_null(), "a mirrored pass ran: {json}"),
+            _ => assert!(reflected["triangles"].as_u64().unwrap() > 0, "{json}"),
+        }
+        images.push(image::open(&out).unwrap().to_rgba8());
+    }
+    assert!(images[0] == images[1], "culling changed the image");
 }

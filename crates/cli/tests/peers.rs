@@ -16,8 +16,12 @@ fn every_peer_mode_renders_and_counts_its_mirrored_renders() {
     ] {
         let out = dir.join(format!("{mode}.png"));
         let stats = dir.join(format!("{mode}.json"));
+        // Culling off: every mirrored render then draws the whole scene but the floor, so the
+        // counts add up exactly.
         let output = glossy(&[
             "render",
+            "--culling",
+            "off",
             "--mode",
             mode,
             "--size",

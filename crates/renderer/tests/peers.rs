@@ -24,6 +24,8 @@ fn options(mode: Mode, alpha_deg: f32, fresnel: bool) -> RenderOptions {
             ..GlossySettings::default()
         },
         floor_texture: false,
+        // Every mirrored render then draws the whole scene: the counts below add up exactly.
+        culling: false,
         ..RenderOptions::default()
     }
 }

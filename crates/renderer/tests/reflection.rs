@@ -317,13 +317,25 @@ fn rendering_is_deterministic() {
 fn triangle_counts_include_the_mirrored_pass() {
     let scene = cathedral();
     let view = scene.view("paper").unwrap();
-    let (_, none) = render(scene, view, SIZE, &options(Mode::None));
-    let (_, mirror) = render(scene, view, SIZE, &options(Mode::Mirror));
+    let unculled = |mode| RenderOptions {
+        culling: false,
+        ..options(mode)
+    };
+    let (_, none) = render(scene, view, SIZE, &unculled(Mode::None));
+    let (_, mirror) = render(scene, view, SIZE, &unculled(Mode::Mirror));
     assert_eq!(none.triangles_drawn, scene.triangle_count() as u64);
     assert_eq!(
         mirror.triangles_drawn,
         2 * scene.triangle_count() as u64 - scene.reflector_triangle_count() as u64
     );
+    // With culling, the count is what the two passes drew, and less.
+    let (_, culled) = render(scene, view, SIZE, &options(Mode::Mirror));
+    let reflected = culled.reflected.expect("a mirrored pass");
+    assert_eq!(
+        culled.triangles_drawn,
+        culled.main.triangles + reflected.triangles
+    );
+    assert!(culled.triangles_drawn < mirror.triangles_drawn);
 }
 
 #[test]
