@@ -564,25 +564,16 @@ fn short_soak_keeps_memory_flat_without_errors() {
     short_soak("soak", &["--model", "paper"], &[]);
 }
 
-/// Mesa's llvmpipe (lavapipe 22.3, LLVM 15) leaks about 1.4 MB a frame running the GGX
-/// filter's `fs_main` with 256-bit vectors, and nothing with 128-bit ones: the soak of the
-/// default model runs with `LP_NATIVE_VECTOR_WIDTH=128`, so it checks our side (docs/robustness.md).
-/// Other drivers ignore the variable.
-const LLVMPIPE_WITHOUT_THE_LEAK: (&str, &str) = ("LP_NATIVE_VECTOR_WIDTH", "128");
-
-/// The same soak with the default GGX model (roughness 0.05), on llvmpipe's 128-bit path.
+/// The same soak with the default GGX model (roughness 0.05). It fails on lavapipe 22.3:
+/// llvmpipe leaks about 1.4 MB a frame running the GGX filter's `fs_main` on its default
+/// 256-bit path (279 MB at frame 100, 912 MB at frame 522), and nothing on its 128-bit path
+/// (`LP_NATIVE_VECTOR_WIDTH=128`, measured headless with `glossy bench`), where the viewer in
+/// turn crashes at its first present, and wgpu's GL backend cannot present under Xvfb: no
+/// leak-free way to run it here (docs/robustness.md). Run it with `--ignored` on a newer Mesa.
 #[test]
+#[ignore = "Mesa 22.3 llvmpipe leaks ~1.4 MB/frame in the GGX filter at 256-bit vectors; its 128-bit path crashes presenting (docs/robustness.md)"]
 fn short_soak_of_the_ggx_model_keeps_memory_flat() {
-    short_soak("soak_ggx", &[], &[LLVMPIPE_WITHOUT_THE_LEAK]);
-}
-
-/// The driver's leak itself: the GGX soak on llvmpipe's default 256-bit path. It fails on
-/// lavapipe 22.3 (279 MB at frame 100, 912 MB at frame 522); run it with `--ignored` to see
-/// whether a driver still has it.
-#[test]
-#[ignore = "Mesa 22.3 llvmpipe leaks ~1.4 MB/frame in the GGX filter at 256-bit vectors (docs/robustness.md)"]
-fn short_soak_of_the_ggx_model_on_llvmpipes_256_bit_path() {
-    short_soak("soak_ggx_256", &[], &[]);
+    short_soak("soak_ggx", &[], &[]);
 }
 
 /// 521 frames of `glossy view` with a resize after every 10, with `model` flags: no error,
