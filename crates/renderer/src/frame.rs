@@ -496,7 +496,7 @@ impl Renderer {
                         .then(|| mirrored_frustum(view, NdcRect::FULL));
                     let drawn =
                         scene.draw_reflected(pass, pipelines, bind_group, view, frustum.as_ref());
-                    counts = counts.add(drawn);
+                    counts = counts + drawn;
                 },
             )?;
             report.triangles_drawn += counts.triangles;

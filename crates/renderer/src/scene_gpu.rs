@@ -403,9 +403,10 @@ pub struct DrawCounts {
     pub draw_calls: u64,
 }
 
-impl DrawCounts {
-    /// Counts of several passes together (accum-16's mirrored renders).
-    pub fn add(self, other: DrawCounts) -> DrawCounts {
+/// Counts of several passes together (accum-16's mirrored renders).
+impl std::ops::Add for DrawCounts {
+    type Output = DrawCounts;
+    fn add(self, other: DrawCounts) -> DrawCounts {
         DrawCounts {
             objects: self.objects + other.objects,
             objects_total: self.objects_total + other.objects_total,
