@@ -192,6 +192,7 @@ pub struct ReflectionFrame {
     stats: FrameStats,
     placement: Option<AttenuationPlacement>,
     ggx: GgxFrame,
+    depth_clip_from_view: Option<Mat4>,
 }
 
 /// Where [`PreparedFrame::record`] writes GPU timestamps: the beginning and end of the `k`-th
@@ -311,7 +312,19 @@ impl ReflectionFrame {
                 size_of::<MaskUniforms>(),
             ),
             ggx,
+            depth_clip_from_view: None,
         }
+    }
+
+    /// The projection the main pass's depth buffer was written with, which
+    /// [`FloorMask::Depth`] unprojects to find the floor: `None` (the default) for
+    /// [`FrameInputs::camera`]'s own `clip_from_view`. An engine whose main pass uses another
+    /// depth convention than the [0, 1] finite projection it gives [`FrameInputs::camera`]
+    /// (Bevy: reversed z with an infinite far plane, which the GGX filter cannot unproject
+    /// its eye rays through) passes its real projection here; its x and y rows must be the
+    /// camera's.
+    pub fn set_depth_clip_from_view(&mut self, clip_from_view: Option<Mat4>) {
+        self.depth_clip_from_view = clip_from_view;
     }
 
     /// Colour the reflection buffer is cleared to, premultiplied by alpha. Alpha is coverage:
@@ -375,9 +388,7 @@ impl ReflectionFrame {
         }
         let plane = inputs.plane.validated()?;
         let view = ReflectedView::new(&inputs.camera, &plane, inputs.clip_method)?;
-        let scale = settings.effective_reflection_scale();
-        let scaled = |v: u32| ((v as f32 * scale).round() as u32).clamp(1, v);
-        let size = [scaled(width), scaled(height)];
+        let size = settings.reflection_size(inputs.output_size);
         if self.targets.size != size {
             self.targets = Self::create_targets(device, reflector, size, &self.buffers, &self.ggx);
         }
@@ -420,8 +431,13 @@ impl ReflectionFrame {
             tolerance_per_m,
         } = reflector.descriptor.floor_mask
         {
+            let depth_clip_from_view = self
+                .depth_clip_from_view
+                .unwrap_or(inputs.camera.clip_from_view);
             let uniforms = MaskUniforms {
-                world_from_clip: mat(inputs.camera.clip_from_world().inverse()),
+                world_from_clip: mat(
+                    (depth_clip_from_view * inputs.camera.view_from_world).inverse(),
+                ),
                 plane: plane.as_vec4().to_array(),
                 eye_world: view.eye_world.extend(1.0).to_array(),
                 params: [

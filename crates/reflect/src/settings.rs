@@ -192,6 +192,16 @@ impl GlossySettings {
         }
     }
 
+    /// Size in pixels of the reflection buffer for a main pass of `output_size` pixels (the
+    /// size [`ReflectionFrame::prepare`](crate::ReflectionFrame::prepare) gives its targets):
+    /// [`effective_reflection_scale`](Self::effective_reflection_scale) per axis, rounded, at
+    /// least 1. An engine that renders the mirrored scene into a buffer of its own sizes it
+    /// with this.
+    pub fn reflection_size(&self, output_size: [u32; 2]) -> [u32; 2] {
+        let scale = self.effective_reflection_scale();
+        output_size.map(|v| ((v as f32 * scale).round() as u32).clamp(1, v.max(1)))
+    }
+
     /// The paper's baseline: a perfect full-resolution mirror, no fading, no blur.
     pub fn perfect_mirror() -> Self {
         Self {

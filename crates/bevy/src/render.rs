@@ -1,0 +1,401 @@
+//! The render-world half of the plugin: extraction of the (camera, floor) pairs, and the
+//! [`Core3d`] system that turns a mirrored camera's image into a glossy reflection on its
+//! camera's HDR target, between the main opaque and transparent passes.
+
+use crate::{floor_plane, to_glam_mat4, GlossyFloor, GlossyLinks, GlossyMirrorCamera};
+use bevy::core_pipeline::core_3d::{main_opaque_pass_3d, main_transparent_pass_3d};
+use bevy::core_pipeline::schedule::Core3d;
+use bevy::core_pipeline::Core3dSystems;
+use bevy::platform::collections::{HashMap, HashSet};
+use bevy::prelude::*;
+use bevy::render::render_asset::RenderAssets;
+use bevy::render::renderer::{RenderContext, RenderDevice, RenderQueue, ViewQuery};
+use bevy::render::sync_world::RenderEntity;
+use bevy::render::texture::GpuImage;
+use bevy::render::view::{ExtractedView, ViewDepthStencilTexture, ViewTarget};
+use bevy::render::{Extract, ExtractSchedule, RenderApp};
+use glossy_reflect::fullscreen::{color_pass, ColorTarget, FullscreenPipeline};
+use glossy_reflect::{
+    CameraView, ClipMethod, CompositeTarget, FloorMask, FrameInputs, GlossyReflector,
+    GlossySettings, ReflectionFrame, ReflectorDescriptor, ReflectorPlane,
+    REFLECTION_DEPTH_FORMAT,
+};
+use wgpu::util::DeviceExt;
+
+/// WGSL of the pass that copies a mirrored camera's image into a reflection frame.
+pub const MIRROR_SHADER: &str = include_str!("mirror.wgsl");
+
+/// Keep in sync with `MirrorUniforms` in mirror.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct MirrorUniforms {
+    bevy_world_from_clip: [[f32; 4]; 4],
+    reflect_clip_from_world: [[f32; 4]; 4],
+    sizes: [f32; 4],
+}
+const _: () = assert!(size_of::<MirrorUniforms>() == 144);
+
+/// Identifies the reflection frame of one (camera, floor) pair: main-world entities.
+type PairKey = (Entity, Entity);
+
+/// One floor as a view sees it, extracted each frame.
+#[derive(Clone, Debug)]
+struct ExtractedFloor {
+    key: PairKey,
+    settings: GlossySettings,
+    plane: ReflectorPlane,
+    /// The render-world entity of the mirrored camera's view.
+    mirror_view: Entity,
+    mirror_image: AssetId<Image>,
+}
+
+/// The floors of a managed camera's view, with the camera in glossy-reflect's conventions.
+#[derive(Component, Clone, Debug)]
+struct GlossyViewFloors {
+    /// The camera with a [0, 1] finite projection of the same x and y rows as Bevy's.
+    camera: CameraView,
+    /// Bevy's projection (reversed z, infinite far plane), which wrote the depth buffer.
+    depth_clip_from_view: glam::Mat4,
+    floors: Vec<ExtractedFloor>,
+}
+
+/// The copy pass of mirror.wgsl for one reflection format.
+struct MirrorPipeline {
+    layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::RenderPipeline,
+}
+
+/// A reflector with the frames made from it.
+#[derive(Default)]
+struct RenderState {
+    /// By (HDR format, sample count) of the views.
+    reflectors: HashMap<(wgpu::TextureFormat, u32), GlossyReflector>,
+    /// By pair, with the key of the reflector they belong to.
+    frames: HashMap<PairKey, ((wgpu::TextureFormat, u32), ReflectionFrame)>,
+    mirror_pipelines: HashMap<wgpu::TextureFormat, MirrorPipeline>,
+    /// Pairs already warned about, so a persistent error logs once.
+    warned: HashSet<PairKey>,
+}
+
+#[derive(Resource, Default)]
+struct GlossyRenderState(RenderState);
+
+pub(crate) fn build(app: &mut App) {
+    let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
+        return;
+    };
+    render_app
+        .init_resource::<GlossyRenderState>()
+        .add_systems(ExtractSchedule, extract_floors)
+        .add_systems(
+            Core3d,
+            glossy_reflections
+                .after(main_opaque_pass_3d)
+                .before(main_transparent_pass_3d)
+                .in_set(Core3dSystems::MainPass),
+        );
+}
+
+#[allow(clippy::type_complexity)]
+fn extract_floors(
+    mut commands: Commands,
+    mut state: ResMut<GlossyRenderState>,
+    previous: Query<Entity, With<GlossyViewFloors>>,
+    cameras: Extract<
+        Query<(
+            Entity,
+            RenderEntity,
+            &Camera,
+            &GlobalTransform,
+            &Projection,
+            &GlossyLinks,
+        )>,
+    >,
+    mirrors: Extract<Query<&RenderEntity, With<GlossyMirrorCamera>>>,
+    floors: Extract<Query<(&GlossyFloor, &GlobalTransform)>>,
+) {
+    for entity in &previous {
+        commands.entity(entity).remove::<GlossyViewFloors>();
+    }
+    let mut live = HashSet::new();
+    for (main, render_entity, camera, transform, projection, links) in &cameras {
+        let Projection::Perspective(perspective) = projection else {
+            continue;
+        };
+        if !camera.is_active {
+            continue;
+        }
+        let floors: Vec<ExtractedFloor> = links
+            .0
+            .iter()
+            .filter_map(|link| {
+                let (glossy, floor_transform) = floors.get(link.floor).ok()?;
+                let mirror_view = mirrors.get(link.mirror).ok()?.id();
+                let key = (main, link.floor);
+                live.insert(key);
+                Some(ExtractedFloor {
+                    key,
+                    settings: glossy.settings(),
+                    plane: floor_plane(floor_transform),
+                    mirror_view,
+                    mirror_image: link.image.id(),
+                })
+            })
+            .collect();
+        if floors.is_empty() {
+            continue;
+        }
+        let camera_view = CameraView {
+            view_from_world: to_glam_mat4(transform.to_matrix().inverse()),
+            clip_from_view: glam::Mat4::perspective_rh(
+                perspective.fov,
+                perspective.aspect_ratio,
+                perspective.near,
+                perspective.far,
+            ),
+        };
+        commands.entity(render_entity.id()).insert(GlossyViewFloors {
+            camera: camera_view,
+            depth_clip_from_view: to_glam_mat4(camera.clip_from_view()),
+            floors,
+        });
+    }
+    let state = &mut state.0;
+    state.frames.retain(|key, _| live.contains(key));
+    state.warned.retain(|key| live.contains(key));
+}
+
+fn mirror_pipeline(
+    device: &wgpu::Device,
+    reflector: &GlossyReflector,
+    format: wgpu::TextureFormat,
+) -> MirrorPipeline {
+    let texture = |binding: u32| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    };
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("glossy-bevy mirrored image"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(size_of::<MirrorUniforms>() as u64),
+                },
+                count: None,
+            },
+            texture(1),
+            texture(2),
+        ],
+    });
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("glossy-bevy mirrored image"),
+        source: wgpu::ShaderSource::Wgsl(MIRROR_SHADER.into()),
+    });
+    let pipeline = reflector.fullscreen().pipeline(
+        device,
+        &FullscreenPipeline {
+            label: "glossy-bevy mirrored image",
+            bind_group_layouts: &[&layout],
+            module: &module,
+            fragment_entry: "fs_main",
+            constants: &[],
+            target: wgpu::ColorTargetState {
+                format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: REFLECTION_DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: wgpu::StencilState::default(),
+                bias: wgpu::DepthBiasState::default(),
+            }),
+            sample_count: 1,
+        },
+    );
+    MirrorPipeline { layout, pipeline }
+}
+
+fn depth_only(texture: &wgpu::Texture) -> wgpu::TextureView {
+    texture.create_view(&wgpu::TextureViewDescriptor {
+        label: Some("glossy-bevy depth only"),
+        aspect: wgpu::TextureAspect::DepthOnly,
+        ..Default::default()
+    })
+}
+
+/// Runs for every view with floors: for each, copy the mirrored camera's image into the frame,
+/// filter, and composite onto the view's HDR target.
+#[allow(clippy::too_many_arguments)]
+fn glossy_reflections(
+    view: ViewQuery<(&ViewTarget, &ViewDepthStencilTexture, &GlossyViewFloors)>,
+    mirrors: Query<(&ExtractedView, &ViewDepthStencilTexture)>,
+    images: Res<RenderAssets<GpuImage>>,
+    mut state: ResMut<GlossyRenderState>,
+    render_device: Res<RenderDevice>,
+    render_queue: Res<RenderQueue>,
+    mut ctx: RenderContext,
+) {
+    let (target, depth, view_floors) = view.into_inner();
+    let device = render_device.wgpu_device();
+    let queue: &wgpu::Queue = &render_queue;
+    let depth_texture: &wgpu::Texture = depth.texture();
+    let sample_count = depth_texture.sample_count();
+    let size = depth_texture.size();
+    let output_format = target.main_texture_format();
+    let reflector_key = (output_format, sample_count);
+    let RenderState {
+        reflectors,
+        frames,
+        mirror_pipelines,
+        warned,
+    } = &mut state.0;
+    if !reflectors.contains_key(&reflector_key) {
+        let mut descriptor = ReflectorDescriptor::new(output_format, depth_texture.format());
+        descriptor.sample_count = sample_count;
+        descriptor.floor_mask = FloorMask::DEPTH;
+        match GlossyReflector::new(device, &descriptor) {
+            Ok(reflector) => {
+                reflectors.insert(reflector_key, reflector);
+            }
+            Err(error) => {
+                if warned.insert((Entity::PLACEHOLDER, Entity::PLACEHOLDER)) {
+                    error!("glossy-bevy: cannot create the reflector: {error}");
+                }
+                return;
+            }
+        }
+    }
+    let reflector = &reflectors[&reflector_key];
+    let color_format = reflector.reflection_color_format();
+    let mirror = mirror_pipelines
+        .entry(color_format)
+        .or_insert_with(|| mirror_pipeline(device, reflector, color_format));
+    let main_depth = depth_only(depth_texture);
+    let (color, resolve_target) = match target.sampled_main_texture_view() {
+        Some(multisampled) => (&**multisampled, Some(&**target.main_texture_view())),
+        None => (&**target.main_texture_view(), None),
+    };
+    for floor in &view_floors.floors {
+        let (Ok((mirror_view, mirror_depth)), Some(mirror_image)) = (
+            mirrors.get(floor.mirror_view),
+            images.get(floor.mirror_image),
+        ) else {
+            // The mirrored camera has not rendered yet (its first frame).
+            continue;
+        };
+        let entry = frames
+            .entry(floor.key)
+            .or_insert_with(|| (reflector_key, reflector.create_frame(device)));
+        if entry.0 != reflector_key {
+            *entry = (reflector_key, reflector.create_frame(device));
+        }
+        let frame = &mut entry.1;
+        frame.set_depth_clip_from_view(Some(view_floors.depth_clip_from_view));
+        let prepared = match frame.prepare(
+            device,
+            queue,
+            reflector,
+            &FrameInputs {
+                camera: view_floors.camera,
+                plane: floor.plane,
+                output_size: [size.width, size.height],
+                settings: &floor.settings,
+                clip_method: ClipMethod::ObliqueNearPlane,
+            },
+        ) {
+            Ok(prepared) => prepared,
+            Err(error) => {
+                if warned.insert(floor.key) {
+                    warn!("glossy-bevy: no reflection for floor {}: {error}", floor.key.1);
+                }
+                continue;
+            }
+        };
+        let bevy_world_from_clip = to_glam_mat4(
+            mirror_view.world_from_view.to_matrix() * mirror_view.clip_from_view.inverse(),
+        );
+        let source_size = mirror_image.texture.size();
+        let reflection_size = prepared.targets().size();
+        let uniforms = MirrorUniforms {
+            bevy_world_from_clip: bevy_world_from_clip.to_cols_array_2d(),
+            reflect_clip_from_world: prepared.view().clip_from_world.to_cols_array_2d(),
+            sizes: [
+                source_size.width as f32,
+                source_size.height as f32,
+                reflection_size[0] as f32,
+                reflection_size[1] as f32,
+            ],
+        };
+        let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("glossy-bevy mirror uniforms"),
+            contents: bytemuck::bytes_of(&uniforms),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let source_depth = depth_only(mirror_depth.texture());
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("glossy-bevy mirrored image"),
+            layout: &mirror.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&mirror_image.texture_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&source_depth),
+                },
+            ],
+        });
+        let encoder = ctx.command_encoder();
+        {
+            let targets = prepared.targets();
+            let mut pass = color_pass(
+                encoder,
+                "glossy-bevy mirrored image",
+                ColorTarget::clear(targets.color_view(), wgpu::Color::TRANSPARENT),
+                Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: targets.depth_view(),
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                None,
+            );
+            pass.set_pipeline(&mirror.pipeline);
+            pass.set_bind_group(0, &bind_group, &[]);
+            pass.draw(0..3, 0..1);
+        }
+        prepared.record_attenuation(encoder, None);
+        prepared.record_blur(encoder, None);
+        prepared.record_mip_chain(encoder, None);
+        prepared.record_filter(encoder, None);
+        prepared.record_composite(
+            device,
+            encoder,
+            &CompositeTarget {
+                color,
+                resolve_target,
+                depth: &main_depth,
+            },
+            None,
+        );
+    }
+}

@@ -1,0 +1,224 @@
+//! The plugin's screenshots on lavapipe (or any adapter): the reflection changes the floor and
+//! nothing else, the marker's mirror image lands where the camera and the plane put it, and two
+//! cameras each get their own reflection.
+//!
+//! Failing tests write their images to `target/glossy-bevy-tests/` (ignored by git).
+
+use bevy::math::{UVec2, Vec3, Vec4Swizzles};
+use bevy::prelude::{CameraProjection, Transform};
+use glossy_bevy::demo::{self, DemoOptions, MARKER_WORLD};
+use image::RgbaImage;
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Mutex, OnceLock};
+
+/// Small, as golden images are: the tests render about ten frames each on the CPU.
+const SIZE: UVec2 = UVec2::new(320, 240);
+/// A channel difference (of 255) below which two renders count as equal: lavapipe renders the
+/// same frame identically, so this only absorbs the resolve's rounding.
+const EQUAL_TOLERANCE: u8 = 2;
+
+fn options() -> DemoOptions {
+    DemoOptions {
+        size: SIZE,
+        roughness: 0.03,
+        ..DemoOptions::default()
+    }
+}
+
+/// Renders once per distinct options, one app at a time (Bevy's task pools are global).
+fn render(options: &DemoOptions) -> RgbaImage {
+    static CACHE: OnceLock<Mutex<HashMap<String, RgbaImage>>> = OnceLock::new();
+    let cache = CACHE.get_or_init(Default::default);
+    let mut cache = cache.lock().unwrap_or_else(|e| e.into_inner());
+    let key = format!("{options:?}");
+    cache
+        .entry(key)
+        .or_insert_with(|| demo::render(options).expect("headless render"))
+        .clone()
+}
+
+fn output_dir() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/glossy-bevy-tests");
+    std::fs::create_dir_all(&dir).expect("test output folder");
+    dir
+}
+
+fn save(name: &str, image: &RgbaImage) -> PathBuf {
+    let path = output_dir().join(name);
+    image.save(&path).expect("write test image");
+    path
+}
+
+fn max_channel_diff(a: &image::Rgba<u8>, b: &image::Rgba<u8>) -> u8 {
+    (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap_or(0)
+}
+
+/// Pixels where the floor is visible: the floor drawn flat magenta against the normal render.
+fn floor_mask(base: &DemoOptions, off: &RgbaImage) -> Vec<bool> {
+    let mask = render(&DemoOptions {
+        floor_mask: true,
+        reflector: false,
+        ..base.clone()
+    });
+    off.pixels()
+        .zip(mask.pixels())
+        .map(|(a, b)| max_channel_diff(a, b) > EQUAL_TOLERANCE)
+        .collect()
+}
+
+#[test]
+fn reflection_changes_only_the_floor() {
+    let base = options();
+    let on = render(&base);
+    let off = render(&DemoOptions {
+        reflector: false,
+        ..base.clone()
+    });
+    let floor = floor_mask(&base, &off);
+    let floor_pixels = floor.iter().filter(|f| **f).count();
+    let mut outside = 0;
+    let mut inside = 0;
+    let mut diff = RgbaImage::new(SIZE.x, SIZE.y);
+    for (i, ((a, b), on_floor)) in on.pixels().zip(off.pixels()).zip(&floor).enumerate() {
+        let d = max_channel_diff(a, b);
+        let (x, y) = (i as u32 % SIZE.x, i as u32 / SIZE.x);
+        let shade = if *on_floor { 60 } else { 0 };
+        diff.put_pixel(x, y, image::Rgba([d.saturating_mul(8), shade, 0, 255]));
+        if d > EQUAL_TOLERANCE {
+            if *on_floor {
+                inside += 1;
+            } else {
+                outside += 1;
+            }
+        }
+    }
+    let report = || {
+        save("only_floor_on.png", &on);
+        save("only_floor_off.png", &off);
+        save("only_floor_diff.png", &diff)
+    };
+    println!(
+        "floor {floor_pixels} px, changed on the floor {inside} px, changed elsewhere {outside} px"
+    );
+    assert!(
+        floor_pixels > (SIZE.x * SIZE.y / 5) as usize,
+        "the floor covers only {floor_pixels} px (see {})",
+        report().display()
+    );
+    assert_eq!(
+        outside,
+        0,
+        "the reflection changed {outside} px off the floor (see {})",
+        report().display()
+    );
+    // The boxes, the bottle and the marker stand on a fifth of the floor at most; their
+    // reflection must show on at least a tenth of it.
+    assert!(
+        inside * 10 >= floor_pixels,
+        "the reflection changed only {inside} of {floor_pixels} floor px (see {})",
+        report().display()
+    );
+}
+
+/// Where the camera sees a world point, in pixels (x right, y down), from Bevy's camera maths
+/// (not the plugin's).
+fn project(world: Vec3) -> [f32; 2] {
+    let (eye, target) = demo::camera_pose(0);
+    let view_from_world = Transform::from_translation(eye)
+        .looking_at(target, Vec3::Y)
+        .to_matrix()
+        .inverse();
+    let clip = demo::camera_projection(SIZE).get_clip_from_view() * view_from_world * world.extend(1.0);
+    let ndc = clip.xy() / clip.w;
+    [
+        (ndc.x * 0.5 + 0.5) * SIZE.x as f32,
+        (0.5 - ndc.y * 0.5) * SIZE.y as f32,
+    ]
+}
+
+#[test]
+fn marker_mirror_image_lands_within_two_pixels() {
+    // A nearly sharp floor: the GGX lobe's streak would otherwise pull the centroid towards
+    // the eye.
+    let base = DemoOptions {
+        roughness: 0.01,
+        ..options()
+    };
+    let on = render(&base);
+    let off = render(&DemoOptions {
+        reflector: false,
+        ..base.clone()
+    });
+    // The marker is the only green thing: its mirror image is where the green grew.
+    let mut sum = [0.0f64; 2];
+    let mut weight = 0.0f64;
+    for (x, y, a) in on.enumerate_pixels() {
+        let b = off.get_pixel(x, y);
+        let d = |c: usize| f64::from(a[c]) - f64::from(b[c]);
+        let green = d(1) - d(0).max(d(2)).max(0.0);
+        if green > 12.0 {
+            sum[0] += (f64::from(x) + 0.5) * green;
+            sum[1] += (f64::from(y) + 0.5) * green;
+            weight += green;
+        }
+    }
+    let mirrored = Vec3::new(MARKER_WORLD.x, -MARKER_WORLD.y, MARKER_WORLD.z);
+    let expected = project(mirrored);
+    let direct = project(MARKER_WORLD);
+    assert!(
+        weight > 0.0,
+        "no mirror image of the marker found (expected at {expected:?}; see {})",
+        save("marker_on.png", &on).display()
+    );
+    let found = [sum[0] / weight, sum[1] / weight];
+    let error = ((found[0] - f64::from(expected[0])).powi(2)
+        + (found[1] - f64::from(expected[1])).powi(2))
+    .sqrt();
+    println!(
+        "marker at {direct:?}, its mirror image expected at {expected:?}, found at {found:?}: {error:.2} px off"
+    );
+    assert!(
+        error <= 2.0,
+        "the marker's mirror image is {error:.2} px from where it should be \
+         (expected {expected:?}, found {found:?}; see {})",
+        save("marker_on.png", &on).display()
+    );
+}
+
+#[test]
+fn two_cameras_each_get_their_own_reflection() {
+    let single = render(&options());
+    let both = render(&DemoOptions {
+        cameras: 2,
+        ..options()
+    });
+    let both_off = render(&DemoOptions {
+        cameras: 2,
+        reflector: false,
+        ..options()
+    });
+    let mut left_differs = 0;
+    let mut right_reflects = 0;
+    for (x, y, a) in both.enumerate_pixels() {
+        if x < SIZE.x {
+            if max_channel_diff(a, single.get_pixel(x, y)) > EQUAL_TOLERANCE {
+                left_differs += 1;
+            }
+        } else if max_channel_diff(a, both_off.get_pixel(x, y)) > EQUAL_TOLERANCE {
+            right_reflects += 1;
+        }
+    }
+    println!("left camera: {left_differs} px differ from one camera alone; right camera: {right_reflects} px reflect");
+    assert_eq!(
+        left_differs,
+        0,
+        "the first camera's picture changed with a second camera (see {})",
+        save("two_cameras.png", &both).display()
+    );
+    assert!(
+        right_reflects > (SIZE.x * SIZE.y / 50) as usize,
+        "the second camera shows only {right_reflects} reflected px (see {})",
+        save("two_cameras.png", &both).display()
+    );
+}
