@@ -8,7 +8,7 @@
 //! unlit green sphere, the marker ([`MARKER_WORLD`]), whose mirror image the tests locate.
 
 use crate::{floor_material, GlossyFloor, GlossyReflectionPlugin};
-use bevy::app::{AppExit, ScheduleRunnerPlugin};
+use bevy::app::{AppExit, ScheduleRunnerPlugin, TerminalCtrlCHandlerPlugin};
 use bevy::asset::{LoadState, UntypedAssetId};
 use bevy::camera::{Hdr, RenderTarget};
 use bevy::core_pipeline::tonemapping::Tonemapping;
@@ -61,6 +61,8 @@ pub struct DemoOptions {
     pub floor_mask: bool,
     /// Folder of the shared glTF assets; `None` or a missing folder uses primitive shapes.
     pub gltf_dir: Option<PathBuf>,
+    /// Install Bevy's log subscriber (once per process: leave it off in tests).
+    pub logging: bool,
 }
 
 impl Default for DemoOptions {
@@ -74,6 +76,7 @@ impl Default for DemoOptions {
             cameras: 1,
             floor_mask: false,
             gltf_dir: Some(default_gltf_dir()),
+            logging: false,
         }
     }
 }
@@ -174,11 +177,15 @@ pub fn render(options: &DemoOptions) -> Result<image::RgbaImage, DemoError> {
         error: None,
     }));
     let mut app = App::new();
+    let mut plugins = DefaultPlugins.build();
+    if !options.logging {
+        plugins = plugins.disable::<bevy::log::LogPlugin>();
+    }
     let asset_dir = options
         .gltf_dir()
         .unwrap_or_else(|| std::env::temp_dir().join("glossy-bevy-no-assets"));
     if options.gltf_dir().is_none() {
-        info!(
+        eprintln!(
             "glossy-bevy demo: no glTF assets at {:?}; using primitive shapes",
             options.gltf_dir
         );
@@ -188,7 +195,7 @@ pub fn render(options: &DemoOptions) -> Result<image::RgbaImage, DemoError> {
     // (glossy_reflect::debug_groups_crash), and Bevy's own passes push some.
     wgpu.instance_flags = InstanceFlags::from_build_config().with_env() | InstanceFlags::DISCARD_HAL_LABELS;
     app.add_plugins(
-        DefaultPlugins
+        plugins
             .set(WindowPlugin {
                 primary_window: None,
                 exit_condition: ExitCondition::DontExit,
@@ -205,9 +212,11 @@ pub fn render(options: &DemoOptions) -> Result<image::RgbaImage, DemoError> {
                 synchronous_pipeline_compilation: true,
                 ..default()
             })
-            .set(ScheduleRunnerPlugin::run_loop(Duration::ZERO))
-            .disable::<bevy::log::LogPlugin>(),
+            // A second app in the process (the tests) would set a second handler.
+            .disable::<TerminalCtrlCHandlerPlugin>(),
     );
+    // With bevy_window (which Bevy's cameras need) DefaultPlugins has no runner of its own.
+    app.add_plugins(ScheduleRunnerPlugin::run_loop(Duration::ZERO));
     if options.reflector {
         app.add_plugins(GlossyReflectionPlugin::default());
     }

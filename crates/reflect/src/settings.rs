@@ -262,3 +262,20 @@ impl GlossySettings {
         Ok(params)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reflection_size_scales_rounds_and_stays_positive() {
+        let paper = GlossySettings::default();
+        assert_eq!(paper.reflection_scale, 0.25);
+        assert_eq!(paper.reflection_size([1280, 1024]), [320, 256]);
+        assert_eq!(paper.reflection_size([3, 1]), [1, 1]);
+        assert_eq!(paper.reflection_size([322, 6]), [81, 2]);
+        let sharp = GlossySettings::ggx(0.0);
+        assert_eq!(sharp.effective_reflection_scale(), 1.0);
+        assert_eq!(sharp.reflection_size([257, 193]), [257, 193]);
+    }
+}
