@@ -62,6 +62,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         cameras: args.cameras,
         floor_mask: false,
         gltf_dir: Some(args.gltf_dir.unwrap_or_else(demo::default_gltf_dir)),
+        marker: true,
         logging: true,
     };
     let image = demo::render(&options)?;

@@ -36,9 +36,17 @@ const LOAD_TIMEOUT_FRAMES: u32 = 2000;
 
 /// The models of the shared glTF assets the scene places, with position and scale.
 const MODELS: [(&str, [f32; 3], f32); 3] = [
-    ("objects/Duck/Duck.glb", [-1.1, 0.0, 0.2], 0.7),
-    ("objects/WaterBottle/WaterBottle.gltf", [0.2, 0.13 * 2.5, -0.6], 2.5),
-    ("objects/BoxTextured/BoxTextured.glb", [1.3, 0.3, -0.3], 0.6),
+    ("objects/Duck/glTF-Binary/Duck.glb", [-1.1, 0.0, 0.2], 0.7),
+    (
+        "objects/WaterBottle/glTF/WaterBottle.gltf",
+        [0.2, 0.13 * 2.5, -0.6],
+        2.5,
+    ),
+    (
+        "objects/BoxTextured/glTF-Binary/BoxTextured.glb",
+        [1.3, 0.3, -0.3],
+        0.6,
+    ),
 ];
 
 /// What to render.
@@ -61,6 +69,8 @@ pub struct DemoOptions {
     pub floor_mask: bool,
     /// Folder of the shared glTF assets; `None` or a missing folder uses primitive shapes.
     pub gltf_dir: Option<PathBuf>,
+    /// Place the marker sphere.
+    pub marker: bool,
     /// Install Bevy's log subscriber (once per process: leave it off in tests).
     pub logging: bool,
 }
@@ -76,6 +86,7 @@ impl Default for DemoOptions {
             cameras: 1,
             floor_mask: false,
             gltf_dir: Some(default_gltf_dir()),
+            marker: true,
             logging: false,
         }
     }
@@ -130,7 +141,10 @@ impl DemoOptions {
     fn validate(&self) -> Result<(), DemoError> {
         let bad = |m: String| Err(DemoError::InvalidOption(m));
         if self.size.x == 0 || self.size.y == 0 || self.size.x > 8192 || self.size.y > 8192 {
-            return bad(format!("size {}x{} is not within 1..=8192", self.size.x, self.size.y));
+            return bad(format!(
+                "size {}x{} is not within 1..=8192",
+                self.size.x, self.size.y
+            ));
         }
         if ![1, 2, 4, 8].contains(&self.msaa) {
             return bad(format!("msaa {} is not 1, 2, 4 or 8", self.msaa));
@@ -193,7 +207,8 @@ pub fn render(options: &DemoOptions) -> Result<image::RgbaImage, DemoError> {
     let mut wgpu = WgpuSettings::default();
     // Debug labels reach the driver only for GPU debuggers; Mesa 22's lavapipe crashes in them
     // (glossy_reflect::debug_groups_crash), and Bevy's own passes push some.
-    wgpu.instance_flags = InstanceFlags::from_build_config().with_env() | InstanceFlags::DISCARD_HAL_LABELS;
+    wgpu.instance_flags =
+        InstanceFlags::from_build_config().with_env() | InstanceFlags::DISCARD_HAL_LABELS;
     app.add_plugins(
         plugins
             .set(WindowPlugin {
@@ -232,7 +247,9 @@ pub fn render(options: &DemoOptions) -> Result<image::RgbaImage, DemoError> {
     .add_systems(Startup, setup)
     .add_systems(Update, advance);
     app.run();
-    let mut shots = shots.lock().map_err(|_| DemoError::NoScreenshot("poisoned".into()))?;
+    let mut shots = shots
+        .lock()
+        .map_err(|_| DemoError::NoScreenshot("poisoned".into()))?;
     if let Some(error) = shots.error.take() {
         return Err(error);
     }
@@ -275,20 +292,22 @@ fn setup(
         },
         Name::new("glossy floor"),
     ));
-    commands.spawn((
-        Mesh3d(meshes.add(Sphere::new(MARKER_RADIUS_M).mesh().uv(24, 12))),
-        MeshMaterial3d(materials.add(StandardMaterial {
-            base_color: MARKER_COLOR,
-            unlit: true,
-            ..default()
-        })),
-        Transform::from_translation(MARKER_WORLD),
-        Name::new("marker"),
-    ));
+    if options.marker {
+        commands.spawn((
+            Mesh3d(meshes.add(Sphere::new(MARKER_RADIUS_M).mesh().uv(24, 12))),
+            MeshMaterial3d(materials.add(StandardMaterial {
+                base_color: MARKER_COLOR,
+                unlit: true,
+                ..default()
+            })),
+            Transform::from_translation(MARKER_WORLD),
+            Name::new("marker"),
+        ));
+    }
     commands.spawn((
         DirectionalLight {
             illuminance: 8000.0,
-            shadows_enabled: true,
+            shadow_maps_enabled: true,
             ..default()
         },
         Transform::from_xyz(3.0, 6.0, 2.0).looking_at(Vec3::ZERO, Vec3::Y),
@@ -426,9 +445,8 @@ fn advance(
     demo.shots_requested = true;
     for (index, target) in demo.targets.iter().enumerate() {
         let shots = demo.shots.clone();
-        commands
-            .spawn(Screenshot::image(target.clone()))
-            .observe(move |captured: On<ScreenshotCaptured>| {
+        commands.spawn(Screenshot::image(target.clone())).observe(
+            move |captured: On<ScreenshotCaptured>| {
                 let image = to_rgba8(&captured.image);
                 if let Ok(mut shots) = shots.lock() {
                     match image {
@@ -436,7 +454,8 @@ fn advance(
                         Err(error) => shots.error = Some(error),
                     }
                 }
-            });
+            },
+        );
     }
 }
 
@@ -451,7 +470,10 @@ fn to_rgba8(captured: &Image) -> Result<image::RgbaImage, DemoError> {
     let mut pixels = image::RgbaImage::from_raw(w, h, data).ok_or_else(|| {
         DemoError::NoScreenshot(format!("capture of {w}x{h} in {format:?} is not RGBA8"))
     })?;
-    if matches!(format, TextureFormat::Bgra8Unorm | TextureFormat::Bgra8UnormSrgb) {
+    if matches!(
+        format,
+        TextureFormat::Bgra8Unorm | TextureFormat::Bgra8UnormSrgb
+    ) {
         for pixel in pixels.pixels_mut() {
             pixel.0.swap(0, 2);
         }

@@ -176,14 +176,15 @@ struct FloorLayer(Layer);
 
 impl Plugin for GlossyReflectionPlugin {
     fn build(&self, app: &mut App) {
-        app.insert_resource(FloorLayer(self.floor_layer)).add_systems(
-            PostUpdate,
-            (assign_layers, sync_mirror_cameras)
-                .chain()
-                .after(TransformSystems::Propagate)
-                .before(CameraUpdateSystems)
-                .before(VisibilitySystems::UpdateFrusta),
-        );
+        app.insert_resource(FloorLayer(self.floor_layer))
+            .add_systems(
+                PostUpdate,
+                (assign_layers, sync_mirror_cameras)
+                    .chain()
+                    .after(TransformSystems::Propagate)
+                    .before(CameraUpdateSystems)
+                    .before(VisibilitySystems::UpdateFrusta),
+            );
         render::build(app);
     }
 }
@@ -300,8 +301,15 @@ fn sync_mirror_cameras(
             let is_active = camera.is_active && above;
             match links.iter_mut().find(|link| link.floor == floor) {
                 Some(link) => {
-                    let Ok((_, _, mut m_camera, mut m_transform, mut m_global, mut m_projection, mut m_target)) =
-                        mirrors.get_mut(link.mirror)
+                    let Ok((
+                        _,
+                        _,
+                        mut m_camera,
+                        mut m_transform,
+                        mut m_global,
+                        mut m_projection,
+                        mut m_target,
+                    )) = mirrors.get_mut(link.mirror)
                     else {
                         continue;
                     };

@@ -17,8 +17,7 @@ use bevy::render::{Extract, ExtractSchedule, RenderApp};
 use glossy_reflect::fullscreen::{color_pass, ColorTarget, FullscreenPipeline};
 use glossy_reflect::{
     CameraView, ClipMethod, CompositeTarget, FloorMask, FrameInputs, GlossyReflector,
-    GlossySettings, ReflectionFrame, ReflectorDescriptor, ReflectorPlane,
-    REFLECTION_DEPTH_FORMAT,
+    GlossySettings, ReflectionFrame, ReflectorDescriptor, ReflectorPlane, REFLECTION_DEPTH_FORMAT,
 };
 use wgpu::util::DeviceExt;
 
@@ -154,7 +153,7 @@ fn extract_floors(
                 perspective.far,
             ),
         };
-        commands.entity(render_entity.id()).insert(GlossyViewFloors {
+        commands.entity(render_entity).insert(GlossyViewFloors {
             camera: camera_view,
             depth_clip_from_view: to_glam_mat4(camera.clip_from_view()),
             floors,
@@ -318,7 +317,10 @@ fn glossy_reflections(
             Ok(prepared) => prepared,
             Err(error) => {
                 if warned.insert(floor.key) {
-                    warn!("glossy-bevy: no reflection for floor {}: {error}", floor.key.1);
+                    warn!(
+                        "glossy-bevy: no reflection for floor {}: {error}",
+                        floor.key.1
+                    );
                 }
                 continue;
             }

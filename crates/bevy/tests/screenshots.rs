@@ -4,8 +4,9 @@
 //!
 //! Failing tests write their images to `target/glossy-bevy-tests/` (ignored by git).
 
+use bevy::camera::CameraProjection;
 use bevy::math::{UVec2, Vec3, Vec4Swizzles};
-use bevy::prelude::{CameraProjection, Transform};
+use bevy::prelude::Transform;
 use glossy_bevy::demo::{self, DemoOptions, MARKER_WORLD};
 use image::RgbaImage;
 use std::collections::HashMap;
@@ -54,6 +55,31 @@ fn max_channel_diff(a: &image::Rgba<u8>, b: &image::Rgba<u8>) -> u8 {
     (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap_or(0)
 }
 
+/// How far from a visible floor pixel an object pixel may receive the reflection: the depth
+/// mask (`FloorMask::DEPTH`) takes every surface within 1 cm + 5 mm per metre of the plane for
+/// floor, so the bottoms of the objects standing on it, for a few pixels above their contact
+/// lines, get it too.
+const CONTACT_BAND_PX: u32 = 3;
+
+/// Distance in pixels (Chebyshev) from `(x, y)` to the nearest floor pixel, up to
+/// `CONTACT_BAND_PX + 1`.
+fn distance_to_floor(floor: &[bool], x: u32, y: u32) -> u32 {
+    let r = CONTACT_BAND_PX as i64 + 1;
+    let mut best = CONTACT_BAND_PX + 1;
+    for dy in -r..=r {
+        for dx in -r..=r {
+            let (px, py) = (x as i64 + dx, y as i64 + dy);
+            if px < 0 || py < 0 || px >= SIZE.x as i64 || py >= SIZE.y as i64 {
+                continue;
+            }
+            if floor[(py * SIZE.x as i64 + px) as usize] {
+                best = best.min(dx.unsigned_abs().max(dy.unsigned_abs()) as u32);
+            }
+        }
+    }
+    best
+}
+
 /// Pixels where the floor is visible: the floor drawn flat magenta against the normal render.
 fn floor_mask(base: &DemoOptions, off: &RgbaImage) -> Vec<bool> {
     let mask = render(&DemoOptions {
@@ -79,6 +105,7 @@ fn reflection_changes_only_the_floor() {
     let floor_pixels = floor.iter().filter(|f| **f).count();
     let mut outside = 0;
     let mut inside = 0;
+    let mut far_outside = 0;
     let mut diff = RgbaImage::new(SIZE.x, SIZE.y);
     for (i, ((a, b), on_floor)) in on.pixels().zip(off.pixels()).zip(&floor).enumerate() {
         let d = max_channel_diff(a, b);
@@ -90,6 +117,9 @@ fn reflection_changes_only_the_floor() {
                 inside += 1;
             } else {
                 outside += 1;
+                if distance_to_floor(&floor, x, y) > CONTACT_BAND_PX {
+                    far_outside += 1;
+                }
             }
         }
     }
@@ -99,7 +129,8 @@ fn reflection_changes_only_the_floor() {
         save("only_floor_diff.png", &diff)
     };
     println!(
-        "floor {floor_pixels} px, changed on the floor {inside} px, changed elsewhere {outside} px"
+        "floor {floor_pixels} px, changed on the floor {inside} px, changed elsewhere {outside} px \
+         ({far_outside} of them more than {CONTACT_BAND_PX} px from the floor)"
     );
     assert!(
         floor_pixels > (SIZE.x * SIZE.y / 5) as usize,
@@ -107,9 +138,10 @@ fn reflection_changes_only_the_floor() {
         report().display()
     );
     assert_eq!(
-        outside,
+        far_outside,
         0,
-        "the reflection changed {outside} px off the floor (see {})",
+        "the reflection changed {far_outside} px off the floor and away from its contact lines \
+         (see {})",
         report().display()
     );
     // The boxes, the bottle and the marker stand on a fifth of the floor at most; their
@@ -129,7 +161,8 @@ fn project(world: Vec3) -> [f32; 2] {
         .looking_at(target, Vec3::Y)
         .to_matrix()
         .inverse();
-    let clip = demo::camera_projection(SIZE).get_clip_from_view() * view_from_world * world.extend(1.0);
+    let clip =
+        demo::camera_projection(SIZE).get_clip_from_view() * view_from_world * world.extend(1.0);
     let ndc = clip.xy() / clip.w;
     [
         (ndc.x * 0.5 + 0.5) * SIZE.x as f32,
@@ -150,12 +183,26 @@ fn marker_mirror_image_lands_within_two_pixels() {
         reflector: false,
         ..base.clone()
     });
-    // The marker is the only green thing: its mirror image is where the green grew.
+    let without = |reflector| {
+        render(&DemoOptions {
+            reflector,
+            marker: false,
+            ..base.clone()
+        })
+    };
+    let (on_without, off_without) = (without(true), without(false));
+    // What the marker adds with the reflection, less what it adds without: its mirror image
+    // alone (the box's texture is green too, so the reflection's green alone would not do).
     let mut sum = [0.0f64; 2];
     let mut weight = 0.0f64;
     for (x, y, a) in on.enumerate_pixels() {
-        let b = off.get_pixel(x, y);
-        let d = |c: usize| f64::from(a[c]) - f64::from(b[c]);
+        let (b, c, e) = (
+            on_without.get_pixel(x, y),
+            off.get_pixel(x, y),
+            off_without.get_pixel(x, y),
+        );
+        let d =
+            |k: usize| (f64::from(a[k]) - f64::from(b[k])) - (f64::from(c[k]) - f64::from(e[k]));
         let green = d(1) - d(0).max(d(2)).max(0.0);
         if green > 12.0 {
             sum[0] += (f64::from(x) + 0.5) * green;

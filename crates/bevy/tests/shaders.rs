@@ -2,7 +2,8 @@
 
 #[test]
 fn mirror_shader_validates() {
-    let module = naga::front::wgsl::parse_str(glossy_bevy::MIRROR_SHADER).expect("mirror.wgsl parses");
+    let module =
+        naga::front::wgsl::parse_str(glossy_bevy::MIRROR_SHADER).expect("mirror.wgsl parses");
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
         naga::valid::Capabilities::all(),

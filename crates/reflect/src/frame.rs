@@ -436,7 +436,7 @@ impl ReflectionFrame {
                 .unwrap_or(inputs.camera.clip_from_view);
             let uniforms = MaskUniforms {
                 world_from_clip: mat(
-                    (depth_clip_from_view * inputs.camera.view_from_world).inverse(),
+                    (depth_clip_from_view * inputs.camera.view_from_world).inverse()
                 ),
                 plane: plane.as_vec4().to_array(),
                 eye_world: view.eye_world.extend(1.0).to_array(),
