@@ -6,6 +6,7 @@ use crate::{floor_plane, to_glam_mat4, GlossyFloor, GlossyLinks, GlossyMirrorCam
 use bevy::core_pipeline::core_3d::{main_opaque_pass_3d, main_transparent_pass_3d};
 use bevy::core_pipeline::schedule::Core3d;
 use bevy::core_pipeline::Core3dSystems;
+use bevy::platform::collections::hash_map::Entry;
 use bevy::platform::collections::{HashMap, HashSet};
 use bevy::prelude::*;
 use bevy::render::render_asset::RenderAssets;
@@ -260,23 +261,24 @@ fn glossy_reflections(
         mirror_pipelines,
         warned,
     } = &mut state.0;
-    if !reflectors.contains_key(&reflector_key) {
-        let mut descriptor = ReflectorDescriptor::new(output_format, depth_texture.format());
-        descriptor.sample_count = sample_count;
-        descriptor.floor_mask = FloorMask::DEPTH;
-        match GlossyReflector::new(device, &descriptor) {
-            Ok(reflector) => {
-                reflectors.insert(reflector_key, reflector);
-            }
-            Err(error) => {
-                if warned.insert((Entity::PLACEHOLDER, Entity::PLACEHOLDER)) {
-                    error!("glossy-bevy: cannot create the reflector: {error}");
+    let reflector = match reflectors.entry(reflector_key) {
+        Entry::Occupied(slot) => slot.into_mut(),
+        Entry::Vacant(slot) => {
+            let mut descriptor = ReflectorDescriptor::new(output_format, depth_texture.format());
+            descriptor.sample_count = sample_count;
+            descriptor.floor_mask = FloorMask::DEPTH;
+            match GlossyReflector::new(device, &descriptor) {
+                Ok(reflector) => slot.insert(reflector),
+                Err(error) => {
+                    if warned.insert((Entity::PLACEHOLDER, Entity::PLACEHOLDER)) {
+                        error!("glossy-bevy: cannot create the reflector: {error}");
+                    }
+                    return;
                 }
-                return;
             }
         }
-    }
-    let reflector = &reflectors[&reflector_key];
+    };
+    let reflector = &*reflector;
     let color_format = reflector.reflection_color_format();
     let mirror = mirror_pipelines
         .entry(color_format)
