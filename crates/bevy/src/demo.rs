@@ -204,11 +204,13 @@ pub fn render(options: &DemoOptions) -> Result<image::RgbaImage, DemoError> {
             options.gltf_dir
         );
     }
-    let mut wgpu = WgpuSettings::default();
     // Debug labels reach the driver only for GPU debuggers; Mesa 22's lavapipe crashes in them
     // (glossy_reflect::debug_groups_crash), and Bevy's own passes push some.
-    wgpu.instance_flags =
-        InstanceFlags::from_build_config().with_env() | InstanceFlags::DISCARD_HAL_LABELS;
+    let wgpu = WgpuSettings {
+        instance_flags: InstanceFlags::from_build_config().with_env()
+            | InstanceFlags::DISCARD_HAL_LABELS,
+        ..default()
+    };
     app.add_plugins(
         plugins
             .set(WindowPlugin {

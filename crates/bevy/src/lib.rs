@@ -190,6 +190,8 @@ impl Plugin for GlossyReflectionPlugin {
 }
 
 type ManagedCamera = (With<Camera3d>, With<Hdr>, Without<GlossyMirrorCamera>);
+/// 3D cameras the plugin cannot manage (no HDR target).
+type PlainCamera = (With<Camera3d>, Without<Hdr>, Without<GlossyMirrorCamera>);
 
 /// Moves floors onto the floor layer and lets every managed camera see it; warns once about
 /// 3D cameras without HDR.
@@ -198,7 +200,7 @@ fn assign_layers(
     layer: Res<FloorLayer>,
     floors: Query<(Entity, Option<&RenderLayers>), With<GlossyFloor>>,
     mut cameras: Query<(Entity, Option<&RenderLayers>, &mut Camera3d), ManagedCamera>,
-    plain: Query<Entity, (With<Camera3d>, Without<Hdr>, Without<GlossyMirrorCamera>)>,
+    plain: Query<Entity, PlainCamera>,
     mut warned: Local<Vec<Entity>>,
 ) {
     if floors.is_empty() {
