@@ -29,8 +29,11 @@ fn short_bench_reports_every_mode_sanely() {
     let dir = temp_dir("bench_short");
     let json_path = dir.join("bench.json");
     let markdown_path = dir.join("bench.md");
+    // Culling off: every mode then draws the whole scene, so the counts below are exact.
     let output = glossy(&[
         "bench",
+        "--culling",
+        "off",
         "--size",
         "128x96",
         "--detail",
@@ -90,6 +93,14 @@ fn short_bench_reports_every_mode_sanely() {
         )
     };
     assert_eq!(triangles("none"), scene_triangles);
+    for mode in modes {
+        let culling = &mode["culling"];
+        assert_eq!(culling["enabled"], false, "{mode}");
+        assert_eq!(
+            culling["main_objects"], culling["main_objects_total"],
+            "{mode}"
+        );
+    }
     // The mirror draws the scene twice, less the floor in its own reflection.
     let mirror = triangles("mirror") / scene_triangles;
     assert!(
@@ -191,4 +202,40 @@ fn bad_bench_inputs_fail_with_one_line_and_no_files() {
         let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
         assert!(left.is_empty(), "{extra:?} left {left:?}");
     }
+}
+
+/// With culling (the default) the bench's counters show what each pass drew: fewer triangles
+/// than the scene, a mirrored pass in every frame of the mirror and none in mode `none`.
+#[test]
+fn bench_reports_culling_counters() {
+    let dir = temp_dir("bench_culling");
+    let json_path = dir.join("bench.json");
+    let output = glossy(&[
+        "bench",
+        "--modes",
+        "none,mirror",
+        "--size",
+        "96x64",
+        "--detail",
+        "0.25",
+        "--frames",
+        "2",
+        "--warmup",
+        "0",
+        "--json",
+        json_path.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{:?}", errors(&output));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
+    let scene = json["triangles_scene"].as_f64().unwrap();
+    let modes = json["modes"].as_array().unwrap();
+    let (none, mirror) = (&modes[0]["culling"], &modes[1]["culling"]);
+    assert_eq!(none["enabled"], true);
+    assert_eq!(none["reflected_pass_share"], 0.0);
+    assert_eq!(mirror["reflected_pass_share"], 1.0);
+    let main = mirror["main_triangles"].as_f64().unwrap();
+    let reflected = mirror["reflected_triangles"].as_f64().unwrap();
+    assert!(main > 0.0 && main < scene, "{mirror}");
+    assert!(reflected > 0.0 && reflected < scene, "{mirror}");
 }
