@@ -377,6 +377,19 @@ fn timing_section(ui: &mut egui::Ui, info: &Info<'_>) {
     frame_graph(ui, info.frame_ms);
     if let Some(report) = info.report {
         ui.label(format!("triangles drawn {}", report.triangles_drawn));
+        let objects =
+            |c: &glossy_renderer::DrawCounts| format!("{}/{}", c.objects, c.objects_total);
+        ui.label(match &report.reflected {
+            Some(reflected) => format!(
+                "objects drawn: main {}, mirrored {}",
+                objects(&report.main),
+                objects(reflected)
+            ),
+            None => format!(
+                "objects drawn: main {}, no mirrored pass",
+                objects(&report.main)
+            ),
+        });
         if let Some(reflection) = &report.reflection {
             ui.label(format!(
                 "reflection {}x{}, {} planes, gain {:.3}",
