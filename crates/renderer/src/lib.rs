@@ -20,7 +20,9 @@ pub use frame::{DebugView, FrameReport, Mode, RenderOptions, Renderer, BACKGROUN
 /// The peer techniques (the glossy-peers crate), which the renderer draws in its peer modes.
 pub use glossy_peers as peers;
 pub use gpu::{BackendChoice, Gpu};
-pub use offscreen::{read_texture, render_to_image, Readback, OFFSCREEN_FORMAT};
+pub use offscreen::{
+    create_frame_texture, read_texture, render_to_image, Readback, OFFSCREEN_FORMAT,
+};
 pub use peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
 pub use scene_gpu::{
     scene_shader_with_clip_distances, DrawCounts, GpuScene, ScenePipelines, MAIN_DEPTH_FORMAT,

@@ -9,6 +9,27 @@ use glossy_reflect::{CameraView, ReflectorPlane};
 /// Colour format of headless renders (8-bit sRGB, what PNG stores).
 pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 
+/// A [`OFFSCREEN_FORMAT`] texture of `size` that a frame is rendered into, then sampled (the
+/// viewer's and the page's blit) or copied out ([`read_texture`]).
+pub fn create_frame_texture(device: &wgpu::Device, label: &str, size: [u32; 2]) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: OFFSCREEN_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
 /// Renders one frame of `scene` and returns its pixels (RGBA8, sRGB, rows top to bottom).
 pub fn render_to_image(
     gpu: &Gpu,
@@ -25,20 +46,7 @@ pub fn render_to_image(
         return Err(RenderError::InvalidSize { width, height, max });
     }
     let device = &gpu.device;
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("offscreen colour"),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: OFFSCREEN_FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+    let texture = create_frame_texture(device, "offscreen colour", size);
     let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
         label: Some("offscreen frame"),

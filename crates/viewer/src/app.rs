@@ -1066,22 +1066,7 @@ impl Gfx {
                 return view.clone();
             }
         }
-        let texture = self.gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("viewer frame"),
-            size: wgpu::Extent3d {
-                width: size[0],
-                height: size[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: OFFSCREEN_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let texture = glossy_renderer::create_frame_texture(&self.gpu.device, "viewer frame", size);
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         self.offscreen = Some((texture, view.clone()));
         view
