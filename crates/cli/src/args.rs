@@ -176,13 +176,20 @@ pub struct SceneArgs {
     /// scene, else scene 0).
     #[arg(long)]
     pub gltf_scene: Option<usize>,
-    /// glTF files: the glossy plane. `auto`: the scene's floor (its largest upward-facing flat
-    /// region at the bottom), or where it has none a ground plane touching the bottom of its
-    /// bounds; `y=H`: the horizontal plane at height H metres; `a,b,c,d`: the plane
-    /// ax + by + cz + d = 0, reflecting on the side (a, b, c) points to. Scene triangles lying
-    /// in the plane become the reflector, else a square is added in it.
-    #[arg(long, default_value = "auto", value_parser = parse_plane, allow_hyphen_values = true)]
-    pub plane: glossy_scene::floor::PlaneChoice,
+    /// A reflector's plane; repeat for several (a floor, a wall mirror, a table top). `auto`:
+    /// the scene's floor (the cathedral's own; a glTF file's largest upward-facing flat region
+    /// at the bottom, or where it has none a ground plane touching the bottom of its bounds),
+    /// and with --max-reflectors N its next largest flat regions up to N reflectors; `y=H`:
+    /// the horizontal plane at height H metres; `a,b,c,d`: the plane ax + by + cz + d = 0,
+    /// reflecting on the side (a, b, c) points to. Scene triangles lying in the plane become
+    /// the reflector, else a square is added in it.
+    #[arg(long = "plane", default_value = "auto", value_parser = parse_plane, allow_hyphen_values = true)]
+    pub reflector_planes: Vec<glossy_scene::floor::PlaneChoice>,
+    /// At most N reflectors (1 to 16): `--plane auto` fills the scene up to N with its largest
+    /// flat regions (without this flag, the floor alone), and each frame draws the N largest on
+    /// screen (without it, up to 8); the others show as plain surfaces.
+    #[arg(long, value_parser = parse_max_reflectors)]
+    pub max_reflectors: Option<u32>,
     /// glTF files: sRGB colour `r,g,b` (each in [0, 1]) of a ground plane that --plane adds.
     #[arg(long, default_value = "0.12,0.12,0.13", value_parser = parse_color)]
     pub floor_color: [f32; 3],
@@ -302,6 +309,10 @@ pub enum SweepArg {
     Triangles,
     /// Image sizes 640x512, 1280x1024, 1920x1536 and 2560x2048.
     Size,
+    /// Reflectors: `--plane auto --max-reflectors N` for N = 1, 2, 4, 8 (the scene's floor and
+    /// largest flat regions), then the floor with 4 more reflectors behind the camera, out of
+    /// view.
+    Reflectors,
 }
 
 impl SweepArg {
@@ -310,6 +321,7 @@ impl SweepArg {
         match self {
             SweepArg::Triangles => "triangles",
             SweepArg::Size => "size",
+            SweepArg::Reflectors => "reflectors",
         }
     }
 }
@@ -469,6 +481,18 @@ fn parse_planes(s: &str) -> Result<u32, String> {
             "plane count {n} is not in 1..={}",
             glossy_reflect::MAX_PLANES
         ));
+    }
+    Ok(n)
+}
+
+fn parse_max_reflectors(s: &str) -> Result<u32, String> {
+    let n: u32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("reflector count `{s}` is not a whole number"))?;
+    let max = glossy_renderer::MAX_REFLECTORS;
+    if !(1..=max).contains(&n) {
+        return Err(format!("reflector count {n} is not in 1..={max}"));
     }
     Ok(n)
 }

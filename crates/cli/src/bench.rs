@@ -16,8 +16,7 @@ use anyhow::{bail, Context, Result};
 use glam::Vec3;
 use glossy_reflect::{Attenuation, PlaneOrientation, ReflectionModel};
 use glossy_renderer::{
-    camera_for_view, reflector_plane, Gpu, GpuScene, GpuTimer, Mode, RenderOptions, Renderer,
-    OFFSCREEN_FORMAT,
+    camera_for_view, Gpu, GpuScene, GpuTimer, Mode, RenderOptions, Renderer, OFFSCREEN_FORMAT,
 };
 use glossy_scene::{NamedView, Scene};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -159,6 +158,27 @@ const PAPER_FPS: &[(&str, f64, f64)] = &[
 const SWEEP_DETAILS: [f32; 4] = [0.25, 1.0, 4.0, 16.0];
 /// Image sizes of `--sweep size`.
 const SWEEP_SIZES: [[u32; 2]; 4] = [[640, 512], [1280, 1024], [1920, 1536], [2560, 2048]];
+/// Reflectors asked for by `--sweep reflectors` (`--plane auto --max-reflectors N`).
+const SWEEP_REFLECTORS: [u32; 4] = [1, 2, 4, 8];
+/// Reflectors `--sweep reflectors` puts behind the camera in its out-of-view case.
+const SWEEP_HIDDEN_REFLECTORS: u32 = 4;
+
+/// The reflectors of one run of `--sweep reflectors`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct ReflectorCase {
+    /// `--max-reflectors`: the scene's floor and largest flat regions, up to this many.
+    pub asked: u32,
+    /// Further reflectors behind the camera, facing it, out of view the whole path.
+    pub behind_camera: u32,
+}
+
+/// One configuration to measure.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Point {
+    size: [u32; 2],
+    detail: Option<f32>,
+    reflectors: Option<ReflectorCase>,
+}
 
 /// Median time of one pass over the measured frames.
 #[derive(Clone, Debug, Serialize)]
@@ -195,6 +215,8 @@ pub struct ModeReport {
     /// Time to fit the attenuation planes, milliseconds (CPU, once per eye height: the path
     /// keeps it constant, so this is the one fit of the warm-up's first frame).
     pub plane_fit_ms: Option<f64>,
+    /// Median frame time over `none`'s, where `none` ran in the same run.
+    pub ratio_to_none: Option<f64>,
     /// Per-pass medians (empty on the CPU clock).
     pub passes: Vec<PassReport>,
     /// What culling left to draw, averaged over the measured frames.
@@ -222,6 +244,14 @@ pub struct CullingReport {
     /// Share of the frames that ran a mirrored pass at all (0 in mode `none`, and where the
     /// floor is out of view).
     pub reflected_pass_share: f64,
+    /// Reflectors drawn per frame.
+    pub reflectors_drawn: f64,
+    /// Reflectors skipped per frame for being off screen (they cost no pass).
+    pub reflectors_hidden: f64,
+    /// Reflectors skipped per frame for being seen from behind.
+    pub reflectors_behind: f64,
+    /// Reflectors skipped per frame past `--max-reflectors`.
+    pub reflectors_over_cap: f64,
 }
 
 impl CullingReport {
@@ -242,6 +272,10 @@ impl CullingReport {
             reflected_objects_total: mean(&reflected(|c| c.objects_total)),
             reflected_triangles: mean(&reflected(|c| c.triangles)),
             reflected_pass_share: mean(&|r| u64::from(r.reflected.is_some())),
+            reflectors_drawn: mean(&|r| r.reflectors.len() as u64),
+            reflectors_hidden: mean(&|r| u64::from(r.reflectors_skipped.hidden)),
+            reflectors_behind: mean(&|r| u64::from(r.reflectors_skipped.behind)),
+            reflectors_over_cap: mean(&|r| u64::from(r.reflectors_skipped.over_cap)),
         }
     }
 }
@@ -256,11 +290,33 @@ pub fn culling_json(enabled: bool, report: &glossy_renderer::FrameReport) -> ser
             "draw_calls": c.draw_calls,
         })
     };
+    let reflectors: Vec<serde_json::Value> = report
+        .reflectors
+        .iter()
+        .map(|r| {
+            serde_json::json!({
+                "index": r.index,
+                "stencil_reference": r.stencil_reference,
+                "screen_fraction": r.screen_fraction,
+                "reflection_size": r.stats.map(|s| s.reflection_size),
+                "reflected": r.reflected.as_ref().map(counts),
+                "reflected_scissor": r.scissor,
+            })
+        })
+        .collect();
+    let skipped = report.reflectors_skipped;
     serde_json::json!({
         "enabled": enabled,
         "main": counts(&report.main),
         "reflected": report.reflected.as_ref().map(counts),
         "reflected_scissor": report.reflected_scissor,
+        "reflectors": reflectors,
+        "reflectors_skipped": {
+            "hidden": skipped.hidden,
+            "behind": skipped.behind,
+            "over_cap": skipped.over_cap,
+            "disabled": skipped.disabled,
+        },
     })
 }
 
@@ -271,6 +327,10 @@ pub struct RunReport {
     pub size: [u32; 2],
     /// Cathedral detail (absent for glTF scenes).
     pub detail: Option<f32>,
+    /// The reflectors of a `--sweep reflectors` run.
+    pub reflectors: Option<ReflectorCase>,
+    /// Reflectors in the scene.
+    pub reflectors_scene: usize,
     /// Triangles in the scene.
     pub triangles_scene: u64,
     /// One entry per mode.
@@ -302,7 +362,7 @@ pub struct BenchReport {
     pub triangles_scene: u64,
     /// The plain run's modes (for a sweep: the first point's).
     pub modes: Vec<ModeReport>,
-    /// `triangles` or `size` for a sweep.
+    /// `triangles`, `size` or `reflectors` for a sweep.
     pub sweep: Option<String>,
     /// Every run of the sweep (one for a plain run).
     pub runs: Vec<RunReport>,
@@ -344,28 +404,17 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             bail!("plot `{}` must be a .png file", plot.display());
         }
         if args.sweep.is_none() {
-            bail!("--plot draws a sweep; give --sweep triangles or --sweep size");
+            bail!("--plot draws a sweep; give --sweep triangles, size or reflectors");
         }
     }
     let plot_file = args.plot.as_deref().map(PendingFile::create).transpose()?;
 
-    // The configurations to measure: (size, detail).
-    let points: Vec<([u32; 2], Option<f32>)> = match args.sweep {
-        None => vec![(args.size, is_cathedral.then_some(args.scene.detail))],
-        Some(SweepArg::Triangles) => SWEEP_DETAILS
-            .iter()
-            .map(|&d| (args.size, Some(d)))
-            .collect(),
-        Some(SweepArg::Size) => SWEEP_SIZES
-            .iter()
-            .map(|&s| (s, is_cathedral.then_some(args.scene.detail)))
-            .collect(),
-    };
+    let points = sweep_points(args, is_cathedral);
 
     let gpu = Gpu::new(scene_args::backend(&args.scene))?;
     let simulate_loss = scene_args::simulate_device_loss();
     let max = gpu.max_texture_side();
-    for (size, _) in &points {
+    for Point { size, .. } in &points {
         if size[0] > max || size[1] > max {
             bail!(
                 "size {}x{} is above this adapter's limit of {max} pixels per side",
@@ -376,7 +425,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     }
     let timer = match args.clock {
         ClockArg::Cpu => None,
-        ClockArg::Auto | ClockArg::Gpu => GpuTimer::new(&gpu.device, &gpu.queue, 64),
+        ClockArg::Auto | ClockArg::Gpu => {
+            GpuTimer::new(&gpu.device, &gpu.queue, GpuTimer::FRAME_CAPACITY)
+        }
     };
     if args.clock == ClockArg::Gpu && timer.is_none() {
         bail!(
@@ -412,23 +463,25 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let mut runs = Vec::new();
     let mut camera_path = String::new();
-    let mut cached: Option<(Option<f32>, Scene, Vec<GpuScene>)> = None;
-    for (size, detail) in points {
-        let reuse = matches!(&cached, Some((d, _, _)) if *d == detail);
+    let mut cached: Option<(Point, Scene, Vec<GpuScene>)> = None;
+    for point in points {
+        let Point {
+            size,
+            detail,
+            reflectors,
+        } = point;
+        let reuse =
+            matches!(&cached, Some((p, _, _)) if p.detail == detail && p.reflectors == reflectors);
         if !reuse {
-            // Free the previous detail's uploads before making the next.
+            // Free the previous scene's uploads before making the next.
             drop(cached.take());
-            let mut scene_args = args.scene.clone();
-            if let Some(detail) = detail {
-                scene_args.detail = detail;
-            }
-            let mut scene = scene_args::load_scene(&scene_args)?;
+            let mut scene = load_point_scene(args, &point)?;
             scene_args::fit_to_adapter(&mut scene, &gpu.device.limits())?;
             let gpu_scenes = renderers
                 .iter()
                 .map(|r| GpuScene::new(&gpu.device, &gpu.queue, r.pipelines(), &scene))
                 .collect::<Result<Vec<_>, _>>()?;
-            cached = Some((detail, scene, gpu_scenes));
+            cached = Some((point, scene, gpu_scenes));
         }
         let Some((_, scene, gpu_scenes)) = &cached else {
             unreachable!("the scene was just loaded")
@@ -444,7 +497,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             scene.triangle_count() / 1000
         ));
         let mut samples: Vec<Samples> = modes.iter().map(|_| Samples::default()).collect();
-        let scene_options = scene_args::with_floor_pbr(base_options, &args.scene, scene);
+        let mut scene_options = scene_args::with_floor_pbr(base_options, &args.scene, scene);
+        if let Some(case) = reflectors {
+            scene_options.max_reflectors = case.asked + case.behind_camera;
+        }
         scene_options.glossy.validate()?;
         let options: Vec<RenderOptions> = modes.iter().map(|m| m.options(&scene_options)).collect();
         // Frame by frame, every mode in turn: a change in the machine's load (other processes,
@@ -459,7 +515,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     &gpu,
                     &mut renderers[i],
                     &gpu_scenes[i],
-                    scene,
                     &path,
                     &target,
                     &options[i],
@@ -486,12 +541,19 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             .iter()
             .find(|r| r.name == "mirror")
             .map(|r| r.frame_ms_median);
+        let none_ms = reports
+            .iter()
+            .find(|r| r.name == "none")
+            .map(|r| r.frame_ms_median);
         for r in &mut reports {
             r.ratio_to_mirror = mirror_ms.map(|m| r.frame_ms_median / m);
+            r.ratio_to_none = none_ms.map(|m| r.frame_ms_median / m);
         }
         runs.push(RunReport {
             size,
             detail,
+            reflectors,
+            reflectors_scene: scene.reflectors.len(),
             triangles_scene: scene.triangle_count() as u64,
             modes: reports,
         });
@@ -665,8 +727,8 @@ impl Samples {
                 }
             }
         }
+        self.last_report = Some(sample.report.clone());
         self.reports.push(sample.report);
-        self.last_report = Some(sample.report);
     }
 
     fn summarise(self, mode: &BenchMode, culling: bool) -> Result<ModeReport> {
@@ -689,6 +751,7 @@ impl Samples {
             fps: 1e3 / median_ms.max(1e-9),
             cpu_frame_ms_median: median(&self.cpu_ms),
             ratio_to_mirror: None,
+            ratio_to_none: None,
             reflection_size: reflection.map(|r| r.reflection_size),
             planes: reflection.map_or(0, |r| r.planes),
             plane_fit_ms: self.plane_fit_ms,
@@ -705,13 +768,80 @@ impl Samples {
     }
 }
 
+/// The configurations `args` asks for: one, or a sweep's.
+fn sweep_points(args: &BenchArgs, is_cathedral: bool) -> Vec<Point> {
+    let detail = is_cathedral.then_some(args.scene.detail);
+    let point = |size, detail, reflectors| Point {
+        size,
+        detail,
+        reflectors,
+    };
+    match args.sweep {
+        None => vec![point(args.size, detail, None)],
+        Some(SweepArg::Triangles) => SWEEP_DETAILS
+            .iter()
+            .map(|&d| point(args.size, Some(d), None))
+            .collect(),
+        Some(SweepArg::Size) => SWEEP_SIZES
+            .iter()
+            .map(|&s| point(s, detail, None))
+            .collect(),
+        Some(SweepArg::Reflectors) => SWEEP_REFLECTORS
+            .iter()
+            .map(|&asked| ReflectorCase {
+                asked,
+                behind_camera: 0,
+            })
+            .chain([ReflectorCase {
+                asked: 1,
+                behind_camera: SWEEP_HIDDEN_REFLECTORS,
+            }])
+            .map(|case| point(args.size, detail, Some(case)))
+            .collect(),
+    }
+}
+
+/// The scene of `point`: `--scene` at the point's detail, with the point's reflectors (for a
+/// reflector sweep, `--plane auto --max-reflectors N`, and upright quads behind the start
+/// view's eye facing it, one metre apart, which the camera walks away from).
+fn load_point_scene(args: &BenchArgs, point: &Point) -> Result<Scene> {
+    let mut scene_args = args.scene.clone();
+    if let Some(detail) = point.detail {
+        scene_args.detail = detail;
+    }
+    let Some(case) = point.reflectors else {
+        return scene_args::load_scene(&scene_args);
+    };
+    scene_args.reflector_planes = vec![glossy_scene::floor::PlaneChoice::Auto];
+    scene_args.max_reflectors = Some(case.asked);
+    let mut scene = scene_args::load_scene(&scene_args)?;
+    if case.behind_camera > 0 {
+        let view = scene_args::view(&args.scene, &scene)?;
+        // Upright walls: a floor's mirror never shows what stands upright behind the eye.
+        let forward = view.forward();
+        let back = -glam::Vec3::new(forward.x, 0.0, forward.z).normalize_or(glam::Vec3::Z);
+        let planes = (1..=case.behind_camera)
+            .filter_map(|k| {
+                let point = view.eye + back * (1.0 + k as f32);
+                glossy_scene::Plane::from_point_normal(point, -back)
+            })
+            .map(glossy_scene::floor::PlaneChoice::Plane)
+            .collect();
+        let options = glossy_scene::floor::FloorOptions {
+            planes,
+            ..Default::default()
+        };
+        glossy_scene::floor::add_reflectors(&mut scene, &options);
+    }
+    Ok(scene)
+}
+
 /// Renders frame `frame` of the path (warm-up frames stand at its start) and waits for it.
 #[allow(clippy::too_many_arguments)]
 fn render_frame(
     gpu: &Gpu,
     renderer: &mut Renderer,
     gpu_scene: &GpuScene,
-    scene: &Scene,
     path: &CameraPath,
     target: &Target,
     options: &RenderOptions,
@@ -739,7 +869,6 @@ fn render_frame(
         &gpu.queue,
         &mut encoder,
         gpu_scene,
-        reflector_plane(scene),
         &camera,
         &target.view,
         target.size,
@@ -792,9 +921,23 @@ fn passes_text(mode: &ModeReport) -> String {
         .join(", ")
 }
 
-fn ratio_text(mode: &ModeReport) -> String {
-    mode.ratio_to_mirror
-        .map_or_else(|| "-".into(), |r| format!("{r:.3}"))
+fn ratio_text(ratio: Option<f64>) -> String {
+    ratio.map_or_else(|| "-".into(), |r| format!("{r:.3}"))
+}
+
+/// `, reflectors: ...` for a run of `--sweep reflectors`, else nothing.
+fn reflectors_text(run: &RunReport) -> String {
+    match run.reflectors {
+        Some(case) if case.behind_camera > 0 => format!(
+            ", reflectors: the floor and {} behind the camera ({} in the scene)",
+            case.behind_camera, run.reflectors_scene
+        ),
+        Some(case) => format!(
+            ", reflectors: up to {} ({} in the scene)",
+            case.asked, run.reflectors_scene
+        ),
+        None => String::new(),
+    }
 }
 
 /// The run as a plain-text table for the terminal.
@@ -805,28 +948,33 @@ fn text_table(report: &BenchReport) -> String {
     );
     for run in &report.runs {
         out += &format!(
-            "\n{}x{}, {} scene triangles\n{:<16} {:>8} {:>9} {:>9} {:>9} {:>8} {:>10}  passes (ms)\n",
+            "\n{}x{}, {} scene triangles{}\n{:<16} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8} {:>10} {:>10}  passes (ms)\n",
             run.size[0],
             run.size[1],
             run.triangles_scene,
+            reflectors_text(run),
             "mode",
             "fps",
             "median ms",
             "min ms",
             "max ms",
+            "x none",
             "x mirror",
-            "triangles"
+            "triangles",
+            "reflectors"
         );
         for m in &run.modes {
             out += &format!(
-                "{:<16} {:>8.1} {:>9.2} {:>9.2} {:>9.2} {:>8} {:>10}  {}\n",
+                "{:<16} {:>8.1} {:>9.2} {:>9.2} {:>9.2} {:>8} {:>8} {:>10} {:>10.2}  {}\n",
                 m.name,
                 m.fps,
                 m.frame_ms_median,
                 m.frame_ms_min,
                 m.frame_ms_max,
-                ratio_text(m),
+                ratio_text(m.ratio_to_none),
+                ratio_text(m.ratio_to_mirror),
                 m.triangles,
+                m.culling.reflectors_drawn,
                 passes_text(m)
             );
         }
@@ -849,8 +997,8 @@ fn markdown(report: &BenchReport) -> String {
     );
     for run in &report.runs {
         out += &format!(
-            "\n**{}x{}, {} scene triangles**\n\n| mode | fps | frame ms (median) | min | max | × mirror | triangles drawn | paper GeForce 4 Ti fps | paper GeForce 2 Go fps | per-pass ms (median) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
-            run.size[0], run.size[1], run.triangles_scene
+            "\n**{}x{}, {} scene triangles{}**\n\n| mode | fps | frame ms (median) | min | max | × none | × mirror | triangles drawn | reflectors drawn | paper GeForce 4 Ti fps | paper GeForce 2 Go fps | per-pass ms (median) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+            run.size[0], run.size[1], run.triangles_scene, reflectors_text(run)
         );
         for m in &run.modes {
             let paper = PAPER_FPS.iter().find(|(name, _, _)| *name == m.name);
@@ -858,14 +1006,16 @@ fn markdown(report: &BenchReport) -> String {
                 (format!("{a}"), format!("{b}"))
             });
             out += &format!(
-                "| `{}` | {:.1} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} |\n",
+                "| `{}` | {:.1} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {:.2} | {} | {} | {} |\n",
                 m.name,
                 m.fps,
                 m.frame_ms_median,
                 m.frame_ms_min,
                 m.frame_ms_max,
-                ratio_text(m),
+                ratio_text(m.ratio_to_none),
+                ratio_text(m.ratio_to_mirror),
                 m.triangles,
+                m.culling.reflectors_drawn,
                 gf4,
                 gf2,
                 passes_text(m)
@@ -878,24 +1028,31 @@ fn markdown(report: &BenchReport) -> String {
 /// One CSV row per run and mode.
 fn csv(report: &BenchReport) -> String {
     let mut out = String::from(
-        "width,height,detail,triangles_scene,mode,triangles,frame_ms_median,frame_ms_min,frame_ms_max,fps,cpu_frame_ms_median,ratio_to_mirror\n",
+        "width,height,detail,reflectors_asked,reflectors_behind_camera,triangles_scene,mode,triangles,reflectors_drawn,frame_ms_median,frame_ms_min,frame_ms_max,fps,cpu_frame_ms_median,ratio_to_mirror,ratio_to_none\n",
     );
     for run in &report.runs {
         for m in &run.modes {
             out += &format!(
-                "{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.3},{:.4},{}\n",
+                "{},{},{},{},{},{},{},{},{:.3},{:.4},{:.4},{:.4},{:.3},{:.4},{},{}\n",
                 run.size[0],
                 run.size[1],
                 run.detail.map_or_else(String::new, |d| d.to_string()),
+                run.reflectors
+                    .map_or_else(String::new, |c| c.asked.to_string()),
+                run.reflectors
+                    .map_or_else(String::new, |c| c.behind_camera.to_string()),
                 run.triangles_scene,
                 m.name,
                 m.triangles,
+                m.culling.reflectors_drawn,
                 m.frame_ms_median,
                 m.frame_ms_min,
                 m.frame_ms_max,
                 m.fps,
                 m.cpu_frame_ms_median,
                 m.ratio_to_mirror
+                    .map_or_else(String::new, |r| format!("{r:.4}")),
+                m.ratio_to_none
                     .map_or_else(String::new, |r| format!("{r:.4}"))
             );
         }
@@ -903,9 +1060,10 @@ fn csv(report: &BenchReport) -> String {
     out
 }
 
-/// Frame time per mode against the sweep's variable.
+/// Frame time per mode against the sweep's variable (for `reflectors`, the reflectors drawn
+/// per frame on the visible runs; the out-of-view run is in the table).
 fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
-    let by_size = report.sweep.as_deref() == Some("size");
+    let sweep = report.sweep.as_deref();
     let mut names: Vec<&str> = Vec::new();
     for run in &report.runs {
         for m in &run.modes {
@@ -914,6 +1072,14 @@ fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
             }
         }
     }
+    let x_of = |run: &RunReport, mode: &ModeReport| match sweep {
+        Some("size") => Some(f64::from(run.size[0]) * f64::from(run.size[1]) / 1e6),
+        Some("reflectors") => run
+            .reflectors
+            .filter(|c| c.behind_camera == 0)
+            .map(|_| mode.culling.reflectors_drawn),
+        _ => Some(run.triangles_scene as f64 / 1e3),
+    };
     let series: Vec<glossy_plot::Series> = names
         .iter()
         .map(|name| {
@@ -921,32 +1087,27 @@ fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
                 *name,
                 report.runs.iter().filter_map(|run| {
                     let m = run.modes.iter().find(|m| m.name == *name)?;
-                    let x = if by_size {
-                        f64::from(run.size[0]) * f64::from(run.size[1]) / 1e6
-                    } else {
-                        run.triangles_scene as f64 / 1e3
-                    };
-                    Some((x, m.frame_ms_median))
+                    Some((x_of(run, m)?, m.frame_ms_median))
                 }),
             )
         })
         .collect();
+    let (variable, x_axis) = match sweep {
+        Some("size") => ("image size", glossy_plot::Axis::log("megapixels")),
+        Some("reflectors") => (
+            "reflectors",
+            glossy_plot::Axis::linear("reflectors drawn per frame"),
+        ),
+        _ => (
+            "scene triangles",
+            glossy_plot::Axis::log("scene triangles (thousands)"),
+        ),
+    };
     // The adapter's name without its parenthesised details keeps the title inside the image.
     let adapter = report.adapter.split(" (").next().unwrap_or(&report.adapter);
     let chart = glossy_plot::Chart::new(
-        format!(
-            "glossy bench, {adapter}: frame time against {}",
-            if by_size {
-                "image size"
-            } else {
-                "scene triangles"
-            }
-        ),
-        glossy_plot::Axis::log(if by_size {
-            "megapixels"
-        } else {
-            "scene triangles (thousands)"
-        }),
+        format!("glossy bench, {adapter}: frame time against {variable}"),
+        x_axis,
         glossy_plot::Axis::log("median frame time (ms)"),
     );
     glossy_plot::line_chart_png(path, &chart, &series).context("drawing the plot")

@@ -184,7 +184,7 @@ pub fn write_export(
             .with_context(|| format!("writing texture `{}`", t.name))?;
         texture_files.push(file);
     }
-    let floor_mesh = scene.reflector.as_ref().map(|r| r.mesh);
+    let floor_mesh = scene.reflector().map(|r| r.mesh);
     let mut meshes = Vec::new();
     for (i, m) in scene.meshes.iter().enumerate() {
         let file = format!("meshes/{i:03}-{}.ply", slug(&m.name));
@@ -232,7 +232,7 @@ pub fn write_export(
             })
         })
         .collect();
-    let floor = scene.reflector.as_ref().map(|r| {
+    let floor = scene.reflector().map(|r| {
         json!({
             "mesh": r.mesh,
             "plane": { "normal": r.plane.normal.to_array(), "offset": r.plane.offset },

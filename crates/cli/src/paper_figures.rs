@@ -20,7 +20,7 @@ use crate::scene_args;
 use anyhow::{bail, Context, Result};
 use glossy_reflect::{Attenuation, GlossySettings, PlaneOrientation, ReflectionModel};
 use glossy_renderer::{
-    camera_for_view, reflector_plane, render_to_image, Gpu, GpuScene, Mode, RenderOptions, Renderer,
+    camera_for_view, render_to_image, Gpu, GpuScene, Mode, RenderOptions, Renderer,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -179,7 +179,6 @@ pub fn run(args: &PaperFiguresArgs) -> Result<()> {
         base.clip_method,
     )?;
     let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), &scene)?;
-    let plane = reflector_plane(&scene);
 
     let bar = ProgressBar::new(FIGURES.len() as u64).with_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} ({elapsed})")
@@ -194,7 +193,6 @@ pub fn run(args: &PaperFiguresArgs) -> Result<()> {
             &gpu,
             &mut renderer,
             &gpu_scene,
-            plane,
             &camera,
             args.size,
             &options,

@@ -4,7 +4,7 @@ use crate::args::RenderArgs;
 use crate::scene_args;
 use anyhow::{bail, Context, Result};
 use glossy_reflect::{Attenuation, ClipMethod, ReflectionModel};
-use glossy_renderer::{camera_for_view, reflector_plane, render_to_image, Gpu, GpuScene, Renderer};
+use glossy_renderer::{camera_for_view, render_to_image, Gpu, GpuScene, Renderer};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -124,7 +124,6 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         &gpu,
         &mut renderer,
         &gpu_scene,
-        reflector_plane(&scene),
         &camera,
         args.size,
         &options,

@@ -10,8 +10,8 @@ use glossy_reflect::{
     Attenuation, ClipMethod, GgxMaterial, GlossySettings, PlaneOrientation, ReflectionModel,
     DEFAULT_ROUGHNESS,
 };
-use glossy_renderer::{BackendChoice, DebugView, Mode, RenderOptions};
-use glossy_scene::floor::{self, FloorOptions, PlaneChoice};
+use glossy_renderer::{BackendChoice, DebugView, Mode, RenderOptions, DEFAULT_MAX_REFLECTORS};
+use glossy_scene::floor::{self, FloorOptions};
 use glossy_scene::gltf::GltfOptions;
 use glossy_scene::{NamedView, Scene, SceneLimits, Vec3};
 use std::path::Path;
@@ -19,20 +19,31 @@ use std::path::Path;
 /// Field of view of `--eye/--target` cameras when `--fov-deg` is not given.
 const DEFAULT_FOV_DEG: f32 = 60.0;
 
-/// Builds or loads the scene named by `--scene`: the cathedral, or a glTF file with its
-/// reflector placed per `--plane` and a `default` view. Warnings about the file (repairs,
+/// Builds or loads the scene named by `--scene`: the cathedral, or a glTF file with a
+/// `default` view; either with its reflectors placed per `--plane` and `--max-reflectors`. Warnings about the file (repairs,
 /// ignored extensions) go to stderr as `warning: FILE: ...` lines, the reflector choice as a
 /// `note:` line. Textures are kept within [`SceneLimits::default`] (8192 pixels per side, what
 /// every desktop adapter takes); [`fit_to_adapter`] then checks the scene against the adapter.
 pub fn load_scene(args: &SceneArgs) -> Result<Scene> {
+    let floor = FloorOptions {
+        planes: args.reflector_planes.clone(),
+        max_reflectors: args.max_reflectors.map(|n| n as usize),
+        color_srgb: args.floor_color,
+    };
     if args.scene == "cathedral" {
-        if args.plane != PlaneChoice::Auto || args.gltf_scene.is_some() {
-            bail!("--plane and --gltf-scene apply to glTF scenes; the cathedral has its own floor");
+        if args.gltf_scene.is_some() {
+            bail!("--gltf-scene applies to glTF files; the cathedral is one scene");
         }
         let options = glossy_scene::cathedral::CathedralOptions {
             detail: args.detail,
         };
-        return glossy_scene::cathedral::cathedral(&options).context("building the cathedral");
+        let mut scene =
+            glossy_scene::cathedral::cathedral(&options).context("building the cathedral")?;
+        for note in floor::add_reflectors(&mut scene, &floor) {
+            eprintln!("note: cathedral: {note}");
+        }
+        warn_over_cap(&scene, args);
+        return Ok(scene);
     }
     let path = Path::new(&args.scene);
     if !path.exists() {
@@ -61,10 +72,6 @@ pub fn load_scene(args: &SceneArgs) -> Result<Scene> {
         eprintln!("warning: {}: {warning}", path.display());
     }
     let mut scene = loaded.scene;
-    let floor = FloorOptions {
-        plane: args.plane,
-        color_srgb: args.floor_color,
-    };
     if let Some(note) = floor::normalize_units(&mut scene) {
         eprintln!("warning: {}: {note}", path.display());
     }
@@ -72,7 +79,25 @@ pub fn load_scene(args: &SceneArgs) -> Result<Scene> {
         eprintln!("note: {}: {note}", path.display());
     }
     fit(&mut scene, &SceneLimits::default())?;
+    warn_over_cap(&scene, args);
     Ok(scene)
+}
+
+/// The most reflectors a frame draws: `--max-reflectors`, else the renderer's default.
+pub fn max_reflectors(args: &SceneArgs) -> u32 {
+    args.max_reflectors.unwrap_or(DEFAULT_MAX_REFLECTORS)
+}
+
+/// Warns when the scene has more reflectors than a frame draws.
+fn warn_over_cap(scene: &Scene, args: &SceneArgs) {
+    let cap = max_reflectors(args);
+    if scene.reflectors.len() > cap as usize {
+        eprintln!(
+            "warning: scene `{}` has {} reflectors; each frame draws the {cap} largest on screen (--max-reflectors), the others show as plain surfaces",
+            scene.name,
+            scene.reflectors.len()
+        );
+    }
 }
 
 /// Checks `scene` against the adapter's limits (texture side, buffer size) before upload:
@@ -188,6 +213,8 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
             DebugViewArg::StencilMask => DebugView::StencilMask,
         },
         culling: args.culling.on(),
+        max_reflectors: max_reflectors(args),
+        disabled_reflectors: 0,
     }
 }
 

@@ -194,6 +194,7 @@ pub struct ReflectionFrame {
     placement: Option<AttenuationPlacement>,
     ggx: GgxFrame,
     depth_clip_from_view: Option<Mat4>,
+    stencil_reference: Option<u32>,
 }
 
 /// Where [`PreparedFrame::record`] writes GPU timestamps: the beginning and end of the `k`-th
@@ -314,6 +315,7 @@ impl ReflectionFrame {
             ),
             ggx,
             depth_clip_from_view: None,
+            stencil_reference: None,
         }
     }
 
@@ -326,6 +328,15 @@ impl ReflectionFrame {
     /// camera's.
     pub fn set_depth_clip_from_view(&mut self, clip_from_view: Option<Mat4>) {
         self.depth_clip_from_view = clip_from_view;
+    }
+
+    /// The stencil value this frame's floor was drawn with, which the composite keeps
+    /// ([`FloorMask::Stencil`]): `None` (the default) for the reflector's
+    /// [`crate::StencilMask::reference`]. Several reflectors in one main pass share the reflector's
+    /// pipelines and each give their frame its own reference (1, 2, ... within the
+    /// [`crate::StencilMask::write_mask`] bits), so each composite adds only onto its own floor.
+    pub fn set_stencil_reference(&mut self, reference: Option<u32>) {
+        self.stencil_reference = reference;
     }
 
     /// Colour the reflection buffer is cleared to, premultiplied by alpha. Alpha is coverage:
@@ -1037,7 +1048,7 @@ impl PreparedFrame<'_> {
             );
             pass.set_pipeline(&reflector.composite_pipeline);
             if let FloorMask::Stencil(stencil) = reflector.descriptor.floor_mask {
-                pass.set_stencil_reference(stencil.reference);
+                pass.set_stencil_reference(frame.stencil_reference.unwrap_or(stencil.reference));
             }
             let filtered = frame.settings.model == ReflectionModel::Ggx || frame.settings.blur;
             let source = if filtered {

@@ -42,6 +42,11 @@ impl NdcRect {
         }
     }
 
+    /// Its area in NDC units (the whole screen is 4).
+    pub fn area(self) -> f32 {
+        (self.max[0] - self.min[0]).max(0.0) * (self.max[1] - self.min[1]).max(0.0)
+    }
+
     /// The pixels of a `size` target that this rectangle covers, rounded outwards:
     /// `(x, y, width, height)` with y down, as [`wgpu::RenderPass::set_scissor_rect`] takes.
     /// `None` when it covers no pixel.

@@ -1,8 +1,15 @@
-//! One frame of the reference renderer, in the paper's order: main pass with the floor writing
-//! the stencil mask, then (for `mirror` and `glossy`, either model) the reflection from
-//! glossy-reflect, or (for `mirror-fresnel`, `gauss-fullres`, `kawase-depth`, `accum-16`) a
-//! peer technique of [`crate::peers`] (the glossy-peers crate), built by the first frame that
-//! needs it.
+//! One frame of the reference renderer, in the paper's order: main pass with each reflector
+//! writing its own stencil mask, then (for `mirror` and `glossy`, either model) one reflection
+//! from glossy-reflect per reflector, or (for `mirror-fresnel`, `gauss-fullres`,
+//! `kawase-depth`, `accum-16`) a peer technique of [`crate::peers`] (the glossy-peers crate),
+//! built by the first frame that needs it, for the largest reflector on screen.
+//!
+//! Several reflectors: each frame takes the scene's reflectors that are switched on, seen from
+//! their front and (with culling) on screen, largest on screen first, at most
+//! [`RenderOptions::max_reflectors`]. Reflector `k` of that list gets stencil reference `k + 1`
+//! and its own [`ReflectionFrame`] (buffer, plane fit, uniforms), kept per scene reflector so
+//! a fit is not redone when the order changes. A reflector's mirrored pass draws the other
+//! reflectors as plain surfaces: no reflection of a reflection.
 
 use crate::culling::{screen_rect, Frustum, NdcRect};
 use crate::peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
@@ -14,8 +21,8 @@ use glossy_reflect::fullscreen::{
 };
 use glossy_reflect::{
     CameraView, ClipMethod, CompositeTarget, FrameInputs, FrameStats, GlossyReflector,
-    GlossySettings, ReflectedView, ReflectionFrame, ReflectorDescriptor, ReflectorPlane,
-    StencilMask,
+    GlossySettings, PreparedFrame, ReflectedView, ReflectionFrame, ReflectorDescriptor,
+    ReflectorPlane,
 };
 
 /// Which reflection the floor shows.
@@ -110,9 +117,15 @@ pub enum DebugView {
     /// The final image.
     #[default]
     Off,
-    /// The floor's stencil mask: white inside, black outside.
+    /// The reflectors' stencil masks: white inside any, black outside.
     StencilMask,
 }
+
+/// Most reflectors one frame draws: their stencil references are 1 to this.
+pub const MAX_REFLECTORS: u32 = 16;
+
+/// [`RenderOptions::max_reflectors`] unless told otherwise.
+pub const DEFAULT_MAX_REFLECTORS: u32 = 8;
 
 /// Everything that changes how a frame looks, besides scene and camera.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -135,6 +148,13 @@ pub struct RenderOptions {
     /// reach allows) in the mirrored pass, and the whole reflection when the floor is out of
     /// view ([`crate::culling`]). The image is the same either way; off is for comparison.
     pub culling: bool,
+    /// Most reflectors drawn per frame, 1 to [`MAX_REFLECTORS`]: the largest on screen (with
+    /// culling; in the scene's order without); the others show as plain surfaces and count in
+    /// [`ReflectorSkips::over_cap`]. Peer modes reflect only the first.
+    pub max_reflectors: u32,
+    /// Reflectors shown as plain surfaces, without reflection: bit `i` is the scene's
+    /// reflector `i` (the viewer's switches).
+    pub disabled_reflectors: u64,
 }
 
 impl Default for RenderOptions {
@@ -147,18 +167,21 @@ impl Default for RenderOptions {
             clip_method: ClipMethod::ClipDistance,
             debug: DebugView::Off,
             culling: true,
+            max_reflectors: DEFAULT_MAX_REFLECTORS,
+            disabled_reflectors: 0,
         }
     }
 }
 
 /// What one frame drew.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FrameReport {
     /// Triangles in the scene.
     pub triangles_scene: u64,
-    /// Scene triangles submitted this frame: main pass plus mirrored pass.
+    /// Scene triangles submitted this frame: main pass plus mirrored passes.
     pub triangles_drawn: u64,
-    /// The reflector's own statistics (`None` in mode `none`).
+    /// The first reflector's own statistics (`None` when no reflection ran: mode `none`, or
+    /// no reflector to draw); [`reflectors`](Self::reflectors) has every one.
     pub reflection: Option<FrameStats>,
     /// How the mirrored pass clipped below the floor.
     pub clip_method: ClipMethod,
@@ -167,12 +190,50 @@ pub struct FrameReport {
     pub peer: Option<PeerStats>,
     /// What the main pass drew after culling.
     pub main: DrawCounts,
-    /// What the mirrored pass drew after culling, summed over a peer's mirrored renders
-    /// (`None` when no mirrored pass ran: mode `none`, or the floor out of view).
+    /// What the mirrored passes drew after culling, summed over the reflectors and a peer's
+    /// mirrored renders (`None` when no mirrored pass ran: mode `none`, or no reflector in
+    /// view).
     pub reflected: Option<DrawCounts>,
-    /// The scissor of the mirrored pass in texels of the reflection buffer, `[x, y, width,
-    /// height]` (`None`: the whole buffer).
+    /// The scissor of the first reflector's mirrored pass in texels of its reflection buffer,
+    /// `[x, y, width, height]` (`None`: the whole buffer).
     pub reflected_scissor: Option<[u32; 4]>,
+    /// Every reflector drawn, in drawing order (largest on screen first).
+    pub reflectors: Vec<ReflectorReport>,
+    /// The scene's reflectors that were not drawn, by reason.
+    pub reflectors_skipped: ReflectorSkips,
+}
+
+/// What one reflector of a frame drew.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReflectorReport {
+    /// The scene's reflector ([`glossy_scene::Scene::reflectors`] index).
+    pub index: usize,
+    /// Its stencil reference in the main pass.
+    pub stencil_reference: u32,
+    /// Its screen rectangle's share of the screen, 0 to 1 (1 with culling off).
+    pub screen_fraction: f32,
+    /// Its reflection's statistics (`None` in the stencil debug view).
+    pub stats: Option<FrameStats>,
+    /// What its mirrored pass drew (`None` when it had none: the stencil debug view).
+    pub reflected: Option<DrawCounts>,
+    /// Its mirrored pass's scissor, `[x, y, width, height]` in texels (`None`: the whole
+    /// buffer).
+    pub scissor: Option<[u32; 4]>,
+}
+
+/// The scene's reflectors that a frame did not draw, by reason.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ReflectorSkips {
+    /// Off screen (culling on): no pass at all.
+    pub hidden: u32,
+    /// Seen from behind, the eye on the side facing away from its normal: a one-sided
+    /// mirror shows nothing there. (When every reflector switched on is, the frame fails with
+    /// [`glossy_reflect::ReflectError::EyeBelowPlane`] instead.)
+    pub behind: u32,
+    /// Past [`RenderOptions::max_reflectors`] (or past the first, in peer modes).
+    pub over_cap: u32,
+    /// Switched off by [`RenderOptions::disabled_reflectors`].
+    pub disabled: u32,
 }
 
 /// Direction towards the light of the `lit` shading.
@@ -190,9 +251,13 @@ pub const BACKGROUND: wgpu::Color = wgpu::Color {
 pub struct Renderer {
     pipelines: ScenePipelines,
     reflector: GlossyReflector,
-    reflection: ReflectionFrame,
+    /// One reflection per scene reflector drawn so far (index = the scene's), made on first use.
+    reflections: Vec<ReflectionFrame>,
+    /// The mirrored view's uniforms, per reflection.
+    reflected_views: Vec<(wgpu::Buffer, wgpu::BindGroup)>,
+    /// The scene reflector drawn first in the last frame (for [`Renderer::reflection`]).
+    first_drawn: usize,
     main_view: (wgpu::Buffer, wgpu::BindGroup),
-    reflected_view: (wgpu::Buffer, wgpu::BindGroup),
     depth_stencil: Option<([u32; 2], wgpu::TextureView)>,
     mask_pipeline: wgpu::RenderPipeline,
     output_format: wgpu::TextureFormat,
@@ -255,10 +320,11 @@ impl Renderer {
             peers: None,
             mask_pipeline,
             main_view: pipelines.create_view(device, "main view"),
-            reflected_view: pipelines.create_view(device, "reflected view"),
+            reflected_views: vec![pipelines.create_view(device, "reflected view 0")],
             pipelines,
             reflector,
-            reflection,
+            reflections: vec![reflection],
+            first_drawn: 0,
             depth_stencil: None,
         })
     }
@@ -268,9 +334,24 @@ impl Renderer {
         &self.pipelines
     }
 
-    /// The reflector's per-frame state (plane fit, targets) for inspection.
+    /// The per-frame state (plane fit, targets) of the reflection drawn first in the last
+    /// frame, for inspection.
     pub fn reflection(&self) -> &ReflectionFrame {
-        &self.reflection
+        self.reflections
+            .get(self.first_drawn)
+            .unwrap_or(&self.reflections[0])
+    }
+
+    /// Makes reflections (and their view uniforms) for scene reflectors `0..count`.
+    fn ensure_reflections(&mut self, device: &wgpu::Device, count: usize) {
+        while self.reflections.len() < count {
+            let i = self.reflections.len();
+            self.reflections.push(self.reflector.create_frame(device));
+            self.reflected_views.push(
+                self.pipelines
+                    .create_view(device, &format!("reflected view {i}")),
+            );
+        }
     }
 
     /// The reflection buffer's format on this device (`Rgba32Float` with 32-bit float blending
@@ -305,9 +386,10 @@ impl Renderer {
         view
     }
 
-    /// Records one frame into `encoder`, drawing onto `output` (of `size`). With a `timer`
-    /// (after its [`GpuTimer::begin_frame`]), every pass is timed under its name: `main`, then
-    /// the reflector's `reflected`, `attenuation`, `blur`, `composite` where they run.
+    /// Records one frame into `encoder`, drawing onto `output` (of `size`): the scene and the
+    /// reflections of its reflectors (see the module's docs on which). With a `timer` (after
+    /// its [`GpuTimer::begin_frame`]), every pass is timed under its name: `main`, then each
+    /// reflection's `reflected`, `attenuation`, `blur`, `composite` where they run.
     #[allow(clippy::too_many_arguments)]
     pub fn render(
         &mut self,
@@ -315,7 +397,6 @@ impl Renderer {
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         scene: &GpuScene,
-        plane: Option<ReflectorPlane>,
         camera: &CameraView,
         output: &wgpu::TextureView,
         size: [u32; 2],
@@ -330,26 +411,52 @@ impl Renderer {
                 max,
             });
         }
+        if !(1..=MAX_REFLECTORS).contains(&options.max_reflectors) {
+            return Err(RenderError::MaxReflectors {
+                value: options.max_reflectors,
+                max: MAX_REFLECTORS,
+            });
+        }
         let light = glam::Vec3::from(LIGHT_DIR).normalize();
         let light_dir = light.extend(if options.lit { 1.0 } else { 0.0 }).to_array();
+        let debug_mask = options.debug == DebugView::StencilMask;
         let settings = match options.mode {
-            _ if options.debug == DebugView::StencilMask => None,
-            Mode::None => None,
+            _ if debug_mask => None,
             Mode::Mirror => Some(GlossySettings::perfect_mirror()),
             Mode::Glossy => Some(options.glossy),
-            Mode::MirrorFresnel | Mode::GaussFullres | Mode::KawaseDepth | Mode::Accum16 => None,
+            Mode::None
+            | Mode::MirrorFresnel
+            | Mode::GaussFullres
+            | Mode::KawaseDepth
+            | Mode::Accum16 => None,
         };
-        // The floor's footprint on screen; a floor out of view costs no reflection at all.
-        let floor_rect = match (options.culling, plane) {
-            (true, Some(_)) => scene
-                .reflector_bounds()
-                .and_then(|bounds| screen_rect(&bounds, camera.clip_from_world())),
-            _ => Some(NdcRect::FULL),
+        let peer_technique = options.mode.peer().filter(|_| !debug_mask);
+        let cap = match options.mode {
+            Mode::None if !debug_mask => 0,
+            _ if peer_technique.is_some() => 1,
+            _ => options.max_reflectors as usize,
         };
-        let plane = plane.filter(|_| floor_rect.is_some());
+        let (chosen, skipped) = choose_reflectors(scene, camera, options, cap);
+        // A reflection asked for with every reflector facing away is the caller's mistake (an
+        // eye under the only floor), as glossy-reflect says; one of several is just skipped.
+        let switched_on = scene.reflectors().len() as u32 - skipped.disabled;
+        let reflecting = settings.is_some() || peer_technique.is_some();
+        if reflecting && skipped.behind > 0 && skipped.behind == switched_on {
+            let height_m = scene
+                .reflectors()
+                .iter()
+                .map(|r| r.plane.height_of(camera.eye_world()))
+                .find(|h| !faces(*h))
+                .unwrap_or(f32::NAN);
+            return Err(glossy_reflect::ReflectError::EyeBelowPlane { height_m }.into());
+        }
+        let planes: Vec<ReflectorPlane> = chosen
+            .iter()
+            .map(|c| scene.reflectors()[c.index].plane)
+            .collect();
         let peer_settings = options.mode.peer_settings(&options.glossy);
-        let peer = match (options.mode.peer(), plane) {
-            (Some(technique), Some(plane)) if options.debug != DebugView::StencilMask => {
+        let peer = match (peer_technique, planes.first()) {
+            (Some(technique), Some(&plane)) => {
                 let inputs = PeerInputs {
                     technique,
                     camera: *camera,
@@ -373,25 +480,36 @@ impl Renderer {
             _ => None,
         };
         let depth_stencil = self.depth_stencil_view(device, size);
-        // Prepare (and so validate) the reflection before recording anything.
-        let reflected = match (settings, plane) {
-            (Some(settings), Some(plane)) => {
-                let prepared = self.reflection.prepare(
-                    device,
-                    queue,
-                    &self.reflector,
-                    &FrameInputs {
-                        camera: *camera,
-                        plane,
-                        output_size: size,
-                        settings: &settings,
-                        clip_method: self.pipelines.clip_method(),
-                    },
-                )?;
-                Some(prepared)
+        let needed = chosen.iter().map(|c| c.index + 1).max().unwrap_or(0);
+        self.ensure_reflections(device, needed);
+        if let Some(first) = chosen.first() {
+            self.first_drawn = first.index;
+        }
+        let mut stencil_references = vec![0u32; scene.reflectors().len()];
+        for (k, c) in chosen.iter().enumerate() {
+            stencil_references[c.index] = k as u32 + 1;
+        }
+
+        // Prepare (and so validate) every reflection before recording anything.
+        let mut prepared: Vec<(usize, PreparedFrame<'_>)> = Vec::new();
+        if let Some(settings) = settings {
+            for (i, frame) in self.reflections.iter_mut().enumerate() {
+                let Some(k) = chosen.iter().position(|c| c.index == i) else {
+                    continue;
+                };
+                frame.set_stencil_reference(Some(k as u32 + 1));
+                let inputs = FrameInputs {
+                    camera: *camera,
+                    plane: planes[k],
+                    output_size: size,
+                    settings: &settings,
+                    clip_method: self.pipelines.clip_method(),
+                };
+                prepared.push((k, frame.prepare(device, queue, &self.reflector, &inputs)?));
             }
-            _ => None,
-        };
+            prepared.sort_by_key(|(k, _)| *k);
+        }
+
         queue.write_buffer(
             &self.main_view.0,
             0,
@@ -401,167 +519,388 @@ impl Renderer {
                 light_dir,
             }),
         );
-
-        let main_counts;
-        encoder.push_debug_group("main scene");
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("main scene"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: output,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(BACKGROUND),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth_stencil,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                }),
-                timestamp_writes: timer.and_then(|t| t.pass_writes("main")),
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            let frustum = options
-                .culling
-                .then(|| Frustum::from_clip(camera.clip_from_world()));
-            main_counts = scene.draw_main(
-                &mut pass,
-                &self.pipelines,
-                &self.main_view.1,
-                camera.eye_world(),
-                options.floor_texture,
-                reflected.is_some() || peer.is_some() || options.debug == DebugView::StencilMask,
-                frustum.as_ref(),
-            );
-        }
-        encoder.pop_debug_group();
-        if options.debug == DebugView::StencilMask {
+        let main = record_main(
+            encoder,
+            &MainPass {
+                pipelines: &self.pipelines,
+                view: &self.main_view,
+                scene,
+                camera,
+                output,
+                depth_stencil: &depth_stencil,
+                floor_texture: options.floor_texture,
+                stencil_references: &stencil_references,
+                culling: options.culling,
+            },
+            timer,
+        );
+        if debug_mask {
             record_mask(&self.mask_pipeline, encoder, output, &depth_stencil);
         }
 
         let mut report = FrameReport {
             triangles_scene: scene.triangles(),
-            triangles_drawn: main_counts.triangles,
+            triangles_drawn: main.triangles,
             reflection: None,
             clip_method: self.pipelines.clip_method(),
             peer: None,
-            main: main_counts,
+            main,
             reflected: None,
             reflected_scissor: None,
+            reflectors: chosen
+                .iter()
+                .enumerate()
+                .map(|(k, c)| ReflectorReport {
+                    index: c.index,
+                    stencil_reference: k as u32 + 1,
+                    screen_fraction: c.floor_rect.area() / NdcRect::FULL.area(),
+                    stats: None,
+                    reflected: None,
+                    scissor: None,
+                })
+                .collect(),
+            reflectors_skipped: skipped,
         };
-        if let (Some(inputs), Some(peers)) = (peer, self.peers.as_mut()) {
-            let pipelines = &self.pipelines;
-            let peer_views = &peers.views;
-            let mut next = 0usize;
-            let mut counts = DrawCounts::default();
-            let stats = peers.frame.record(
+        if let (Some(inputs), Some(peers), Some(first)) =
+            (peer, self.peers.as_mut(), chosen.first())
+        {
+            let (counts, stats) = record_peer(
                 device,
                 queue,
-                &peers.reflector,
                 encoder,
-                &inputs,
-                output,
-                &depth_stencil,
-                timer.map(|t| t as &dyn crate::peers::PassTimer),
-                |pass, view| {
-                    // Each mirrored render gets its own uniform buffer: all of them execute
-                    // after every write of this frame (see PeerFrame::record).
-                    let Some((buffer, bind_group)) = peer_views.get(next) else {
-                        return;
-                    };
-                    next += 1;
-                    queue.write_buffer(
-                        buffer,
-                        0,
-                        bytemuck::bytes_of(&ViewUniforms {
-                            clip_from_world: view.clip_from_world.to_cols_array_2d(),
-                            clip_plane: view.clip_plane_world.to_array(),
-                            light_dir,
-                        }),
-                    );
-                    // Peers blur at full resolution with wide kernels: cull against the whole
-                    // mirrored view only.
-                    let frustum = options
-                        .culling
-                        .then(|| mirrored_frustum(view, NdcRect::FULL));
-                    let drawn =
-                        scene.draw_reflected(pass, pipelines, bind_group, view, frustum.as_ref());
-                    counts = counts + drawn;
+                peers,
+                &PeerPass {
+                    inputs: &inputs,
+                    pipelines: &self.pipelines,
+                    scene,
+                    reflector: first.index,
+                    light_dir,
+                    output,
+                    depth_stencil: &depth_stencil,
+                    culling: options.culling,
                 },
+                timer,
             )?;
-            report.triangles_drawn += counts.triangles;
-            report.reflected = Some(counts);
-            report.reflection = Some(FrameStats {
+            let frame_stats = FrameStats {
                 reflection_size: stats.reflection_size,
                 triangles: stats.triangles,
                 gain: 1.0,
                 ..FrameStats::default()
-            });
+            };
+            report.add_reflected(0, counts, Some(frame_stats), None);
             report.peer = Some(stats);
         }
-        if let Some(prepared) = reflected {
-            let view = prepared.view();
+        for (k, prepared) in prepared {
+            let c = chosen[k];
+            let (counts, scissor) = record_reflection(
+                encoder,
+                &prepared,
+                &ReflectionDraw {
+                    device,
+                    queue,
+                    pipelines: &self.pipelines,
+                    view: &self.reflected_views[c.index],
+                    scene,
+                    reflector: c.index,
+                    floor_rect: c.floor_rect,
+                    light_dir,
+                    output,
+                    depth_stencil: &depth_stencil,
+                    size,
+                    culling: options.culling,
+                },
+                timer,
+            );
+            report.add_reflected(k, counts, Some(prepared.stats()), scissor);
+        }
+        Ok(report)
+    }
+}
+
+impl FrameReport {
+    /// Records what the `k`-th reflector drawn drew, into its entry and the frame's totals.
+    fn add_reflected(
+        &mut self,
+        k: usize,
+        counts: DrawCounts,
+        stats: Option<FrameStats>,
+        scissor: Option<[u32; 4]>,
+    ) {
+        self.triangles_drawn += counts.triangles;
+        self.reflected = Some(self.reflected.unwrap_or_default() + counts);
+        if k == 0 {
+            self.reflection = stats;
+            self.reflected_scissor = scissor;
+        }
+        if let Some(entry) = self.reflectors.get_mut(k) {
+            entry.reflected = Some(counts);
+            entry.stats = stats;
+            entry.scissor = scissor;
+        }
+    }
+}
+
+/// A reflector a frame draws: its index in the scene and its screen rectangle (the whole
+/// screen with culling off).
+#[derive(Clone, Copy, Debug)]
+struct Chosen {
+    index: usize,
+    floor_rect: NdcRect,
+}
+
+/// The scene's reflectors this frame draws, largest on screen first (a stable sort: the
+/// scene's order where equal, as with culling off), at most `cap`, and why the others are not.
+fn choose_reflectors(
+    scene: &GpuScene,
+    camera: &CameraView,
+    options: &RenderOptions,
+    cap: usize,
+) -> (Vec<Chosen>, ReflectorSkips) {
+    let mut skipped = ReflectorSkips::default();
+    if cap == 0 {
+        return (Vec::new(), skipped);
+    }
+    let eye_world = camera.eye_world();
+    let mut chosen = Vec::new();
+    for (index, reflector) in scene.reflectors().iter().enumerate() {
+        if index < 64 && options.disabled_reflectors & (1 << index) != 0 {
+            skipped.disabled += 1;
+            continue;
+        }
+        if !faces(reflector.plane.height_of(eye_world)) {
+            skipped.behind += 1;
+            continue;
+        }
+        let floor_rect = if options.culling {
+            match screen_rect(&reflector.bounds, camera.clip_from_world()) {
+                Some(rect) => rect,
+                None => {
+                    skipped.hidden += 1;
+                    continue;
+                }
+            }
+        } else {
+            NdcRect::FULL
+        };
+        chosen.push(Chosen { index, floor_rect });
+    }
+    chosen.sort_by(|a, b| b.floor_rect.area().total_cmp(&a.floor_rect.area()));
+    if chosen.len() > cap {
+        skipped.over_cap = (chosen.len() - cap) as u32;
+        chosen.truncate(cap);
+    }
+    (chosen, skipped)
+}
+
+/// Whether an eye `height_m` above a reflector's plane sees its front (a NaN height does not).
+fn faces(height_m: f32) -> bool {
+    height_m > 0.0
+}
+
+/// What the main pass needs.
+struct MainPass<'a> {
+    pipelines: &'a ScenePipelines,
+    view: &'a (wgpu::Buffer, wgpu::BindGroup),
+    scene: &'a GpuScene,
+    camera: &'a CameraView,
+    output: &'a wgpu::TextureView,
+    depth_stencil: &'a wgpu::TextureView,
+    floor_texture: bool,
+    stencil_references: &'a [u32],
+    culling: bool,
+}
+
+/// The main pass: the scene, each drawn reflector writing its stencil reference.
+fn record_main(
+    encoder: &mut wgpu::CommandEncoder,
+    main: &MainPass<'_>,
+    timer: Option<&GpuTimer>,
+) -> DrawCounts {
+    encoder.push_debug_group("main scene");
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("main scene"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: main.output,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(BACKGROUND),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: main.depth_stencil,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(1.0),
+                store: wgpu::StoreOp::Store,
+            }),
+            stencil_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(0),
+                store: wgpu::StoreOp::Store,
+            }),
+        }),
+        timestamp_writes: timer.and_then(|t| t.pass_writes("main")),
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    let frustum = main
+        .culling
+        .then(|| Frustum::from_clip(main.camera.clip_from_world()));
+    let counts = main.scene.draw_main(
+        &mut pass,
+        main.pipelines,
+        &main.view.1,
+        main.camera.eye_world(),
+        main.floor_texture,
+        main.stencil_references,
+        frustum.as_ref(),
+    );
+    drop(pass);
+    encoder.pop_debug_group();
+    counts
+}
+
+/// What one glossy-reflect reflection's passes need.
+struct ReflectionDraw<'a> {
+    device: &'a wgpu::Device,
+    queue: &'a wgpu::Queue,
+    pipelines: &'a ScenePipelines,
+    view: &'a (wgpu::Buffer, wgpu::BindGroup),
+    scene: &'a GpuScene,
+    reflector: usize,
+    floor_rect: NdcRect,
+    light_dir: [f32; 4],
+    output: &'a wgpu::TextureView,
+    depth_stencil: &'a wgpu::TextureView,
+    size: [u32; 2],
+    culling: bool,
+}
+
+/// One reflector's mirrored pass (culled and scissored to its footprint grown by the
+/// reflection's reach) and the reflection's own passes. Returns what the mirrored pass drew
+/// and its scissor where smaller than the buffer.
+fn record_reflection(
+    encoder: &mut wgpu::CommandEncoder,
+    prepared: &PreparedFrame<'_>,
+    pass: &ReflectionDraw<'_>,
+    timer: Option<&GpuTimer>,
+) -> (DrawCounts, Option<[u32; 4]>) {
+    let view = prepared.view();
+    pass.queue.write_buffer(
+        &pass.view.0,
+        0,
+        bytemuck::bytes_of(&ViewUniforms {
+            clip_from_world: view.clip_from_world.to_cols_array_2d(),
+            clip_plane: view.clip_plane_world.to_array(),
+            light_dir: pass.light_dir,
+        }),
+    );
+    let timestamps = timer.and_then(|t| t.reflector_timestamps(prepared.recorded_passes()));
+    let reflection_size = prepared.targets().size();
+    let (rect, scissor) = if pass.culling {
+        let rect = reach_rect(
+            pass.floor_rect,
+            prepared.reach_texels(),
+            pass.size,
+            reflection_size,
+        );
+        (rect, rect.scissor(reflection_size))
+    } else {
+        (NdcRect::FULL, None)
+    };
+    let culled = pass.culling.then(|| mirrored_frustum(view, rect));
+    let mut counts = DrawCounts::default();
+    prepared.record(
+        pass.device,
+        encoder,
+        &CompositeTarget {
+            color: pass.output,
+            resolve_target: None,
+            depth: pass.depth_stencil,
+        },
+        timestamps,
+        |render_pass, view| {
+            if let Some([x, y, width, height]) = scissor {
+                render_pass.set_scissor_rect(x, y, width, height);
+            }
+            counts = pass.scene.draw_reflected(
+                render_pass,
+                pass.pipelines,
+                &pass.view.1,
+                view,
+                pass.reflector,
+                culled.as_ref(),
+            );
+        },
+    );
+    (counts, scissor.filter(|s| s[2..] != reflection_size))
+}
+
+/// What a peer technique's passes need.
+struct PeerPass<'a> {
+    inputs: &'a PeerInputs<'a>,
+    pipelines: &'a ScenePipelines,
+    scene: &'a GpuScene,
+    reflector: usize,
+    light_dir: [f32; 4],
+    output: &'a wgpu::TextureView,
+    depth_stencil: &'a wgpu::TextureView,
+    culling: bool,
+}
+
+/// A peer technique on one reflector. Returns what its mirrored renders drew, summed, and its
+/// statistics.
+fn record_peer(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    encoder: &mut wgpu::CommandEncoder,
+    peers: &mut Peers,
+    pass: &PeerPass<'_>,
+    timer: Option<&GpuTimer>,
+) -> Result<(DrawCounts, PeerStats), RenderError> {
+    let peer_views = &peers.views;
+    let mut next = 0usize;
+    let mut counts = DrawCounts::default();
+    let stats = peers.frame.record(
+        device,
+        queue,
+        &peers.reflector,
+        encoder,
+        pass.inputs,
+        pass.output,
+        pass.depth_stencil,
+        timer.map(|t| t as &dyn crate::peers::PassTimer),
+        |render_pass, view| {
+            // Each mirrored render gets its own uniform buffer: all of them execute after
+            // every write of this frame (see PeerFrame::record).
+            let Some((buffer, bind_group)) = peer_views.get(next) else {
+                return;
+            };
+            next += 1;
             queue.write_buffer(
-                &self.reflected_view.0,
+                buffer,
                 0,
                 bytemuck::bytes_of(&ViewUniforms {
                     clip_from_world: view.clip_from_world.to_cols_array_2d(),
                     clip_plane: view.clip_plane_world.to_array(),
-                    light_dir,
+                    light_dir: pass.light_dir,
                 }),
             );
-            let pipelines = &self.pipelines;
-            let view_bind_group = &self.reflected_view.1;
-            let timestamps = timer.and_then(|t| t.reflector_timestamps(prepared.recorded_passes()));
-            let (rect, scissor) = match (options.culling, floor_rect) {
-                (true, Some(floor)) => {
-                    let reflection_size = prepared.targets().size();
-                    let rect = reach_rect(floor, prepared.reach_texels(), size, reflection_size);
-                    (rect, rect.scissor(reflection_size))
-                }
-                _ => (NdcRect::FULL, None),
-            };
-            let culled = options.culling.then(|| mirrored_frustum(view, rect));
-            let mut counts = DrawCounts::default();
-            prepared.record(
-                device,
-                encoder,
-                &CompositeTarget {
-                    color: output,
-                    resolve_target: None,
-                    depth: &depth_stencil,
-                },
-                timestamps,
-                |pass, view| {
-                    if let Some([x, y, width, height]) = scissor {
-                        pass.set_scissor_rect(x, y, width, height);
-                    }
-                    counts = scene.draw_reflected(
-                        pass,
-                        pipelines,
-                        view_bind_group,
-                        view,
-                        culled.as_ref(),
-                    );
-                },
+            // Peers blur at full resolution with wide kernels: cull against the whole
+            // mirrored view only.
+            let frustum = pass.culling.then(|| mirrored_frustum(view, NdcRect::FULL));
+            let drawn = pass.scene.draw_reflected(
+                render_pass,
+                pass.pipelines,
+                bind_group,
+                view,
+                pass.reflector,
+                frustum.as_ref(),
             );
-            report.triangles_drawn += counts.triangles;
-            report.reflected = Some(counts);
-            report.reflected_scissor = scissor.filter(|s| s[2..] != prepared.targets().size());
-            report.reflection = Some(prepared.stats());
-        }
-        Ok(report)
-    }
+            counts = counts + drawn;
+        },
+    )?;
+    Ok((counts, stats))
 }
 
 /// The mirrored view's volume through `rect` of the screen, cut below the reflector.
@@ -587,7 +926,7 @@ fn reach_rect(
     floor.expanded(texels as f32 * px_per_texel + 1.0, size)
 }
 
-/// Shows the floor's stencil mask: white inside, black outside.
+/// Shows the reflectors' stencil masks: white inside any, black outside.
 fn record_mask(
     pipeline: &wgpu::RenderPipeline,
     encoder: &mut wgpu::CommandEncoder,
@@ -603,10 +942,27 @@ fn record_mask(
         None,
     );
     pass.set_pipeline(pipeline);
-    pass.set_stencil_reference(StencilMask::DEFAULT.reference);
+    pass.set_stencil_reference(0);
     pass.draw(0..3, 0..1);
     drop(pass);
     encoder.pop_debug_group();
+}
+
+/// Stencil state that passes inside every reflector's mask (a stencil value other than the
+/// reference 0 that everything else writes), writing nothing.
+fn any_reflector_stencil() -> wgpu::StencilState {
+    let face = wgpu::StencilFaceState {
+        compare: wgpu::CompareFunction::NotEqual,
+        fail_op: wgpu::StencilOperation::Keep,
+        depth_fail_op: wgpu::StencilOperation::Keep,
+        pass_op: wgpu::StencilOperation::Keep,
+    };
+    wgpu::StencilState {
+        front: face,
+        back: face,
+        read_mask: glossy_reflect::StencilMask::DEFAULT.read_mask,
+        write_mask: 0,
+    }
 }
 
 /// WGSL of the stencil-mask debug view.
@@ -634,7 +990,7 @@ fn mask_pipeline(
                 format: MAIN_DEPTH_FORMAT,
                 depth_write_enabled: Some(false),
                 depth_compare: Some(wgpu::CompareFunction::Always),
-                stencil: StencilMask::DEFAULT.inside_state(),
+                stencil: any_reflector_stencil(),
                 bias: wgpu::DepthBiasState::default(),
             }),
             sample_count: 1,

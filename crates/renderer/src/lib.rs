@@ -16,7 +16,10 @@ mod offscreen;
 mod scene_gpu;
 pub mod timing;
 
-pub use frame::{DebugView, FrameReport, Mode, RenderOptions, Renderer, BACKGROUND, MASK_SHADER};
+pub use frame::{
+    DebugView, FrameReport, Mode, ReflectorReport, ReflectorSkips, RenderOptions, Renderer,
+    BACKGROUND, DEFAULT_MAX_REFLECTORS, MASK_SHADER, MAX_REFLECTORS,
+};
 /// The peer techniques (the glossy-peers crate), which the renderer draws in its peer modes.
 pub use glossy_peers as peers;
 pub use gpu::{BackendChoice, Gpu};
@@ -25,8 +28,8 @@ pub use offscreen::{
 };
 pub use peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
 pub use scene_gpu::{
-    scene_shader_with_clip_distances, DrawCounts, GpuScene, ScenePipelines, MAIN_DEPTH_FORMAT,
-    SCENE_CLIP_SHADER, SCENE_SHADER,
+    scene_shader_with_clip_distances, DrawCounts, GpuScene, ScenePipelines, SceneReflector,
+    MAIN_DEPTH_FORMAT, SCENE_CLIP_SHADER, SCENE_SHADER,
 };
 pub use timing::{FrameTimings, GpuTimer, PassTime};
 
@@ -65,6 +68,14 @@ pub enum RenderError {
         /// Requested height.
         height: u32,
         /// The adapter's `max_texture_dimension_2d`.
+        max: u32,
+    },
+    /// [`RenderOptions::max_reflectors`] is outside 1 to [`MAX_REFLECTORS`].
+    #[error("at most {value} reflectors per frame is not within 1..={max}")]
+    MaxReflectors {
+        /// The value asked for.
+        value: u32,
+        /// [`MAX_REFLECTORS`].
         max: u32,
     },
     /// The scene is invalid or does not fit the device.
@@ -107,7 +118,7 @@ pub fn camera_for_view(view: &NamedView, size: [u32; 2]) -> CameraView {
 
 /// The reflector plane of a scene, as glossy-reflect takes it.
 pub fn reflector_plane(scene: &Scene) -> Option<ReflectorPlane> {
-    scene.reflector.as_ref().map(|r| ReflectorPlane {
+    scene.reflector().map(|r| ReflectorPlane {
         normal: r.plane.normal,
         offset: r.plane.offset,
     })

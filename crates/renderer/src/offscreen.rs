@@ -4,7 +4,7 @@ use crate::frame::{FrameReport, RenderOptions, Renderer};
 use crate::gpu::Gpu;
 use crate::scene_gpu::GpuScene;
 use crate::RenderError;
-use glossy_reflect::{CameraView, ReflectorPlane};
+use glossy_reflect::CameraView;
 
 /// Colour format of headless renders (8-bit sRGB, what PNG stores).
 pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -35,7 +35,6 @@ pub fn render_to_image(
     gpu: &Gpu,
     renderer: &mut Renderer,
     scene: &GpuScene,
-    plane: Option<ReflectorPlane>,
     camera: &CameraView,
     size: [u32; 2],
     options: &RenderOptions,
@@ -56,7 +55,6 @@ pub fn render_to_image(
         &gpu.queue,
         &mut encoder,
         scene,
-        plane,
         camera,
         &view,
         size,

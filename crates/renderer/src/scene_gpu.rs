@@ -16,7 +16,9 @@
 use crate::culling::Frustum;
 use crate::RenderError;
 use glam::Vec3;
-use glossy_reflect::{ClipMethod, ReflectedView, StencilMask, REFLECTION_DEPTH_FORMAT};
+use glossy_reflect::{
+    ClipMethod, ReflectedView, ReflectorPlane, StencilMask, REFLECTION_DEPTH_FORMAT,
+};
 use glossy_scene::{AlphaMode, Filter, Material, Sampler, Scene, UvTransform, Vertex, Wrap};
 use std::collections::HashMap;
 use wgpu::util::DeviceExt;
@@ -376,7 +378,8 @@ struct Draw {
     /// The mesh's objects ([`glossy_scene::Mesh::objects`]), in index order, tiling the draw.
     objects: Vec<DrawObject>,
     material: usize,
-    is_reflector: bool,
+    /// The scene reflector this mesh is ([`Scene::reflectors`] index).
+    reflector: Option<usize>,
     /// Alpha-blended: drawn after the opaque draws, back to front.
     blended: bool,
     /// Centre of the mesh's bounding box in world space, the blended draws' sort key.
@@ -395,7 +398,7 @@ struct DrawObject {
 pub struct DrawCounts {
     /// Objects drawn.
     pub objects: u64,
-    /// Objects the pass could have drawn (all but the reflector in the mirrored pass).
+    /// Objects the pass could have drawn (all but its own reflector in a mirrored pass).
     pub objects_total: u64,
     /// Triangles drawn.
     pub triangles: u64,
@@ -403,7 +406,7 @@ pub struct DrawCounts {
     pub draw_calls: u64,
 }
 
-/// Counts of several passes together (accum-16's mirrored renders).
+/// Counts of several passes together (several reflectors, accum-16's mirrored renders).
 impl std::ops::Add for DrawCounts {
     type Output = DrawCounts;
     fn add(self, other: DrawCounts) -> DrawCounts {
@@ -458,7 +461,18 @@ pub struct GpuScene {
     /// only the reflection shows (the paper's figures 10, 11, 13, 14).
     black_floor: wgpu::BindGroup,
     triangles: u64,
-    reflector_triangles: u64,
+    reflectors: Vec<SceneReflector>,
+}
+
+/// A reflector of an uploaded scene, in glossy-reflect's terms.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneReflector {
+    /// Its plane.
+    pub plane: ReflectorPlane,
+    /// World-space bounds of its triangles (empty for a reflector without triangles).
+    pub bounds: glossy_scene::Aabb,
+    /// Its triangles.
+    pub triangles: u64,
 }
 
 impl GpuScene {
@@ -476,7 +490,18 @@ impl GpuScene {
         let mut vertices: Vec<Vertex> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         let mut draws = Vec::new();
-        let reflector_mesh = scene.reflector.as_ref().map(|r| r.mesh);
+        let mut reflectors: Vec<SceneReflector> = scene
+            .reflectors
+            .iter()
+            .map(|r| SceneReflector {
+                plane: ReflectorPlane {
+                    normal: r.plane.normal,
+                    offset: r.plane.offset,
+                },
+                bounds: glossy_scene::Aabb::EMPTY,
+                triangles: 0,
+            })
+            .collect();
         for (i, mesh) in scene.meshes.iter().enumerate() {
             let base = u32::try_from(vertices.len())
                 .map_err(|_| RenderError::Scene("more than 2^32 vertices".into()))?;
@@ -501,10 +526,15 @@ impl GpuScene {
                     }
                 })
                 .collect();
+            let reflector = scene.reflectors.iter().position(|r| r.mesh == i);
+            if let Some(r) = reflector.and_then(|r| reflectors.get_mut(r)) {
+                r.bounds = bounds;
+                r.triangles = mesh.triangle_count() as u64;
+            }
             draws.push(Draw {
                 objects,
                 material: mesh.material,
-                is_reflector: Some(i) == reflector_mesh,
+                reflector,
                 blended: scene
                     .materials
                     .get(mesh.material)
@@ -633,7 +663,7 @@ impl GpuScene {
             materials,
             black_floor,
             triangles: scene.triangle_count() as u64,
-            reflector_triangles: scene.reflector_triangle_count() as u64,
+            reflectors,
         })
     }
 
@@ -642,9 +672,15 @@ impl GpuScene {
         self.triangles
     }
 
-    /// Triangles of the mirrored pass (the reflector itself is not drawn into its mirror).
-    pub fn reflected_triangles(&self) -> u64 {
-        self.triangles - self.reflector_triangles
+    /// The scene's reflectors, in the scene's order.
+    pub fn reflectors(&self) -> &[SceneReflector] {
+        &self.reflectors
+    }
+
+    /// Triangles of reflector `index`'s mirrored pass (a reflector is not drawn into its own
+    /// mirror).
+    pub fn reflected_triangles(&self, index: usize) -> u64 {
+        self.triangles - self.reflectors.get(index).map_or(0, |r| r.triangles)
     }
 
     /// The draws in drawing order for an eye at `eye_world`: the opaque ones as the scene
@@ -658,20 +694,9 @@ impl GpuScene {
         self.draws.iter().filter(|d| !d.blended).chain(blended)
     }
 
-    /// World-space bounds of the reflector's triangles (`None` without a reflector).
-    pub fn reflector_bounds(&self) -> Option<glossy_scene::Aabb> {
-        let mut bounds = glossy_scene::Aabb::EMPTY;
-        for draw in self.draws.iter().filter(|d| d.is_reflector) {
-            for object in &draw.objects {
-                bounds.extend_box(&object.bounds);
-            }
-        }
-        (!bounds.is_empty()).then_some(bounds)
-    }
-
     /// Draws the scene in the main pass, seen from `eye_world` (the blended meshes' order):
-    /// the reflector with stencil reference [`StencilMask::DEFAULT`]'s reference when
-    /// `mask_reflector`, everything else with 0; objects outside `frustum` are skipped.
+    /// reflector `i` with stencil reference `stencil_references[i]` (0 past the slice's end:
+    /// no mask), everything else with 0; objects outside `frustum` are skipped.
     #[allow(clippy::too_many_arguments)]
     pub fn draw_main(
         &self,
@@ -680,7 +705,7 @@ impl GpuScene {
         view: &wgpu::BindGroup,
         eye_world: Vec3,
         floor_texture: bool,
-        mask_reflector: bool,
+        stencil_references: &[u32],
         frustum: Option<&Frustum>,
     ) -> DrawCounts {
         pass.set_pipeline(&pipelines.main);
@@ -694,16 +719,15 @@ impl GpuScene {
                 pass.set_pipeline(&pipelines.main_blend);
                 blending = true;
             }
-            let material = if draw.is_reflector && !floor_texture {
+            let material = if draw.reflector.is_some() && !floor_texture {
                 &self.black_floor
             } else {
                 &self.materials[draw.material]
             };
-            let reference = if draw.is_reflector && mask_reflector {
-                StencilMask::DEFAULT.reference
-            } else {
-                0
-            };
+            let reference = draw
+                .reflector
+                .and_then(|r| stencil_references.get(r).copied())
+                .unwrap_or(0);
             pass.set_stencil_reference(reference);
             pass.set_bind_group(1, material, &[]);
             draw_culled(pass, draw, frustum, &mut counts);
@@ -711,7 +735,8 @@ impl GpuScene {
         counts
     }
 
-    /// Draws everything but the reflector into the mirrored pass; objects outside `frustum`
+    /// Draws everything but reflector `reflector` into its mirrored pass (the other reflectors
+    /// show as plain surfaces); objects outside `frustum`
     /// (in world space, unmirrored: the mirrored view's volume through
     /// `view.clip_from_world`) are skipped.
     pub fn draw_reflected(
@@ -720,6 +745,7 @@ impl GpuScene {
         pipelines: &ScenePipelines,
         view_bind_group: &wgpu::BindGroup,
         view: &ReflectedView,
+        reflector: usize,
         frustum: Option<&Frustum>,
     ) -> DrawCounts {
         debug_assert_eq!(view.front_face, wgpu::FrontFace::Cw);
@@ -732,13 +758,14 @@ impl GpuScene {
         let mirrored_eye = view.reflected_from_world.transform_point3(view.eye_world);
         let mut counts = DrawCounts::default();
         let mut blending = false;
-        for draw in self.ordered(mirrored_eye).filter(|d| !d.is_reflector) {
+        let drawn = |d: &&Draw| d.reflector != Some(reflector);
+        for draw in self.ordered(mirrored_eye).filter(drawn) {
             if draw.blended && !blending {
                 // Coverage of every blended mesh first (see `reflected_coverage`); not
                 // counted, it draws the blended objects a second time.
                 pass.set_pipeline(&pipelines.reflected_coverage);
                 let mut coverage = DrawCounts::default();
-                for d in self.draws.iter().filter(|d| d.blended && !d.is_reflector) {
+                for d in self.draws.iter().filter(|d| d.blended).filter(drawn) {
                     pass.set_bind_group(1, &self.materials[d.material], &[]);
                     draw_culled(pass, d, frustum, &mut coverage);
                 }

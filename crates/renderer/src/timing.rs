@@ -62,6 +62,10 @@ pub struct GpuTimer {
 }
 
 impl GpuTimer {
+    /// Passes a frame can time: the main pass and four passes of each of
+    /// [`crate::MAX_REFLECTORS`] reflections (accum-16's main pass and 33 fit too).
+    pub const FRAME_CAPACITY: u32 = 1 + 4 * crate::MAX_REFLECTORS;
+
     /// A timer for `capacity` passes a frame, or `None` where the device lacks
     /// `TIMESTAMP_QUERY` (callers then time on the CPU).
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, capacity: u32) -> Option<Self> {

@@ -8,8 +8,8 @@ use common::*;
 use glam::Vec3;
 use glossy_reflect::{Attenuation, GlossySettings, PlaneOrientation, ReflectionModel};
 use glossy_renderer::{
-    camera_for_view, reflector_plane, render_to_image, FrameReport, GpuScene, Mode, RenderOptions,
-    Renderer, OFFSCREEN_FORMAT,
+    camera_for_view, render_to_image, FrameReport, GpuScene, Mode, RenderOptions, Renderer,
+    OFFSCREEN_FORMAT,
 };
 use glossy_scene::NamedView;
 use image::RgbaImage;
@@ -97,7 +97,6 @@ impl Bench {
             gpu(),
             &mut self.renderer,
             &self.scene,
-            reflector_plane(cathedral()),
             &camera,
             CULL_SIZE,
             options,

@@ -71,25 +71,6 @@ fn none_and_mirror_differ_only_inside_the_floor_mask() {
     );
 }
 
-/// Centroid of the pixels brighter than `threshold` within `radius` of `around`.
-fn bright_centroid(
-    image: &RgbaImage,
-    around: [f32; 2],
-    radius: f32,
-    threshold: f32,
-) -> Option<[f32; 2]> {
-    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
-    for (x, y, _) in image.enumerate_pixels() {
-        let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
-        if (cx - around[0]).hypot(cy - around[1]) <= radius && value(image, x, y) > threshold {
-            sx += cx;
-            sy += cy;
-            n += 1.0;
-        }
-    }
-    (n > 0.0).then(|| [sx / n, sy / n])
-}
-
 #[test]
 fn a_marker_appears_mirrored_at_its_projected_position() {
     let center = Vec3::new(0.8, 0.9, -6.0);
@@ -358,7 +339,6 @@ fn bad_sizes_are_errors_not_panics() {
             gpu,
             &mut renderer,
             &gpu_scene,
-            glossy_renderer::reflector_plane(scene),
             &camera,
             size,
             &options(Mode::Glossy),

@@ -117,6 +117,13 @@ pub enum SceneError {
         mesh_count: usize,
     },
 
+    /// Two reflectors use the same mesh: each needs its own, as its mesh writes its own mask
+    /// and is left out of its own mirrored pass only.
+    #[error("two reflectors use mesh {mesh}; each reflector needs its own mesh")]
+    SharedReflectorMesh {
+        /// The mesh index both use.
+        mesh: usize,
+    },
     /// The reflector plane's normal is not a finite unit vector or its offset is not finite.
     #[error("reflector plane normal {normal:?} / offset {offset} is not a finite unit normal and offset")]
     InvalidReflectorPlane {

@@ -1,21 +1,27 @@
-//! The reflector of a loaded scene, and a default camera for it.
+//! The reflectors of a loaded scene, and a default camera for it.
 //!
-//! [`prepare`] chooses the glossy plane: with [`PlaneChoice::Auto`] the scene's floor, i.e. the
-//! largest horizontal, upward-facing planar region at the bottom of the bounds; where there is
-//! none (a product without a floor), a ground quad exactly at the bottom of the bounds, so
-//! objects resting on it touch their reflections. An explicit plane uses the scene's triangles
-//! that lie in it, or a quad in it. The reflector's triangles move into their own mesh, which
-//! the renderer draws into the stencil mask and leaves out of the mirrored pass.
+//! [`add_reflectors`] places one reflector per [`PlaneChoice`]. [`PlaneChoice::Auto`] is the
+//! scene's floor, i.e. the largest horizontal, upward-facing planar region at the bottom of the
+//! bounds; where there is none (a product without a floor), a ground quad exactly at the bottom
+//! of the bounds, so objects resting on it touch their reflections. With
+//! [`FloorOptions::max_reflectors`] above 1, `Auto` then adds the scene's next largest flat
+//! regions of any orientation (walls, table tops), each covering at least
+//! [`FLOOR_MIN_COVERAGE`] of the bounds' largest face. An explicit plane uses the scene's
+//! triangles that lie in it, or a quad in it. Each reflector's triangles move into their own
+//! mesh, which the renderer draws into that reflector's mask and leaves out of its mirrored
+//! pass (other reflectors show in it as plain surfaces).
 //!
-//! It also adds the view `default`, which frames the scene's bounds from eye height (1.6 m
-//! above the floor, lower for small objects) and comes after the file's own cameras.
+//! [`prepare`] also adds the view `default`, which frames the scene's bounds from eye height
+//! (1.6 m above the floor, lower for small objects) and comes after the file's own cameras.
 
 use crate::{srgb_to_linear, Aabb, Material, Mesh, NamedView, Plane, Reflector, Scene, Vec3};
+use std::collections::HashMap;
 
-/// Where the reflector goes.
+/// Where a reflector goes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum PlaneChoice {
-    /// The scene's floor, or a ground plane under its bounds.
+    /// The scene's floor, or a ground plane under its bounds (then, with
+    /// [`FloorOptions::max_reflectors`], its largest flat regions).
     Auto,
     /// The horizontal plane y = height, in metres, facing +y.
     Height(f32),
@@ -23,11 +29,15 @@ pub enum PlaneChoice {
     Plane(Plane),
 }
 
-/// How to place the reflector.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// How to place the reflectors.
+#[derive(Clone, Debug, PartialEq)]
 pub struct FloorOptions {
-    /// The plane.
-    pub plane: PlaneChoice,
+    /// One reflector per entry, in order (duplicates of a plane already a reflector are
+    /// skipped with a note).
+    pub planes: Vec<PlaneChoice>,
+    /// How many reflectors [`PlaneChoice::Auto`] fills the scene up to: `None` is the floor
+    /// alone.
+    pub max_reflectors: Option<usize>,
     /// sRGB colour in [0, 1] of an added ground plane (a file's own floor keeps its material).
     pub color_srgb: [f32; 3],
 }
@@ -35,7 +45,8 @@ pub struct FloorOptions {
 impl Default for FloorOptions {
     fn default() -> Self {
         Self {
-            plane: PlaneChoice::Auto,
+            planes: vec![PlaneChoice::Auto],
+            max_reflectors: None,
             color_srgb: DEFAULT_FLOOR_SRGB,
         }
     }
@@ -58,12 +69,31 @@ const FACING_COS: f32 = 0.999_4;
 /// the plane (half the scene validation's planarity tolerance).
 const IN_PLANE_M: f32 = 0.5e-3;
 
-/// Fraction of the bounds' footprint a region must cover to count as the floor.
-const FLOOR_MIN_COVERAGE: f32 = 0.1;
+/// Fraction of the bounds' footprint a region must cover to count as the floor, and of the
+/// bounds' largest face for a further flat region to become a reflector.
+pub const FLOOR_MIN_COVERAGE: f32 = 0.1;
 
-/// Gives `scene` a reflector per `options` (unless it already has one) and appends the
-/// `default` view. Returns notes on what was chosen, for the user.
+/// Gives `scene` its reflectors per `options` ([`add_reflectors`]) and appends the `default`
+/// view. Returns notes on what was chosen, for the user.
 pub fn prepare(scene: &mut Scene, options: &FloorOptions) -> Vec<String> {
+    // The scene's own bounds: an added ground quad is not part of what the view frames.
+    let bounds = scene.bounds();
+    let notes = add_reflectors(scene, options);
+    if !bounds.is_empty() && !scene.views.iter().any(|v| v.name == "default") {
+        let floor_y = scene
+            .reflector()
+            .filter(|r| r.plane.normal.y > FACING_COS)
+            .map_or(bounds.min.y, |r| -r.plane.offset);
+        if let Some(view) = frame_bounds(&bounds, floor_y) {
+            scene.views.push(view);
+        }
+    }
+    notes
+}
+
+/// Adds a reflector to `scene` for each of `options.planes` that is not one already (the
+/// cathedral comes with its floor, which `Auto` then is). Returns notes on what was chosen.
+pub fn add_reflectors(scene: &mut Scene, options: &FloorOptions) -> Vec<String> {
     let mut notes = Vec::new();
     let bounds = scene.bounds();
     if bounds.is_empty() {
@@ -75,51 +105,177 @@ pub fn prepare(scene: &mut Scene, options: &FloorOptions) -> Vec<String> {
         notes.push("the scene's bounds are too large to place a floor; no reflector".into());
         return notes;
     }
-    if scene.reflector.is_none() {
-        let placed = match options.plane {
-            PlaneChoice::Auto => find_floor(scene, &bounds).map(|(plane, triangles)| {
-                let mesh = extract(scene, &triangles, "floor");
-                notes.push(format!(
-                    "reflector: the scene's floor at y = {:.4} m ({} triangles)",
-                    -plane.offset,
-                    triangles.len()
-                ));
-                (plane, mesh)
-            }),
-            PlaneChoice::Height(height_m) => {
-                explicit(scene, &bounds, Plane::y(height_m), options, &mut notes)
+    for choice in &options.planes {
+        let plane = match *choice {
+            PlaneChoice::Auto => {
+                if scene.reflectors.is_empty() {
+                    add_floor(scene, &bounds, options, &mut notes);
+                }
+                let wanted = options.max_reflectors.unwrap_or(1);
+                add_flat_regions(scene, &bounds, wanted, &mut notes);
+                continue;
             }
-            PlaneChoice::Plane(plane) => explicit(scene, &bounds, plane, options, &mut notes),
+            PlaneChoice::Height(height_m) => Plane::y(height_m),
+            PlaneChoice::Plane(plane) => plane,
         };
-        let auto = options.plane == PlaneChoice::Auto;
-        let placed = placed.or_else(|| {
-            if !auto {
-                return None;
-            }
-            let plane = Plane::y(bounds.min.y);
+        if let Some(i) = scene
+            .reflectors
+            .iter()
+            .position(|r| same_plane(r.plane, plane))
+        {
+            notes.push(format!(
+                "reflector: the plane {} is reflector {} already",
+                describe(plane),
+                i + 1
+            ));
+            continue;
+        }
+        match explicit(scene, &bounds, plane, options, &mut notes) {
+            Some(mesh) => scene.reflectors.push(Reflector { plane, mesh }),
+            None => notes.push(far_from_origin_note()),
+        }
+    }
+    notes
+}
+
+/// `Auto`'s first reflector: the scene's floor, else a ground quad under the bounds.
+fn add_floor(scene: &mut Scene, bounds: &Aabb, options: &FloorOptions, notes: &mut Vec<String>) {
+    if let Some((plane, triangles)) = find_floor(scene, bounds) {
+        let mesh = extract(scene, &triangles, "floor");
+        notes.push(format!(
+            "reflector: the scene's floor at y = {:.4} m ({} triangles)",
+            -plane.offset,
+            triangles.len()
+        ));
+        scene.reflectors.push(Reflector { plane, mesh });
+        return;
+    }
+    let plane = Plane::y(bounds.min.y);
+    match add_quad(scene, bounds, plane, options) {
+        Some(mesh) => {
             notes.push(format!(
                 "reflector: no floor in the scene; added a ground plane at y = {:.4} m under its bounds",
                 bounds.min.y
             ));
-            add_quad(scene, &bounds, plane, options).map(|mesh| (plane, mesh))
-        });
-        match placed {
-            Some((plane, mesh)) => scene.reflector = Some(Reflector { plane, mesh }),
-            None => notes.push(
-                "reflector: the scene lies too far from the origin to hold a plane to a millimetre; no reflector".into(),
-            ),
+            scene.reflectors.push(Reflector { plane, mesh });
+        }
+        None => notes.push(far_from_origin_note()),
+    }
+}
+
+fn far_from_origin_note() -> String {
+    "reflector: the scene lies too far from the origin to hold a plane to a millimetre; no reflector".into()
+}
+
+/// Whether two planes are the same to the in-plane tolerance (same side facing).
+fn same_plane(a: Plane, b: Plane) -> bool {
+    a.normal.dot(b.normal) > FACING_COS && (a.offset - b.offset).abs() <= IN_PLANE_M
+}
+
+/// `n . p + d = 0` with three decimals, for notes.
+fn describe(plane: Plane) -> String {
+    let n = plane.normal;
+    format!("{:.3},{:.3},{:.3},{:.3}", n.x, n.y, n.z, plane.offset)
+}
+
+/// Fills `scene` up to `wanted` reflectors with its largest flat regions not yet reflectors,
+/// each at least [`FLOOR_MIN_COVERAGE`] of the bounds' largest face.
+fn add_flat_regions(scene: &mut Scene, bounds: &Aabb, wanted: usize, notes: &mut Vec<String>) {
+    if scene.reflectors.len() >= wanted {
+        return;
+    }
+    let size = bounds.size();
+    let largest_face = (size.x * size.y).max(size.y * size.z).max(size.x * size.z);
+    let min_area = FLOOR_MIN_COVERAGE * largest_face;
+    let mut found = 0;
+    for (plane, area) in flat_regions(scene) {
+        if scene.reflectors.len() >= wanted || area < min_area {
+            break;
+        }
+        if scene.reflectors.iter().any(|r| same_plane(r.plane, plane)) {
+            continue;
+        }
+        let triangles = triangles_in_plane(scene, plane);
+        if triangles.is_empty() {
+            continue;
+        }
+        let name = format!("mirror {}", scene.reflectors.len() + 1);
+        let mesh = extract(scene, &triangles, &name);
+        notes.push(format!(
+            "reflector {}: the flat region {} ({area:.2} m², {} triangles)",
+            scene.reflectors.len() + 1,
+            describe(plane),
+            triangles.len()
+        ));
+        scene.reflectors.push(Reflector { plane, mesh });
+        found += 1;
+    }
+    if scene.reflectors.len() < wanted {
+        notes.push(format!(
+            "reflectors: {} of the {wanted} asked for ({found} flat regions of at least {min_area:.2} m², {:.0}% of the bounds' largest face)",
+            scene.reflectors.len(),
+            100.0 * FLOOR_MIN_COVERAGE
+        ));
+    }
+}
+
+/// The scene's flat regions, largest first: triangles grouped by their plane (normal to 1/256,
+/// offset to [`IN_PLANE_M`]), with each group's area-weighted plane and area (counting the
+/// neighbouring offset bins, so a plane on a bin's edge is not split in two).
+fn flat_regions(scene: &Scene) -> Vec<(Plane, f32)> {
+    #[derive(Default)]
+    struct Group {
+        area: f64,
+        normal: glam::DVec3,
+        centroid: glam::DVec3,
+    }
+    let mut groups: HashMap<[i64; 4], Group> = HashMap::new();
+    for (m, mesh) in scene.meshes.iter().enumerate() {
+        if scene.reflectors.iter().any(|r| r.mesh == m) {
+            continue;
+        }
+        for t in 0..mesh.triangle_count() {
+            let [a, b, c] = triangle(scene, m, t);
+            let cross = (b - a).cross(c - a);
+            let Some(normal) = cross.try_normalize() else {
+                continue;
+            };
+            let offset = -normal.dot(a);
+            let q = |x: f32| (x * 256.0).round() as i64;
+            let key = [
+                q(normal.x),
+                q(normal.y),
+                q(normal.z),
+                (offset / (2.0 * IN_PLANE_M)).round() as i64,
+            ];
+            let area = 0.5 * f64::from(cross.length());
+            let group = groups.entry(key).or_default();
+            group.area += area;
+            group.normal += normal.as_dvec3() * area;
+            group.centroid += ((a + b + c) / 3.0).as_dvec3() * area;
         }
     }
-    if !scene.views.iter().any(|v| v.name == "default") {
-        let floor_y = scene
-            .reflector
-            .filter(|r| r.plane.normal.y > FACING_COS)
-            .map_or(bounds.min.y, |r| -r.plane.offset);
-        if let Some(view) = frame_bounds(&bounds, floor_y) {
-            scene.views.push(view);
-        }
-    }
-    notes
+    // Largest first; equal areas (a symmetric scene's two walls) in the order of their keys,
+    // as the map's order is not the same from one run to the next.
+    let mut keys: Vec<&[i64; 4]> = groups.keys().collect();
+    keys.sort_unstable();
+    let mut regions: Vec<(Plane, f32)> = keys
+        .into_iter()
+        .filter_map(|key| {
+            let group = &groups[key];
+            let neighbours: f64 = [-1, 1]
+                .iter()
+                .filter_map(|d| groups.get(&[key[0], key[1], key[2], key[3] + d]))
+                .map(|g| g.area)
+                .sum();
+            let normal = group.normal.try_normalize()?.as_vec3();
+            let point = (group.centroid / group.area).as_vec3();
+            let plane = Plane::from_point_normal(point, normal)?;
+            Some((plane, (group.area + neighbours) as f32))
+        })
+        .collect();
+    regions.sort_by(|x, y| y.1.total_cmp(&x.1));
+    regions
 }
 
 /// Largest scene extent in metres the renderer frames well (its far plane is at 500 m).
@@ -153,7 +309,7 @@ pub fn normalize_units(scene: &mut Scene) -> Option<String> {
         view.eye *= factor;
         view.target *= factor;
     }
-    if let Some(reflector) = &mut scene.reflector {
+    for reflector in &mut scene.reflectors {
         reflector.plane.offset *= factor;
     }
     Some(format!(
@@ -168,17 +324,27 @@ fn explicit(
     plane: Plane,
     options: &FloorOptions,
     notes: &mut Vec<String>,
-) -> Option<(Plane, usize)> {
+) -> Option<usize> {
     let triangles = triangles_in_plane(scene, plane);
+    let number = scene.reflectors.len() + 1;
     if triangles.is_empty() {
-        notes.push("reflector: no scene triangles lie in the plane; added a quad in it".into());
-        add_quad(scene, bounds, plane, options).map(|mesh| (plane, mesh))
+        notes.push(format!(
+            "reflector {number}: no scene triangles lie in the plane {}; added a quad in it",
+            describe(plane)
+        ));
+        add_quad(scene, bounds, plane, options)
     } else {
         notes.push(format!(
-            "reflector: {} scene triangles lie in the plane",
-            triangles.len()
+            "reflector {number}: {} scene triangles lie in the plane {}",
+            triangles.len(),
+            describe(plane)
         ));
-        Some((plane, extract(scene, &triangles, "reflector")))
+        let name = if number == 1 {
+            "reflector".to_string()
+        } else {
+            format!("mirror {number}")
+        };
+        Some(extract(scene, &triangles, &name))
     }
 }
 
@@ -190,10 +356,15 @@ fn triangle(scene: &Scene, mesh: usize, t: usize) -> [Vec3; 3] {
     [0, 1, 2].map(|k| m.vertices[m.indices[t * 3 + k] as usize].position())
 }
 
-/// Triangles facing along `plane.normal` with all vertices within [`IN_PLANE_M`] of it.
+/// Triangles facing along `plane.normal` with all vertices within [`IN_PLANE_M`] of it, not
+/// already a reflector's.
 fn triangles_in_plane(scene: &Scene, plane: Plane) -> TriangleRefs {
     let mut found = Vec::new();
     for (m, mesh) in scene.meshes.iter().enumerate() {
+        // Another reflector's triangles stay its own.
+        if scene.reflectors.iter().any(|r| r.mesh == m) {
+            continue;
+        }
         for t in 0..mesh.triangle_count() {
             let [a, b, c] = triangle(scene, m, t);
             let facing = (b - a)
@@ -413,7 +584,7 @@ mod tests {
     fn object_without_floor_gets_a_ground_plane_touching_its_bottom() {
         let mut scene = cube_scene(0.25);
         let notes = prepare(&mut scene, &FloorOptions::default());
-        let reflector = scene.reflector.expect("reflector");
+        let reflector = scene.reflectors[0];
         assert_eq!(reflector.plane, Plane::y(0.25), "{notes:?}");
         assert_eq!(scene.meshes[reflector.mesh].name, "ground");
         // The cube is untouched: its bottom still lies on the plane, so it touches its mirror.
@@ -438,7 +609,7 @@ mod tests {
         floor.push_triangle(0, 2, 3);
         scene.meshes.push(floor);
         prepare(&mut scene, &FloorOptions::default());
-        let reflector = scene.reflector.expect("reflector");
+        let reflector = scene.reflectors[0];
         assert_eq!(reflector.plane, Plane::y(0.0));
         assert_eq!(scene.meshes[reflector.mesh].triangle_count(), 2);
         assert_eq!(
@@ -460,12 +631,12 @@ mod tests {
         prepare(
             &mut scene,
             &FloorOptions {
-                plane: PlaneChoice::Height(1.0),
+                planes: vec![PlaneChoice::Height(1.0)],
                 ..FloorOptions::default()
             },
         );
         // The cube's top face lies in y = 1 and faces up.
-        let reflector = scene.reflector.unwrap();
+        let reflector = scene.reflectors[0];
         assert_eq!(scene.meshes[reflector.mesh].triangle_count(), 2);
         assert_eq!(scene.meshes[0].triangle_count(), 10);
         scene.validate().unwrap();
@@ -475,11 +646,11 @@ mod tests {
         prepare(
             &mut scene,
             &FloorOptions {
-                plane: PlaneChoice::Plane(plane),
+                planes: vec![PlaneChoice::Plane(plane)],
                 ..FloorOptions::default()
             },
         );
-        let reflector = scene.reflector.unwrap();
+        let reflector = scene.reflectors[0];
         assert_eq!(scene.meshes[reflector.mesh].name, "ground");
         scene.validate().unwrap();
         for v in &scene.meshes[reflector.mesh].vertices {
@@ -511,7 +682,7 @@ mod tests {
     fn empty_scene_gets_no_reflector() {
         let mut scene = Scene::default();
         let notes = prepare(&mut scene, &FloorOptions::default());
-        assert!(scene.reflector.is_none());
+        assert!(scene.reflectors.is_empty());
         assert_eq!(notes.len(), 1);
     }
 }

@@ -1,10 +1,10 @@
 //! Scenes as plain CPU data, shared by the command line, the viewer and the tests.
 //!
 //! A [`Scene`] is a list of world-space triangle [`Mesh`]es, their [`Material`]s and
-//! [`Texture`]s, at most one planar [`Reflector`] (the glossy floor of the paper) and a set of
-//! [`NamedView`]s. Nothing here knows about the GPU beyond the [`Vertex`] layout, so the same data
+//! [`Texture`]s, planar [`Reflector`]s (the glossy floor of the paper first, then any further
+//! mirrors) and a set of [`NamedView`]s. Nothing here knows about the GPU beyond the [`Vertex`] layout, so the same data
 //! can come from the procedural [`cathedral`] (the test scene of Fuhrmann, Tobler and Maierhofer
-//! 2004) or from a glTF 2.0 file ([`gltf`]), which [`floor`] then gives a reflector.
+//! 2004) or from a glTF 2.0 file ([`gltf`]), which [`floor`] then gives its reflectors.
 //!
 //! Conventions: metres, right-handed, +y up, counter-clockwise front faces, vertex normals of unit
 //! length pointing out of the front face.

@@ -408,7 +408,7 @@ impl Aabb {
     }
 }
 
-/// A complete scene: geometry, materials, textures, the reflector and named views.
+/// A complete scene: geometry, materials, textures, the reflectors and named views.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Scene {
     /// Human-readable name.
@@ -419,8 +419,10 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Textures, referenced by [`Material::base_color_texture`].
     pub textures: Vec<Texture>,
-    /// The glossy planar reflector, if the scene has one.
-    pub reflector: Option<Reflector>,
+    /// The glossy planar reflectors, each with its own mesh; the first is the scene's floor
+    /// where it has one (the paper's reflector), the others are further mirrors (a wall, a table
+    /// top: see [`crate::floor`]).
+    pub reflectors: Vec<Reflector>,
     /// Named cameras; the first one is the default.
     pub views: Vec<NamedView>,
 }
@@ -434,21 +436,28 @@ impl Scene {
         self.meshes.iter().map(Mesh::triangle_count).sum()
     }
 
-    /// Triangle count of the reflector mesh (0 without a reflector or with an invalid index).
+    /// The first reflector: the scene's floor where it has one.
+    pub fn reflector(&self) -> Option<&Reflector> {
+        self.reflectors.first()
+    }
+
+    /// Triangle count of all reflector meshes (those with a valid index).
     pub fn reflector_triangle_count(&self) -> usize {
-        self.reflector
-            .and_then(|r| self.meshes.get(r.mesh))
-            .map_or(0, Mesh::triangle_count)
+        self.reflectors
+            .iter()
+            .filter_map(|r| self.meshes.get(r.mesh))
+            .map(Mesh::triangle_count)
+            .sum()
     }
 
-    /// The reflector mesh, if there is a reflector and its index is valid.
+    /// The first reflector's mesh, if there is a reflector and its index is valid.
     pub fn reflector_mesh(&self) -> Option<&Mesh> {
-        self.reflector.and_then(|r| self.meshes.get(r.mesh))
+        self.reflector().and_then(|r| self.meshes.get(r.mesh))
     }
 
-    /// The glTF PBR factors of the reflector's material: `Some` where the reflector is made of
-    /// a glTF file's own triangles (see [`crate::floor`]), `None` for the cathedral, an added
-    /// ground plane, or no reflector.
+    /// The glTF PBR factors of the first reflector's material: `Some` where the reflector is
+    /// made of a glTF file's own triangles (see [`crate::floor`]), `None` for the cathedral, an
+    /// added ground plane, or no reflector.
     pub fn floor_pbr(&self) -> Option<FloorPbr> {
         let mesh = self.reflector_mesh()?;
         let material = self.materials.get(mesh.material)?;
@@ -525,7 +534,7 @@ impl Scene {
             hash.write(&texture.height.to_le_bytes());
             hash.write(&texture.rgba8);
         }
-        if let Some(reflector) = self.reflector {
+        for reflector in &self.reflectors {
             hash.write(bytemuck::cast_slice(&reflector.plane.normal.to_array()));
             hash.write(&reflector.plane.offset.to_le_bytes());
             hash.write(&(reflector.mesh as u64).to_le_bytes());
@@ -543,8 +552,8 @@ impl Scene {
     }
 
     /// Checks internal consistency: triangle lists with indices in range, finite vertex data,
-    /// valid material and texture indices, texture byte sizes, a planar reflector with a valid
-    /// mesh index and unit normal, and usable, uniquely named views.
+    /// valid material and texture indices, texture byte sizes, planar reflectors with valid and
+    /// distinct mesh indices and unit normals, and usable, uniquely named views.
     pub fn validate(&self) -> Result<(), SceneError> {
         for texture in &self.textures {
             let expected_bytes = texture.expected_byte_len();
@@ -587,8 +596,16 @@ impl Scene {
         for mesh in &self.meshes {
             validate_mesh(mesh, self.materials.len())?;
         }
-        if let Some(reflector) = self.reflector {
-            self.validate_reflector(reflector)?;
+        for (i, reflector) in self.reflectors.iter().enumerate() {
+            self.validate_reflector(*reflector)?;
+            if self.reflectors[..i]
+                .iter()
+                .any(|r| r.mesh == reflector.mesh)
+            {
+                return Err(SceneError::SharedReflectorMesh {
+                    mesh: reflector.mesh,
+                });
+            }
         }
         for (i, view) in self.views.iter().enumerate() {
             view.validate()?;

@@ -78,7 +78,7 @@ fn every_mesh_is_textured() {
 #[test]
 fn floor_is_the_flat_upward_reflector_covering_the_hall() {
     let scene = build(1.0);
-    let reflector = scene.reflector.expect("has a reflector");
+    let reflector = *scene.reflector().expect("has a reflector");
     assert_eq!(reflector.mesh, FLOOR_MESH);
     assert_eq!(reflector.plane.normal, Vec3::Y);
     assert_eq!(reflector.plane.offset, 0.0);

@@ -246,7 +246,7 @@ fn the_floor_pbr_factors_come_from_the_gltf_floor_only() {
     );
     let mut loaded = load(&doc);
     prepare(&mut loaded.scene, &FloorOptions::default());
-    assert!(loaded.scene.reflector.is_some());
+    assert!(!loaded.scene.reflectors.is_empty());
     assert_eq!(loaded.scene.floor_pbr(), None);
 
     let cathedral = glossy_scene::cathedral::cathedral(&Default::default()).unwrap();

@@ -21,7 +21,7 @@ fn load_field(count: u32, segments: u32, rings: u32, budget_s: f64) {
     assert_eq!(loaded.scene.triangle_count() as u64, triangles);
     prepare(&mut loaded.scene, &FloorOptions::default());
     loaded.scene.validate().unwrap();
-    let reflector = loaded.scene.reflector.unwrap();
+    let reflector = loaded.scene.reflectors[0];
     // The spheres rest on y = 0 (up to the tessellation's lowest ring).
     assert!(reflector.plane.offset.abs() < 1e-3, "{reflector:?}");
     println!("{triangles} triangles loaded in {load_s:.2} s");

@@ -123,7 +123,7 @@ fn sample_objects_and_scenes_load_with_triangles_and_a_floor() {
                             path.display()
                         ));
                     }
-                    if scene.reflector.is_none() || scene.view("default").is_err() {
+                    if scene.reflectors.is_empty() || scene.view("default").is_err() {
                         problems.push(format!("{}: no reflector or default view", path.display()));
                     }
                 }

@@ -14,8 +14,8 @@ use crate::screenshot;
 use crate::ui::{self, Display, Settings, FRAME_HISTORY};
 use crate::{resize_cycle, Outcome, Script, ViewerConfig, ViewerError};
 use glossy_renderer::{
-    camera_for_view, read_texture, reflector_plane, FrameReport, Gpu, GpuScene, GpuTimer, Mode,
-    RenderError, Renderer, OFFSCREEN_FORMAT,
+    camera_for_view, read_texture, FrameReport, Gpu, GpuScene, GpuTimer, Mode, RenderError,
+    Renderer, OFFSCREEN_FORMAT,
 };
 use glossy_scene::Scene;
 use std::collections::{HashSet, VecDeque};
@@ -35,9 +35,6 @@ const STALL_TIMEOUT: Duration = Duration::from_secs(120);
 /// Every this many frames the renderer's passes are timed on the GPU: reading the timestamps
 /// waits for the frame, so timing every frame would stall the pipeline.
 const TIMING_INTERVAL: u64 = 4;
-/// Passes the timer has room for: `main` and the reflector's four, or a peer technique's
-/// (accum-16 times 33); as many as `glossy bench` allows.
-const TIMED_PASSES: u32 = 64;
 /// Orbit and look speed, radians per pixel of mouse movement.
 const TURN_RAD_PER_PX: f32 = 0.005;
 /// The frame after which the report's first memory sample is taken: late enough that the
@@ -399,7 +396,7 @@ impl App {
                 renderer,
             }
         });
-        let timer = GpuTimer::new(&gpu.device, &gpu.queue, TIMED_PASSES);
+        let timer = GpuTimer::new(&gpu.device, &gpu.queue, GpuTimer::FRAME_CAPACITY);
         self.gpu_note = timer
             .is_none()
             .then(|| "no GPU pass times: the adapter lacks timestamp queries".into());
@@ -664,7 +661,6 @@ impl App {
 
         // The scene.
         let camera = camera_for_view(&self.camera.to_view(), size);
-        let plane = reflector_plane(&self.scene);
         let options = self.settings.render_options();
         // Time this frame's passes when the panel can show them.
         let timer = gfx
@@ -679,7 +675,6 @@ impl App {
             queue,
             &mut encoder,
             &gfx.scene_gpu,
-            plane,
             &camera,
             &frame_view,
             size,
@@ -710,7 +705,6 @@ impl App {
                     queue,
                     &mut encoder,
                     &gfx.scene_gpu,
-                    plane,
                     &camera,
                     &frame_view,
                     size,
@@ -770,6 +764,15 @@ impl App {
                 }
                 _ => Vec::new(),
             };
+            // Above the reflector drawn first (the largest on screen), else the scene's first.
+            let reflectors = gfx.scene_gpu.reflectors();
+            let plane = self
+                .report
+                .as_ref()
+                .and_then(|r| r.reflectors.first())
+                .and_then(|r| reflectors.get(r.index))
+                .or(reflectors.first())
+                .map(|r| r.plane);
             let eye_height_m = match plane {
                 Some(p) => p.height_of(self.camera.eye),
                 None => self.camera.eye.y,
@@ -1088,7 +1091,7 @@ fn empty_scene() -> Scene {
         meshes: Vec::new(),
         materials: Vec::new(),
         textures: Vec::new(),
-        reflector: None,
+        reflectors: Vec::new(),
         views: Vec::new(),
     }
 }

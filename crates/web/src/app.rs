@@ -12,9 +12,7 @@ use crate::config::{BackendPref, PageConfig};
 use crate::scene::{self, LoadedScene};
 use glossy_renderer::blit::{Blit, BlitParams};
 use glossy_renderer::camera::{fly_speed_mps, Camera};
-use glossy_renderer::{
-    camera_for_view, reflector_plane, Gpu, GpuScene, Mode, Readback, Renderer, OFFSCREEN_FORMAT,
-};
+use glossy_renderer::{camera_for_view, Gpu, GpuScene, Mode, Readback, Renderer, OFFSCREEN_FORMAT};
 use glossy_scene::{NamedView, Scene, SceneLimits};
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -261,7 +259,6 @@ impl State {
                 queue,
                 &mut encoder,
                 &self.gpu_scene,
-                reflector_plane(&self.scene),
                 &camera,
                 &frame_view,
                 size,

@@ -100,7 +100,7 @@ mod tests {
     fn the_cathedral_has_the_paper_view_and_a_reflector() {
         let loaded = cathedral().unwrap();
         assert!(loaded.scene.view("paper").is_ok());
-        assert!(loaded.scene.reflector.is_some());
+        assert!(!loaded.scene.reflectors.is_empty());
     }
 
     #[test]
@@ -143,7 +143,7 @@ mod tests {
         );
         let loaded =
             gltf_from_bytes("triangle.gltf", json.as_bytes(), &SceneLimits::default()).unwrap();
-        assert!(loaded.scene.reflector.is_some());
+        assert!(!loaded.scene.reflectors.is_empty());
         assert!(!loaded.scene.views.is_empty());
     }
 }

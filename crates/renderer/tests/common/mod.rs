@@ -5,8 +5,8 @@
 use glam::{Mat4, Vec3};
 use glossy_reflect::CameraView;
 use glossy_renderer::{
-    camera_for_view, reflector_plane, render_to_image, BackendChoice, FrameReport, Gpu, GpuScene,
-    RenderOptions, Renderer, OFFSCREEN_FORMAT,
+    camera_for_view, render_to_image, BackendChoice, FrameReport, Gpu, GpuScene, RenderOptions,
+    Renderer, OFFSCREEN_FORMAT,
 };
 use glossy_scene::{primitives, Material, NamedView, Plane, Reflector, Scene};
 use image::RgbaImage;
@@ -38,16 +38,7 @@ pub fn render(
     let gpu_scene =
         GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), scene).expect("scene upload");
     let camera = camera_for_view(view, size);
-    render_to_image(
-        gpu,
-        &mut renderer,
-        &gpu_scene,
-        reflector_plane(scene),
-        &camera,
-        size,
-        options,
-    )
-    .expect("render")
+    render_to_image(gpu, &mut renderer, &gpu_scene, &camera, size, options).expect("render")
 }
 
 /// The cathedral, built once per test binary.
@@ -81,10 +72,10 @@ pub fn box_scene(boxes: &[(Vec3, Vec3, [f32; 3])], views: Vec<NamedView>) -> Sce
         meshes,
         materials,
         textures: Vec::new(),
-        reflector: Some(Reflector {
+        reflectors: vec![Reflector {
             plane: Plane::y(0.0),
             mesh: 0,
-        }),
+        }],
         views,
     }
 }
@@ -114,6 +105,25 @@ pub fn project(view: &NamedView, size: [u32; 2], p_world: Vec3) -> [f32; 2] {
 /// The mirror image of `p` in the floor y = 0.
 pub fn mirrored(p: Vec3) -> Vec3 {
     Mat4::from_scale(Vec3::new(1.0, -1.0, 1.0)).transform_point3(p)
+}
+
+/// Centroid of the pixels brighter than `threshold` within `radius` of `around`.
+pub fn bright_centroid(
+    image: &RgbaImage,
+    around: [f32; 2],
+    radius: f32,
+    threshold: f32,
+) -> Option<[f32; 2]> {
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+    for (x, y, _) in image.enumerate_pixels() {
+        let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
+        if (cx - around[0]).hypot(cy - around[1]) <= radius && value(image, x, y) > threshold {
+            sx += cx;
+            sy += cy;
+            n += 1.0;
+        }
+    }
+    (n > 0.0).then(|| [sx / n, sy / n])
 }
 
 /// Luminance-ish value of a pixel in [0, 1] (sRGB-encoded average).

@@ -161,10 +161,10 @@ pub fn cathedral(options: &CathedralOptions) -> Result<Scene, SceneError> {
         meshes,
         materials: materials(),
         textures: textures(),
-        reflector: Some(Reflector {
+        reflectors: vec![Reflector {
             plane: Plane::y(0.0),
             mesh: FLOOR_MESH,
-        }),
+        }],
         views: views(),
     };
     scene.validate()?;

@@ -236,7 +236,7 @@ pub fn load_bytes(
             .collect(),
         materials,
         textures,
-        reflector: None,
+        reflectors: Vec::new(),
         views,
     };
     if scene.triangle_count() == 0 && (!roots.is_empty() || loose_meshes) {
