@@ -555,31 +555,7 @@ fn parse_fov(s: &str) -> Result<f32, String> {
 
 /// `auto`, `y=H` or `a,b,c,d` (see `--plane`).
 pub fn parse_plane(s: &str) -> Result<glossy_scene::floor::PlaneChoice, String> {
-    use glossy_scene::floor::PlaneChoice;
-    let s = s.trim();
-    if s == "auto" {
-        return Ok(PlaneChoice::Auto);
-    }
-    if let Some(height) = s.strip_prefix("y=") {
-        return Ok(PlaneChoice::Height(parse_f32(height, "plane height")?));
-    }
-    let parts: Vec<&str> = s.split(',').collect();
-    if parts.len() != 4 {
-        return Err(format!("plane `{s}` is not `auto`, `y=H` or `a,b,c,d`"));
-    }
-    let mut v = [0.0f32; 4];
-    for (slot, part) in v.iter_mut().zip(parts) {
-        *slot = parse_f32(part, "plane coefficient")?;
-    }
-    let normal = Vec3::new(v[0], v[1], v[2]);
-    let length = normal.length();
-    if !(length > 1e-6 && length.is_finite()) {
-        return Err(format!("plane `{s}`: (a, b, c) must not be zero"));
-    }
-    Ok(PlaneChoice::Plane(glossy_scene::Plane {
-        normal: normal / length,
-        offset: v[3] / length,
-    }))
+    s.parse()
 }
 
 /// `r,g,b`, each in [0, 1].

@@ -239,3 +239,49 @@ fn bench_reports_culling_counters() {
     assert!(main > 0.0 && main < scene, "{mirror}");
     assert!(reflected > 0.0 && reflected < scene, "{mirror}");
 }
+
+#[test]
+fn sweep_reflectors_adds_visible_reflectors_and_hidden_ones_cost_no_pass() {
+    let dir = temp_dir("bench_reflectors");
+    let json_path = dir.join("bench.json");
+    let output = glossy(&[
+        "bench",
+        "--modes",
+        "none,glossy-128",
+        "--size",
+        "64x48",
+        "--detail",
+        "0.25",
+        "--frames",
+        "1",
+        "--warmup",
+        "0",
+        "--sweep",
+        "reflectors",
+        "--json",
+        json_path.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{:?}", errors(&output));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
+    assert_eq!(json["sweep"], "reflectors");
+    let runs = json["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 5, "1, 2, 4, 8 and the hidden case");
+    let drawn: Vec<f64> = runs
+        .iter()
+        .map(|run| number(&run["modes"][1]["culling"], "reflectors_drawn"))
+        .collect();
+    // More reflectors asked for never draws fewer; 8 asked draws more than 1.
+    assert!(drawn[..4].windows(2).all(|w| w[0] <= w[1]), "{drawn:?}");
+    assert!(drawn[3] > drawn[0], "{drawn:?}");
+    let hidden = &runs[4];
+    assert_eq!(hidden["reflectors"]["behind_camera"], 4);
+    let culling = &hidden["modes"][1]["culling"];
+    assert_eq!(number(culling, "reflectors_drawn"), 1.0, "{culling}");
+    assert_eq!(number(culling, "reflectors_hidden"), 4.0, "{culling}");
+    // `none` draws no reflector at all.
+    assert_eq!(
+        number(&hidden["modes"][0]["culling"], "reflectors_drawn"),
+        0.0
+    );
+}

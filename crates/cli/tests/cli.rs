@@ -205,3 +205,55 @@ fn a_floor_out_of_view_costs_no_mirrored_pass() {
     }
     assert!(images[0] == images[1], "culling changed the image");
 }
+
+#[test]
+fn a_reflector_behind_the_camera_costs_no_pass_and_a_wall_mirror_does() {
+    let dir = temp_dir("reflectors");
+    // The paper view stands at z = -2 looking down the nave (-z). z = 1 facing -z is behind it;
+    // the aisle wall x = -8.5 facing +x is in view.
+    let cases: [(&str, &[&str], usize, u64); 3] = [
+        ("floor", &[], 1, 0),
+        ("behind", &["--plane", "auto", "--plane", "0,0,-1,1"], 1, 1),
+        ("wall", &["--plane", "auto", "--plane", "1,0,0,8.5"], 2, 0),
+    ];
+    for (name, planes, drawn, hidden) in cases {
+        let out = dir.join(format!("{name}.png"));
+        let stats = dir.join(format!("{name}.json"));
+        let mut args = vec![
+            "render",
+            "--size",
+            "96x64",
+            "--detail",
+            "0.25",
+            "--mode",
+            "mirror",
+            "--out",
+            out.to_str().unwrap(),
+            "--stats",
+            stats.to_str().unwrap(),
+        ];
+        args.extend_from_slice(planes);
+        let output = glossy(&args);
+        assert!(output.status.success(), "{name}: {:?}", errors(&output));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        let culling = &json["culling"];
+        let reflectors = culling["reflectors"].as_array().unwrap();
+        assert_eq!(reflectors.len(), drawn, "{name}: {culling}");
+        assert_eq!(
+            culling["reflectors_skipped"]["hidden"], hidden,
+            "{name}: {culling}"
+        );
+        for r in reflectors {
+            assert!(
+                r["reflected"]["triangles"].as_u64().unwrap() > 0,
+                "{name}: {r}"
+            );
+        }
+    }
+    let floor = image::open(dir.join("floor.png")).unwrap().to_rgba8();
+    let behind = image::open(dir.join("behind.png")).unwrap().to_rgba8();
+    let wall = image::open(dir.join("wall.png")).unwrap().to_rgba8();
+    assert!(floor == behind, "a reflector out of view changed the image");
+    assert!(floor != wall, "the wall mirror changed nothing");
+}

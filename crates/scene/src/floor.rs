@@ -29,6 +29,46 @@ pub enum PlaneChoice {
     Plane(Plane),
 }
 
+impl std::str::FromStr for PlaneChoice {
+    type Err = String;
+
+    /// `auto`, `y=H` (the horizontal plane at H metres, facing up) or `a,b,c,d` (the plane
+    /// ax + by + cz + d = 0, facing (a, b, c); normalised here).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let number = |part: &str, what: &str| -> Result<f32, String> {
+            match part.trim().parse::<f32>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(_) => Err(format!("{what} `{part}` is not finite")),
+                Err(_) => Err(format!("{what} `{part}` is not a number")),
+            }
+        };
+        let s = s.trim();
+        if s == "auto" {
+            return Ok(PlaneChoice::Auto);
+        }
+        if let Some(height) = s.strip_prefix("y=") {
+            return Ok(PlaneChoice::Height(number(height, "plane height")?));
+        }
+        let parts: Vec<&str> = s.split(',').collect();
+        if parts.len() != 4 {
+            return Err(format!("plane `{s}` is not `auto`, `y=H` or `a,b,c,d`"));
+        }
+        let mut v = [0.0f32; 4];
+        for (slot, part) in v.iter_mut().zip(parts) {
+            *slot = number(part, "plane coefficient")?;
+        }
+        let normal = Vec3::new(v[0], v[1], v[2]);
+        let length = normal.length();
+        if !(length > 1e-6 && length.is_finite()) {
+            return Err(format!("plane `{s}`: (a, b, c) must not be zero"));
+        }
+        Ok(PlaneChoice::Plane(Plane {
+            normal: normal / length,
+            offset: v[3] / length,
+        }))
+    }
+}
+
 /// How to place the reflectors.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FloorOptions {

@@ -488,6 +488,46 @@ impl App {
         }
     }
 
+    /// Adds a reflector in `add`'s plane (the scene's triangles in it, else a quad) or removes
+    /// reflector `remove` (its triangles stay, as a plain surface), and uploads the scene again.
+    fn edit_reflectors(
+        &mut self,
+        add: Option<glossy_scene::floor::PlaneChoice>,
+        remove: Option<usize>,
+    ) {
+        let mut scene = self.scene.clone();
+        let mut notes = Vec::new();
+        if let Some(i) = remove.filter(|&i| i < scene.reflectors.len()) {
+            scene.reflectors.remove(i);
+            notes.push(format!("removed reflector {}", i + 1));
+        }
+        if let Some(choice) = add {
+            let options = glossy_scene::floor::FloorOptions {
+                planes: vec![choice],
+                ..Default::default()
+            };
+            notes.extend(glossy_scene::floor::add_reflectors(&mut scene, &options));
+        }
+        let Some(gfx) = self.gfx.as_mut() else {
+            return;
+        };
+        match GpuScene::new(
+            &gfx.gpu.device,
+            &gfx.gpu.queue,
+            gfx.renderer.pipelines(),
+            &scene,
+        ) {
+            Ok(scene_gpu) => {
+                gfx.scene_gpu = scene_gpu;
+                self.scene = scene;
+                // The switches follow reflector indices, which an edit moves.
+                self.settings.options.disabled_reflectors = 0;
+                self.message = notes.join("; ");
+            }
+            Err(e) => self.message = format!("cannot change the reflectors: {e}"),
+        }
+    }
+
     fn load_dropped(&mut self, path: &std::path::Path) {
         let Some(loader) = self.config.loader.as_mut() else {
             self.message = format!(
@@ -779,6 +819,8 @@ impl App {
             };
             let adapter = gfx.gpu.info.name.clone();
             let backend = gfx.gpu.backend_name();
+            let reflector_planes: Vec<glossy_scene::Plane> =
+                self.scene.reflectors.iter().map(|r| r.plane).collect();
             let info = ui::Info {
                 adapter: &adapter,
                 backend: &backend,
@@ -794,6 +836,7 @@ impl App {
                 report: self.report.as_ref(),
                 message: &self.message,
                 plane_segments: &segments,
+                reflectors: &reflector_planes,
             };
             let raw = egui_gfx.state.take_egui_input(&gfx.window);
             let ppp = egui_gfx.ctx.pixels_per_point();
@@ -932,6 +975,12 @@ impl App {
         }
         if actions.frame_scene {
             self.camera.frame(&self.scene.bounds());
+        }
+        if let Some(note) = actions.note {
+            self.message = note;
+        }
+        if actions.add_reflector.is_some() || actions.remove_reflector.is_some() {
+            self.edit_reflectors(actions.add_reflector, actions.remove_reflector);
         }
         self.advance_script(size);
         if self.script.as_ref().is_some_and(|s| s.done) {

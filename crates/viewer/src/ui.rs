@@ -66,6 +66,8 @@ pub struct Settings {
     pub show_planes: bool,
     /// Present with vsync.
     pub vsync: bool,
+    /// The panel's "add a reflector" field: `y=H` or `a,b,c,d`.
+    pub new_plane: String,
 }
 
 impl Settings {
@@ -91,6 +93,7 @@ impl Settings {
             display,
             show_planes,
             vsync,
+            new_plane: String::new(),
         }
     }
 
@@ -144,6 +147,8 @@ pub struct Info<'a> {
     pub message: &'a str,
     /// Segments of the attenuation planes in window pixels, when shown.
     pub plane_segments: &'a [Segment],
+    /// The scene's reflectors' planes, in the scene's order.
+    pub reflectors: &'a [glossy_scene::Plane],
 }
 
 /// What the user asked for in the panel this frame.
@@ -155,6 +160,12 @@ pub struct Actions {
     pub frame_scene: bool,
     /// Write a screenshot.
     pub screenshot: bool,
+    /// Add a reflector in this plane.
+    pub add_reflector: Option<glossy_scene::floor::PlaneChoice>,
+    /// Remove the scene's reflector with this index (its triangles stay, as a plain surface).
+    pub remove_reflector: Option<usize>,
+    /// A message for the panel (a plane that does not parse).
+    pub note: Option<String>,
 }
 
 /// Draws the panel (and the plane lines) and applies its edits to `settings` and `camera`.
@@ -184,6 +195,8 @@ pub fn panel(
                 camera_section(ui, camera, info, &mut actions);
                 ui.separator();
                 reflection_section(ui, settings);
+                ui.separator();
+                reflectors_section(ui, settings, info, &mut actions);
                 ui.separator();
                 debug_section(ui, settings);
                 ui.separator();
@@ -308,6 +321,71 @@ fn reflection_section(ui: &mut egui::Ui, settings: &mut Settings) {
     });
     ui.checkbox(&mut options.floor_texture, "floor texture");
     ui.checkbox(&mut options.lit, "lit");
+}
+
+/// The scene's reflectors: each one's plane and what the last frame did with it, a switch
+/// and a remove button per reflector, the per-frame cap, and a field to add one.
+fn reflectors_section(
+    ui: &mut egui::Ui,
+    settings: &mut Settings,
+    info: &Info<'_>,
+    actions: &mut Actions,
+) {
+    let options = &mut settings.options;
+    ui.label(format!("reflectors: {}", info.reflectors.len()));
+    for (i, plane) in info.reflectors.iter().enumerate() {
+        let drawn = info
+            .report
+            .and_then(|r| r.reflectors.iter().position(|d| d.index == i));
+        let n = plane.normal;
+        ui.horizontal(|ui| {
+            // The renderer's switches are a 64-bit mask; further reflectors stay on.
+            let bit = (i < 64).then(|| 1u64 << i);
+            let mut on = bit.is_none_or(|b| options.disabled_reflectors & b == 0);
+            let toggle = ui.checkbox(&mut on, format!("{}", i + 1));
+            if let (true, Some(b)) = (toggle.changed(), bit) {
+                options.disabled_reflectors ^= b;
+            }
+            ui.label(format!(
+                "({:.2}, {:.2}, {:.2}) · p = {:.2}",
+                n.x, n.y, n.z, plane.offset
+            ));
+            ui.label(match drawn {
+                Some(k) => format!("drawn {}", k + 1),
+                None => "not drawn".into(),
+            });
+            if ui.small_button("remove").clicked() {
+                actions.remove_reflector = Some(i);
+            }
+        });
+    }
+    if let Some(report) = info.report {
+        let s = report.reflectors_skipped;
+        ui.small(format!(
+            "skipped: {} off screen, {} seen from behind, {} over the cap, {} switched off",
+            s.hidden, s.behind, s.over_cap, s.disabled
+        ));
+    }
+    ui.add(
+        egui::Slider::new(
+            &mut options.max_reflectors,
+            1..=glossy_renderer::MAX_REFLECTORS,
+        )
+        .text("at most per frame"),
+    );
+    ui.horizontal(|ui| {
+        ui.add(
+            egui::TextEdit::singleline(&mut settings.new_plane)
+                .hint_text("y=H or a,b,c,d")
+                .desired_width(120.0),
+        );
+        if ui.button("add reflector").clicked() {
+            match settings.new_plane.parse() {
+                Ok(choice) => actions.add_reflector = Some(choice),
+                Err(e) => actions.note = Some(e),
+            }
+        }
+    });
 }
 
 /// The GGX model's material: roughness (GGX alpha, glTF's perceptual roughness squared; a
