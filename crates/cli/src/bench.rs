@@ -1060,8 +1060,8 @@ fn csv(report: &BenchReport) -> String {
     out
 }
 
-/// Frame time per mode against the sweep's variable (for `reflectors`, the reflectors drawn
-/// per frame on the visible runs; the out-of-view run is in the table).
+/// Frame time per mode against the sweep's variable (for `reflectors`, the reflectors the
+/// run's modes drew per frame, on the visible runs; the out-of-view run is in the table).
 fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
     let sweep = report.sweep.as_deref();
     let mut names: Vec<&str> = Vec::new();
@@ -1072,12 +1072,14 @@ fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
             }
         }
     }
-    let x_of = |run: &RunReport, mode: &ModeReport| match sweep {
+    let x_of = |run: &RunReport| match sweep {
         Some("size") => Some(f64::from(run.size[0]) * f64::from(run.size[1]) / 1e6),
-        Some("reflectors") => run
-            .reflectors
-            .filter(|c| c.behind_camera == 0)
-            .map(|_| mode.culling.reflectors_drawn),
+        Some("reflectors") => run.reflectors.filter(|c| c.behind_camera == 0).map(|_| {
+            run.modes
+                .iter()
+                .map(|m| m.culling.reflectors_drawn)
+                .fold(0.0, f64::max)
+        }),
         _ => Some(run.triangles_scene as f64 / 1e3),
     };
     let series: Vec<glossy_plot::Series> = names
@@ -1087,20 +1089,28 @@ fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
                 *name,
                 report.runs.iter().filter_map(|run| {
                     let m = run.modes.iter().find(|m| m.name == *name)?;
-                    Some((x_of(run, m)?, m.frame_ms_median))
+                    Some((x_of(run)?, m.frame_ms_median))
                 }),
             )
         })
         .collect();
-    let (variable, x_axis) = match sweep {
-        Some("size") => ("image size", glossy_plot::Axis::log("megapixels")),
+    let frame_ms = "median frame time (ms)";
+    let (variable, x_axis, y_axis) = match sweep {
+        Some("size") => (
+            "image size",
+            glossy_plot::Axis::log("megapixels"),
+            glossy_plot::Axis::log(frame_ms),
+        ),
+        // Times within a factor of two: a linear axis, starting at zero, reads better.
         Some("reflectors") => (
             "reflectors",
-            glossy_plot::Axis::linear("reflectors drawn per frame"),
+            glossy_plot::Axis::linear("reflectors drawn per frame (glossy modes)"),
+            glossy_plot::Axis::linear(frame_ms),
         ),
         _ => (
             "scene triangles",
             glossy_plot::Axis::log("scene triangles (thousands)"),
+            glossy_plot::Axis::log(frame_ms),
         ),
     };
     // The adapter's name without its parenthesised details keeps the title inside the image.
@@ -1108,7 +1118,7 @@ fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
     let chart = glossy_plot::Chart::new(
         format!("glossy bench, {adapter}: frame time against {variable}"),
         x_axis,
-        glossy_plot::Axis::log("median frame time (ms)"),
+        y_axis,
     );
     glossy_plot::line_chart_png(path, &chart, &series).context("drawing the plot")
 }
