@@ -197,6 +197,10 @@ pub struct SceneArgs {
     /// subfolders (absolute paths, `..`, symlinks leading out). Only for trusted files.
     #[arg(long)]
     pub allow_outside_uris: bool,
+    /// Reflection LOD: the cathedral at this detail (as --detail) in the glossy reflections'
+    /// mirrored passes, whose blur hides the coarser geometry (not in mode mirror or the peers).
+    #[arg(long, value_parser = parse_detail)]
+    pub reflection_lod: Option<f32>,
     /// Tessellation of the cathedral: 1 is the paper's 40,250 triangles, roughly proportional.
     #[arg(long, default_value_t = 1.0, value_parser = parse_detail)]
     pub detail: f32,

@@ -4,7 +4,7 @@ use crate::args::RenderArgs;
 use crate::scene_args;
 use anyhow::{bail, Context, Result};
 use glossy_reflect::{Attenuation, ClipMethod, ReflectionModel};
-use glossy_renderer::{camera_for_view, render_to_image, Gpu, GpuScene, Renderer};
+use glossy_renderer::{camera_for_view, render_to_image, Gpu, Renderer};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -112,7 +112,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         glossy_renderer::OFFSCREEN_FORMAT,
         options.clip_method,
     )?;
-    let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), &scene)?;
+    let gpu_scene = scene_args::upload(&gpu, renderer.pipelines(), &scene, &args.scene)?;
     let setup_ms = start.elapsed().as_secs_f64() * 1e3;
     let camera = camera_for_view(&view, args.size);
     if scene_args::simulate_device_loss() {

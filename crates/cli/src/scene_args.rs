@@ -25,25 +25,17 @@ const DEFAULT_FOV_DEG: f32 = 60.0;
 /// `note:` line. Textures are kept within [`SceneLimits::default`] (8192 pixels per side, what
 /// every desktop adapter takes); [`fit_to_adapter`] then checks the scene against the adapter.
 pub fn load_scene(args: &SceneArgs) -> Result<Scene> {
-    let floor = FloorOptions {
-        planes: args.reflector_planes.clone(),
-        max_reflectors: args.max_reflectors.map(|n| n as usize),
-        color_srgb: args.floor_color,
-    };
+    let floor = floor_options(args);
     if args.scene == "cathedral" {
         if args.gltf_scene.is_some() {
             bail!("--gltf-scene applies to glTF files; the cathedral is one scene");
         }
-        let options = glossy_scene::cathedral::CathedralOptions {
-            detail: args.detail,
-        };
-        let mut scene =
-            glossy_scene::cathedral::cathedral(&options).context("building the cathedral")?;
-        for note in floor::add_reflectors(&mut scene, &floor) {
-            eprintln!("note: cathedral: {note}");
-        }
+        let scene = cathedral(args.detail, &floor, true)?;
         warn_over_cap(&scene, args);
         return Ok(scene);
+    }
+    if args.reflection_lod.is_some() {
+        bail!("--reflection-lod takes the cathedral's detail levels; a glTF file has none");
     }
     let path = Path::new(&args.scene);
     if !path.exists() {
@@ -81,6 +73,46 @@ pub fn load_scene(args: &SceneArgs) -> Result<Scene> {
     fit(&mut scene, &SceneLimits::default())?;
     warn_over_cap(&scene, args);
     Ok(scene)
+}
+
+/// The reflector flags.
+fn floor_options(args: &SceneArgs) -> FloorOptions {
+    FloorOptions {
+        planes: args.reflector_planes.clone(),
+        max_reflectors: args.max_reflectors.map(|n| n as usize),
+        color_srgb: args.floor_color,
+    }
+}
+
+/// The cathedral at `detail` with the reflectors of `floor` (notes on stderr with `notes`).
+fn cathedral(detail: f32, floor: &FloorOptions, notes: bool) -> Result<Scene> {
+    let options = glossy_scene::cathedral::CathedralOptions { detail };
+    let mut scene =
+        glossy_scene::cathedral::cathedral(&options).context("building the cathedral")?;
+    for note in floor::add_reflectors(&mut scene, floor) {
+        if notes {
+            eprintln!("note: cathedral: {note}");
+        }
+    }
+    Ok(scene)
+}
+
+/// Uploads `scene` for `pipelines`, with its reflection LOD where `--reflection-lod` asks for
+/// one (the cathedral at that detail, with the same reflector flags).
+pub fn upload(
+    gpu: &glossy_renderer::Gpu,
+    pipelines: &glossy_renderer::ScenePipelines,
+    scene: &Scene,
+    args: &SceneArgs,
+) -> Result<glossy_renderer::GpuScene> {
+    let mut gpu_scene = glossy_renderer::GpuScene::new(&gpu.device, &gpu.queue, pipelines, scene)?;
+    if let Some(detail) = args.reflection_lod {
+        let coarse = cathedral(detail, &floor_options(args), false)?;
+        let coarse = glossy_renderer::GpuScene::new(&gpu.device, &gpu.queue, pipelines, &coarse)
+            .context("uploading the reflection LOD")?;
+        gpu_scene.set_reflection_lod(coarse);
+    }
+    Ok(gpu_scene)
 }
 
 /// The most reflectors a frame draws: `--max-reflectors`, else the renderer's default.
@@ -215,6 +247,7 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
         culling: args.culling.on(),
         max_reflectors: max_reflectors(args),
         disabled_reflectors: 0,
+        reflection_lod: args.reflection_lod.is_some(),
     }
 }
 

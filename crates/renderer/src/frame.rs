@@ -155,6 +155,10 @@ pub struct RenderOptions {
     /// Reflectors shown as plain surfaces, without reflection: bit `i` is the scene's
     /// reflector `i` (the viewer's switches).
     pub disabled_reflectors: u64,
+    /// Draw the scene's reflection LOD ([`GpuScene::set_reflection_lod`]) in the glossy
+    /// reflections' mirrored passes, where it has one (not in `mirror` mode, whose sharp image
+    /// would show it, nor in the peers').
+    pub reflection_lod: bool,
 }
 
 impl Default for RenderOptions {
@@ -169,6 +173,7 @@ impl Default for RenderOptions {
             culling: true,
             max_reflectors: DEFAULT_MAX_REFLECTORS,
             disabled_reflectors: 0,
+            reflection_lod: false,
         }
     }
 }
@@ -608,6 +613,7 @@ impl Renderer {
                     depth_stencil: &depth_stencil,
                     size,
                     culling: options.culling,
+                    lod: options.reflection_lod && options.mode == Mode::Glossy,
                 },
                 timer,
             );
@@ -774,6 +780,8 @@ struct ReflectionDraw<'a> {
     depth_stencil: &'a wgpu::TextureView,
     size: [u32; 2],
     culling: bool,
+    /// Draw the scene's reflection LOD where it has one.
+    lod: bool,
 }
 
 /// One reflector's mirrored pass (culled and scissored to its footprint grown by the
@@ -809,6 +817,7 @@ fn record_reflection(
         (NdcRect::FULL, None)
     };
     let culled = pass.culling.then(|| mirrored_frustum(view, rect));
+    let (geometry, reflector) = pass.scene.mirrored_geometry(pass.reflector, pass.lod);
     let mut counts = DrawCounts::default();
     prepared.record(
         pass.device,
@@ -823,12 +832,12 @@ fn record_reflection(
             if let Some([x, y, width, height]) = scissor {
                 render_pass.set_scissor_rect(x, y, width, height);
             }
-            counts = pass.scene.draw_reflected(
+            counts = geometry.draw_reflected(
                 render_pass,
                 pass.pipelines,
                 &pass.view.1,
                 view,
-                pass.reflector,
+                reflector,
                 culled.as_ref(),
             );
         },
@@ -894,7 +903,7 @@ fn record_peer(
                 pass.pipelines,
                 bind_group,
                 view,
-                pass.reflector,
+                Some(pass.reflector),
                 frustum.as_ref(),
             );
             counts = counts + drawn;

@@ -462,6 +462,17 @@ pub struct GpuScene {
     black_floor: wgpu::BindGroup,
     triangles: u64,
     reflectors: Vec<SceneReflector>,
+    /// Coarser geometry for the mirrored passes ([`GpuScene::set_reflection_lod`]).
+    reflection_lod: Option<ReflectionLod>,
+}
+
+/// A coarser upload of the same scene that mirrored passes may draw instead.
+#[derive(Debug)]
+struct ReflectionLod {
+    scene: Box<GpuScene>,
+    /// This scene's reflector `i` is the coarse scene's `reflectors[i]` (`None`: it has no
+    /// reflector in that plane, so everything of it is drawn).
+    reflectors: Vec<Option<usize>>,
 }
 
 /// A reflector of an uploaded scene, in glossy-reflect's terms.
@@ -664,12 +675,43 @@ impl GpuScene {
             black_floor,
             triangles: scene.triangle_count() as u64,
             reflectors,
+            reflection_lod: None,
         })
     }
 
     /// Triangles of the whole scene.
     pub fn triangles(&self) -> u64 {
         self.triangles
+    }
+
+    /// Gives the mirrored passes `coarse` to draw instead of this scene's geometry where
+    /// [`crate::RenderOptions::reflection_lod`] asks for it: the same scene at a lower level of
+    /// detail (the cathedral at a smaller `detail`), whose reflectors are matched to this
+    /// scene's by plane. Its blurred, quarter-resolution image hides the difference.
+    pub fn set_reflection_lod(&mut self, coarse: GpuScene) {
+        let reflectors = self
+            .reflectors
+            .iter()
+            .map(|r| {
+                coarse.reflectors.iter().position(|c| {
+                    c.plane.normal.dot(r.plane.normal) > 0.9999
+                        && (c.plane.offset - r.plane.offset).abs() < 1e-3
+                })
+            })
+            .collect();
+        self.reflection_lod = Some(ReflectionLod {
+            scene: Box::new(coarse),
+            reflectors,
+        });
+    }
+
+    /// The geometry reflector `index`'s mirrored pass draws, and that reflector's index in
+    /// it: the reflection LOD's where there is one and `lod`, else this scene's own.
+    pub fn mirrored_geometry(&self, index: usize, lod: bool) -> (&GpuScene, Option<usize>) {
+        match &self.reflection_lod {
+            Some(l) if lod => (&l.scene, l.reflectors.get(index).copied().flatten()),
+            _ => (self, Some(index)),
+        }
     }
 
     /// The scene's reflectors, in the scene's order.
@@ -735,8 +777,8 @@ impl GpuScene {
         counts
     }
 
-    /// Draws everything but reflector `reflector` into its mirrored pass (the other reflectors
-    /// show as plain surfaces); objects outside `frustum`
+    /// Draws everything but reflector `reflector` (where `Some`) into its mirrored pass (the
+    /// other reflectors show as plain surfaces); objects outside `frustum`
     /// (in world space, unmirrored: the mirrored view's volume through
     /// `view.clip_from_world`) are skipped.
     pub fn draw_reflected(
@@ -745,7 +787,7 @@ impl GpuScene {
         pipelines: &ScenePipelines,
         view_bind_group: &wgpu::BindGroup,
         view: &ReflectedView,
-        reflector: usize,
+        reflector: Option<usize>,
         frustum: Option<&Frustum>,
     ) -> DrawCounts {
         debug_assert_eq!(view.front_face, wgpu::FrontFace::Cw);
@@ -758,7 +800,7 @@ impl GpuScene {
         let mirrored_eye = view.reflected_from_world.transform_point3(view.eye_world);
         let mut counts = DrawCounts::default();
         let mut blending = false;
-        let drawn = |d: &&Draw| d.reflector != Some(reflector);
+        let drawn = |d: &&Draw| reflector.is_none() || d.reflector != reflector;
         for draw in self.ordered(mirrored_eye).filter(drawn) {
             if draw.blended && !blending {
                 // Coverage of every blended mesh first (see `reflected_coverage`); not

@@ -1,14 +1,24 @@
 //! Several reflectors in one frame (issue 13): a floor and a wall mirror each show a marker's
 //! mirror image where the plane puts it; a reflector out of view costs no pass and changes no
-//! pixel; with several reflectors culling still changes no pixel; the cap draws the largest.
+//! pixel; with several reflectors culling still changes no pixel; the cap draws the largest;
+//! the reflection LOD draws fewer triangles for a small error on the floor.
 
 mod common;
 
 use common::*;
 use glam::Vec3;
-use glossy_reflect::{Attenuation, GlossySettings, PlaneOrientation, ReflectionModel};
-use glossy_renderer::{Mode, RenderOptions};
-use glossy_scene::{Mesh, Plane, Reflector, Scene};
+use glossy_reflect::{Attenuation, ClipMethod, GlossySettings, PlaneOrientation, ReflectionModel};
+use glossy_renderer::{
+    camera_for_view, render_to_image, DebugView, GpuScene, Mode, RenderOptions, Renderer,
+    OFFSCREEN_FORMAT,
+};
+use glossy_scene::{Mesh, NamedView, Plane, Reflector, Scene};
+use image::RgbaImage;
+
+/// Mean FLIP on the floor between the reflection with and without the reflection LOD: below the
+/// 0.01-0.02 by which two rasterisers differ on the same image (see golden.rs), so the LOD
+/// changes the floor less than running on another GPU does. Measured: 0.0024-0.0108.
+const LOD_FLIP_LIMIT: f32 = 0.02;
 
 /// The wall mirror's plane: z = WALL_Z, facing +z (towards the camera).
 const WALL_Z: f32 = -8.0;
@@ -202,4 +212,91 @@ fn the_cap_draws_the_largest_reflectors_on_screen_and_counts_the_rest() {
     let drawn: Vec<usize> = report.reflectors.iter().map(|r| r.index).collect();
     assert_eq!(drawn, [1]);
     assert_eq!(report.reflectors_skipped.disabled, 1);
+}
+
+/// The cathedral's floor pixels: where the stencil debug view is white.
+fn floor_mask(renderer: &mut Renderer, scene: &GpuScene, view: &NamedView) -> RgbaImage {
+    let options = RenderOptions {
+        debug: DebugView::StencilMask,
+        ..RenderOptions::default()
+    };
+    render_with(renderer, scene, view, &options).0
+}
+
+fn render_with(
+    renderer: &mut Renderer,
+    scene: &GpuScene,
+    view: &NamedView,
+    options: &RenderOptions,
+) -> (RgbaImage, glossy_renderer::FrameReport) {
+    let camera = camera_for_view(view, SIZE);
+    render_to_image(gpu(), renderer, scene, &camera, SIZE, options).expect("render")
+}
+
+#[test]
+fn the_reflection_lod_draws_a_quarter_of_the_triangles_for_a_small_floor_error() {
+    let gpu = gpu();
+    let mut renderer =
+        Renderer::new(&gpu.device, OFFSCREEN_FORMAT, ClipMethod::ClipDistance).expect("renderer");
+    let coarse = glossy_scene::cathedral::cathedral(&glossy_scene::cathedral::CathedralOptions {
+        detail: 0.25,
+    })
+    .expect("coarse cathedral");
+    let upload = |scene: &Scene| {
+        GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), scene).expect("upload")
+    };
+    let mut scene = upload(cathedral());
+    scene.set_reflection_lod(upload(&coarse));
+    let paper = GlossySettings {
+        model: ReflectionModel::Paper,
+        ..GlossySettings::default()
+    };
+    for view_name in ["paper", "overview", "low"] {
+        let view = cathedral().view(view_name).expect("view").clone();
+        let mask = floor_mask(&mut renderer, &scene, &view);
+        for glossy in [
+            GlossySettings::ggx(glossy_reflect::DEFAULT_ROUGHNESS),
+            paper,
+        ] {
+            let full = RenderOptions {
+                glossy,
+                ..RenderOptions::default()
+            };
+            let lod = RenderOptions {
+                reflection_lod: true,
+                ..full
+            };
+            let (image_full, report_full) = render_with(&mut renderer, &scene, &view, &full);
+            let (image_lod, report_lod) = render_with(&mut renderer, &scene, &view, &lod);
+            let (full_tris, lod_tris) = (
+                report_full.reflected.expect("mirrored pass").triangles,
+                report_lod.reflected.expect("mirrored pass").triangles,
+            );
+            let flip = flip_mean_masked(&image_full, &image_lod, &mask);
+            eprintln!(
+                "{view_name} {:?}: mirrored triangles {lod_tris} / {full_tris}, floor FLIP {flip:.4}",
+                glossy.model
+            );
+            assert!(
+                (lod_tris as f64) < 0.4 * full_tris as f64,
+                "{view_name}: {lod_tris} of {full_tris}"
+            );
+            // Off the floor nothing may change: the LOD is drawn only into the reflection.
+            let off_floor = image_full
+                .pixels()
+                .zip(image_lod.pixels())
+                .zip(mask.pixels())
+                .filter(|((a, b), m)| a != b && m.0[0] < 128)
+                .count();
+            assert_eq!(
+                off_floor, 0,
+                "{view_name}: the LOD changed pixels off the floor"
+            );
+            assert!(
+                flip < LOD_FLIP_LIMIT,
+                "{view_name} {:?}: floor FLIP {flip:.4}",
+                glossy.model
+            );
+        }
+    }
 }
