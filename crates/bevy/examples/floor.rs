@@ -63,6 +63,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         floor_mask: false,
         gltf_dir: Some(args.gltf_dir.unwrap_or_else(demo::default_gltf_dir)),
         marker: true,
+        flat_shapes: false,
         logging: true,
     };
     let image = demo::render(&options)?;

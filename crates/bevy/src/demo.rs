@@ -71,6 +71,11 @@ pub struct DemoOptions {
     pub gltf_dir: Option<PathBuf>,
     /// Place the marker sphere.
     pub marker: bool,
+    /// The primitive shapes instead of the glTF models, unlit in flat colours, in front of an
+    /// unlit black backdrop: edges of geometry only, without textures or shading to alias,
+    /// and every reflected silhouette against reflected geometry (the MSAA test; see
+    /// `docs/bevy.md` on silhouettes against nothing).
+    pub flat_shapes: bool,
     /// Install Bevy's log subscriber (once per process: leave it off in tests).
     pub logging: bool,
 }
@@ -87,15 +92,20 @@ impl Default for DemoOptions {
             floor_mask: false,
             gltf_dir: Some(default_gltf_dir()),
             marker: true,
+            flat_shapes: false,
             logging: false,
         }
     }
 }
 
 /// The shared glTF assets as seen from this crate: `../shared/assets/gltf` from the repository
-/// root.
+/// root, or the folder `GLOSSY_GLTF_DIR` names (a clean clone has no `../shared`; point this at
+/// a missing folder to run the tests as there, on primitive shapes).
 pub fn default_gltf_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/gltf")
+    match std::env::var_os("GLOSSY_GLTF_DIR") {
+        Some(dir) => PathBuf::from(dir),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/gltf"),
+    }
 }
 
 /// Everything that can go wrong in a headless render.
@@ -158,9 +168,11 @@ impl DemoOptions {
         Ok(())
     }
 
-    /// The glTF folder if it exists.
+    /// The glTF folder if it exists and is wanted.
     fn gltf_dir(&self) -> Option<PathBuf> {
-        self.gltf_dir.clone().filter(|dir| dir.is_dir())
+        self.gltf_dir
+            .clone()
+            .filter(|dir| !self.flat_shapes && dir.is_dir())
     }
 }
 
@@ -198,7 +210,7 @@ pub fn render(options: &DemoOptions) -> Result<image::RgbaImage, DemoError> {
     let asset_dir = options
         .gltf_dir()
         .unwrap_or_else(|| std::env::temp_dir().join("glossy-bevy-no-assets"));
-    if options.gltf_dir().is_none() {
+    if options.gltf_dir().is_none() && !options.flat_shapes {
         eprintln!(
             "glossy-bevy demo: no glTF assets at {:?}; using primitive shapes",
             options.gltf_dir
@@ -347,10 +359,29 @@ fn setup(
                 Color::srgb(0.9, 0.8, 0.3),
             ),
         ];
+        if options.flat_shapes {
+            // Black, but geometry: the mirrored image's alpha (coverage) is 1 behind the
+            // shapes, so the composite does not divide their edges by a partial coverage.
+            commands.spawn((
+                Mesh3d(meshes.add(Plane3d::new(Vec3::Z, Vec2::new(5.0, 1.5)).mesh())),
+                MeshMaterial3d(materials.add(StandardMaterial {
+                    base_color: Color::BLACK,
+                    unlit: true,
+                    ..default()
+                })),
+                Transform::from_xyz(0.0, 1.5, -2.5),
+                Name::new("backdrop"),
+            ));
+        }
         for (mesh, position, color) in shapes {
+            let material = StandardMaterial {
+                base_color: color,
+                unlit: options.flat_shapes,
+                ..default()
+            };
             commands.spawn((
                 Mesh3d(meshes.add(mesh)),
-                MeshMaterial3d(materials.add(color)),
+                MeshMaterial3d(materials.add(material)),
                 Transform::from_translation(position),
             ));
         }

@@ -29,7 +29,8 @@
 //! For every pair of a camera and a floor the plugin spawns a mirrored camera
 //! ([`GlossyMirrorCamera`]): Bevy's own camera, with the camera's transform reflected about the
 //! plane, [`Camera::invert_culling`], an oblique near plane on the floor
-//! ([`PerspectiveProjection::near_clip_plane`]), no tone mapping and no MSAA, rendering the scene
+//! ([`PerspectiveProjection::near_clip_plane`]), no tone mapping and the camera's [`Msaa`] (so
+//! the reflected objects' own edges are antialiased as the camera's are), rendering the scene
 //! with Bevy's own pipelines and materials into an `Rgba16Float` image of the reflection's
 //! resolution ([`glossy_reflect::GlossySettings::reflection_size`]). It is ordered before the
 //! camera it mirrors. In the render world, right after the camera's main opaque pass
@@ -244,6 +245,7 @@ fn sync_mirror_cameras(
             &Camera,
             &GlobalTransform,
             &Projection,
+            &Msaa,
             Option<&RenderLayers>,
             Option<&mut GlossyLinks>,
         ),
@@ -258,11 +260,12 @@ fn sync_mirror_cameras(
             &mut GlobalTransform,
             &mut Projection,
             &mut RenderTarget,
+            &mut Msaa,
         ),
         Without<GlossyFloor>,
     >,
 ) {
-    for (main, camera, camera_transform, projection, layers, links) in &mut cameras {
+    for (main, camera, camera_transform, projection, msaa, layers, links) in &mut cameras {
         let Some(target_size) = camera.physical_target_size() else {
             continue;
         };
@@ -311,6 +314,7 @@ fn sync_mirror_cameras(
                         mut m_global,
                         mut m_projection,
                         mut m_target,
+                        mut m_msaa,
                     )) = mirrors.get_mut(link.mirror)
                     else {
                         continue;
@@ -323,6 +327,9 @@ fn sync_mirror_cameras(
                     *m_transform = transform;
                     *m_global = GlobalTransform::from(transform);
                     *m_projection = mirror_projection;
+                    if *m_msaa != *msaa {
+                        *m_msaa = *msaa;
+                    }
                     if m_camera.is_active != is_active || m_camera.order != order {
                         m_camera.is_active = is_active;
                         m_camera.order = order;
@@ -350,7 +357,7 @@ fn sync_mirror_cameras(
                             Hdr,
                             Tonemapping::None,
                             DebandDither::Disabled,
-                            Msaa::Off,
+                            *msaa,
                             transform,
                             GlobalTransform::from(transform),
                             mirror_projection,

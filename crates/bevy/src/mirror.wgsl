@@ -17,20 +17,27 @@ struct MirrorUniforms {
 @group(0) @binding(0) var<uniform> u: MirrorUniforms;
 @group(0) @binding(1) var bevy_color: texture_2d<f32>;
 // Bound as unfilterable float, as glossy-reflect binds depth.
+// Bound as unfilterable float, as glossy-reflect binds depth.
 @group(0) @binding(2) var bevy_depth: texture_2d<f32>;
+// The same depth when the mirrored camera has MSAA (the camera's own sample count): bound
+// instead of binding 2, for fs_main_msaa.
+@group(0) @binding(3) var bevy_depth_ms: texture_depth_multisampled_2d;
 
 struct MirrorOut {
     @location(0) color: vec4<f32>,
     @builtin(frag_depth) depth: f32,
 }
 
-@fragment
-fn fs_main(@location(0) uv: vec2<f32>) -> MirrorOut {
-    // The same uv in Bevy's image (nearest texel: the sizes agree but for a resize frame).
-    let source = clamp(vec2<i32>(floor(uv * u.sizes.xy)), vec2<i32>(0), vec2<i32>(u.sizes.xy) - 1);
+// The same uv in Bevy's image (nearest texel: the sizes agree but for a resize frame).
+fn source_texel(uv: vec2<f32>) -> vec2<i32> {
+    return clamp(vec2<i32>(floor(uv * u.sizes.xy)), vec2<i32>(0), vec2<i32>(u.sizes.xy) - 1);
+}
+
+// The colour as it is (resolved by Bevy when multisampled) and `bevy`, Bevy's depth there,
+// converted.
+fn mirror(uv: vec2<f32>, source: vec2<i32>, bevy: f32) -> MirrorOut {
     var out: MirrorOut;
     out.color = textureLoad(bevy_color, source, 0);
-    let bevy = textureLoad(bevy_depth, source, 0).r;
     if bevy <= 0.0 {
         // Reversed z cleared to 0: nothing there, the frame's empty depth.
         out.depth = 1.0;
@@ -43,4 +50,23 @@ fn fs_main(@location(0) uv: vec2<f32>) -> MirrorOut {
     // Just below 1: the GGX filter reads 0.999999 and above as empty.
     out.depth = clamp(clip.z / clip.w, 0.0, 0.99999);
     return out;
+}
+
+@fragment
+fn fs_main(@location(0) uv: vec2<f32>) -> MirrorOut {
+    let source = source_texel(uv);
+    return mirror(uv, source, textureLoad(bevy_depth, source, 0).r);
+}
+
+@fragment
+fn fs_main_msaa(@location(0) uv: vec2<f32>) -> MirrorOut {
+    let source = source_texel(uv);
+    // The nearest sample (reversed z: the largest): where a silhouette crosses the texel, the
+    // depth of the object in front, not of what lies behind it, or of nothing (which would
+    // leave the object's share of the resolved colour without a reflected point).
+    var bevy = 0.0;
+    for (var i = 0; i < i32(textureNumSamples(bevy_depth_ms)); i++) {
+        bevy = max(bevy, textureLoad(bevy_depth_ms, source, i));
+    }
+    return mirror(uv, source, bevy);
 }

@@ -59,7 +59,8 @@ struct GlossyViewFloors {
     floors: Vec<ExtractedFloor>,
 }
 
-/// The copy pass of mirror.wgsl for one reflection format.
+/// The copy pass of mirror.wgsl for one reflection format and mirrored depth (multisampled or
+/// not).
 struct MirrorPipeline {
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::RenderPipeline,
@@ -72,7 +73,8 @@ struct RenderState {
     reflectors: HashMap<(wgpu::TextureFormat, u32), GlossyReflector>,
     /// By pair, with the key of the reflector they belong to.
     frames: HashMap<PairKey, ((wgpu::TextureFormat, u32), ReflectionFrame)>,
-    mirror_pipelines: HashMap<wgpu::TextureFormat, MirrorPipeline>,
+    /// By (reflection format, whether the mirrored camera's depth is multisampled).
+    mirror_pipelines: HashMap<(wgpu::TextureFormat, bool), MirrorPipeline>,
     /// Pairs already warned about, so a persistent error logs once.
     warned: HashSet<PairKey>,
 }
@@ -169,6 +171,7 @@ fn mirror_pipeline(
     device: &wgpu::Device,
     reflector: &GlossyReflector,
     format: wgpu::TextureFormat,
+    multisampled: bool,
 ) -> MirrorPipeline {
     let texture = |binding: u32| wgpu::BindGroupLayoutEntry {
         binding,
@@ -194,7 +197,20 @@ fn mirror_pipeline(
                 count: None,
             },
             texture(1),
-            texture(2),
+            if multisampled {
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: true,
+                    },
+                    count: None,
+                }
+            } else {
+                texture(2)
+            },
         ],
     });
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -207,7 +223,11 @@ fn mirror_pipeline(
             label: "glossy-bevy mirrored image",
             bind_group_layouts: &[&layout],
             module: &module,
-            fragment_entry: "fs_main",
+            fragment_entry: if multisampled {
+                "fs_main_msaa"
+            } else {
+                "fs_main"
+            },
             constants: &[],
             target: wgpu::ColorTargetState {
                 format,
@@ -280,9 +300,6 @@ fn glossy_reflections(
     };
     let reflector = &*reflector;
     let color_format = reflector.reflection_color_format();
-    let mirror = mirror_pipelines
-        .entry(color_format)
-        .or_insert_with(|| mirror_pipeline(device, reflector, color_format));
     let main_depth = depth_only(depth_texture);
     let (color, resolve_target) = match target.sampled_main_texture_view() {
         Some(multisampled) => (&**multisampled, Some(&**target.main_texture_view())),
@@ -348,6 +365,11 @@ fn glossy_reflections(
             usage: wgpu::BufferUsages::UNIFORM,
         });
         let source_depth = depth_only(mirror_depth.texture());
+        // The mirrored camera has the camera's MSAA (lib.rs), so its depth is multisampled then.
+        let multisampled = mirror_depth.texture().sample_count() > 1;
+        let mirror = mirror_pipelines
+            .entry((color_format, multisampled))
+            .or_insert_with(|| mirror_pipeline(device, reflector, color_format, multisampled));
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("glossy-bevy mirrored image"),
             layout: &mirror.layout,
@@ -361,7 +383,7 @@ fn glossy_reflections(
                     resource: wgpu::BindingResource::TextureView(&mirror_image.texture_view),
                 },
                 wgpu::BindGroupEntry {
-                    binding: 2,
+                    binding: if multisampled { 3 } else { 2 },
                     resource: wgpu::BindingResource::TextureView(&source_depth),
                 },
             ],

@@ -1,6 +1,7 @@
 //! The plugin's screenshots on lavapipe (or any adapter): the reflection changes the floor and
-//! nothing else, the marker's mirror image lands where the camera and the plane put it, and two
-//! cameras each get their own reflection.
+//! nothing else, the marker's mirror image lands where the camera and the plane put it, two
+//! cameras each get their own reflection, and MSAA 4 antialiases the reflected objects' edges
+//! better than MSAA 1.
 //!
 //! Failing tests write their images to `target/glossy-bevy-tests/` (ignored by git).
 
@@ -267,5 +268,151 @@ fn two_cameras_each_get_their_own_reflection() {
         right_reflects > (SIZE.x * SIZE.y / 50) as usize,
         "the second camera shows only {right_reflects} reflected px (see {})",
         save("two_cameras.png", &both).display()
+    );
+}
+
+/// What the reflection adds to each pixel of a render of `options`, in linear light (the mean
+/// of the three channels, sRGB decoded): the render with the plugin minus the one without.
+fn added(options: &DemoOptions) -> Vec<f32> {
+    let linear = |v: u8| {
+        let c = f32::from(v) / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let on = render(options);
+    let off = render(&DemoOptions {
+        reflector: false,
+        ..options.clone()
+    });
+    on.pixels()
+        .zip(off.pixels())
+        .map(|(a, b)| (0..3).map(|c| linear(a[c]) - linear(b[c])).sum::<f32>() / 3.0)
+        .collect()
+}
+
+/// The edges of the reflection itself: the reflected objects' silhouettes on the floor, away
+/// from the floor's own edges (where the composite's mask, not the mirrored image, makes the
+/// edge). The floor is a sharp mirror (roughness 0, the reflection at full resolution), so the
+/// edges stay as sharp as the mirrored camera renders them, and the objects are the primitive
+/// shapes, unlit in flat colours: MSAA antialiases geometry, not textures or shading, which
+/// the glTF models would add to the edges' error at either sample count.
+///
+/// The reference is the same scene at 4x the size per axis without MSAA, averaged over 4x4
+/// pixels: 16 samples per pixel, in a regular grid. The edge pixels are those whose reference
+/// lies between 10% and 90% of the largest in its 3x3 neighbourhood, and whose 5x5
+/// neighbourhood is all floor. The measure, the aliasing, is the mean absolute difference from
+/// the reference over them. MSAA 1 gives each pixel all or nothing there, MSAA 4 five levels:
+/// rounding a coverage at a random offset to the nearest of n + 1 levels errs by 1/(4n) of the
+/// edge's contrast on average, a quarter as much for 4 as for 1, plus what both share (MSAA
+/// resolves before tone mapping, the reference after; the sample patterns differ): below 0.6
+/// of MSAA 1 is clearly less. Measured: MSAA 1 0.0212, MSAA 4 0.0044 (21%) over 178 edge px;
+/// with the mirrored camera without MSAA, as before, both 0.0212 (100%).
+#[test]
+fn msaa_4_aliases_reflected_edges_less_than_msaa_1() {
+    const SMALL: UVec2 = UVec2::new(256, 192);
+    let base = DemoOptions {
+        size: SMALL,
+        roughness: 0.0,
+        msaa: 1,
+        flat_shapes: true,
+        ..options()
+    };
+    let fine = added(&DemoOptions {
+        size: SMALL * 4,
+        ..base.clone()
+    });
+    let (w, h) = (SMALL.x as usize, SMALL.y as usize);
+    let mut reference = vec![0.0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let mut sum = 0.0;
+            for j in 0..4 {
+                for i in 0..4 {
+                    sum += fine[(4 * y + j) * 4 * w + 4 * x + i];
+                }
+            }
+            reference[y * w + x] = sum / 16.0;
+        }
+    }
+    // The floor: the floor drawn flat magenta against the render without the plugin.
+    let off = render(&DemoOptions {
+        reflector: false,
+        ..base.clone()
+    });
+    let magenta = render(&DemoOptions {
+        floor_mask: true,
+        reflector: false,
+        ..base.clone()
+    });
+    let floor: Vec<bool> = off
+        .pixels()
+        .zip(magenta.pixels())
+        .map(|(a, b)| max_channel_diff(a, b) > EQUAL_TOLERANCE)
+        .collect();
+    let around = |x: usize, y: usize, r: usize, f: &mut dyn FnMut(usize)| {
+        for j in y - r..=y + r {
+            for i in x - r..=x + r {
+                f(j * w + i);
+            }
+        }
+    };
+    let mut edges = Vec::new();
+    for y in 2..h - 2 {
+        for x in 2..w - 2 {
+            let mut all_floor = true;
+            around(x, y, 2, &mut |i| all_floor &= floor[i]);
+            let mut local_max = 0.0f32;
+            around(x, y, 1, &mut |i| local_max = local_max.max(reference[i]));
+            let r = reference[y * w + x];
+            if all_floor && local_max > 0.01 && r > 0.1 * local_max && r < 0.9 * local_max {
+                edges.push(y * w + x);
+            }
+        }
+    }
+    assert!(
+        edges.len() > 100,
+        "only {} reflected edge pixels (see {})",
+        edges.len(),
+        save(
+            "msaa_reference_on.png",
+            &render(&DemoOptions {
+                size: SMALL * 4,
+                ..base.clone()
+            })
+        )
+        .display()
+    );
+    let aliasing = |msaa: u32| {
+        let added = added(&DemoOptions {
+            msaa,
+            ..base.clone()
+        });
+        edges
+            .iter()
+            .map(|&i| (added[i] - reference[i]).abs())
+            .sum::<f32>()
+            / edges.len() as f32
+    };
+    let (one, four) = (aliasing(1), aliasing(4));
+    println!(
+        "reflected edges ({} px): mean |error| against 16 samples per pixel: MSAA 1 {one:.5}, \
+         MSAA 4 {four:.5} ({:.0}%)",
+        edges.len(),
+        100.0 * four / one
+    );
+    assert!(
+        four < 0.6 * one,
+        "MSAA 4 {four} is not clearly below MSAA 1 {one} (see {})",
+        save(
+            "msaa4_on.png",
+            &render(&DemoOptions {
+                msaa: 4,
+                ..base.clone()
+            })
+        )
+        .display()
     );
 }
