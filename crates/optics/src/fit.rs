@@ -179,6 +179,63 @@ impl PlaneFit {
     }
 }
 
+impl PlaneFit {
+    /// The same planes for an eye `eye_height_m` above the floor, without refitting.
+    ///
+    /// `A` is scale invariant: the Fresnel cosine `(e + h) / hypot(d, e + h)` and the blur
+    /// `r / d = h / (e + h) hypot(d, e + h) tan(alpha) / d` depend on `d / e` and `h / e` only,
+    /// so `A(s d, s h; s e) = A(d, h; e)`, and [`fit_planes`] is scale covariant (its samples,
+    /// weights and pinned floor points all scale with the domain). Scaling the heights by
+    /// `s = eye_height_m / params.eye_height_m` (slopes and transmittances unchanged) therefore
+    /// gives the fit that [`fit_planes`] would make for the new eye over the domain scaled by `s`,
+    /// which is the returned `domain`: exactly the same function of `(d / e, h / e)`. Only
+    /// [`FOLD_HEIGHT_M`], an absolute millimetre, does not scale. Over the original metre
+    /// domain the scaled fit is only as good as that domain is covered by the scaled one:
+    /// [`EYE_HEIGHT_REFIT_RATIO`] bounds how far engines let it go.
+    ///
+    /// Returns `self` unchanged for a non-finite or non-positive height.
+    pub fn scaled_to_eye_height(&self, eye_height_m: f64) -> PlaneFit {
+        if !(eye_height_m.is_finite() && eye_height_m > 0.0) {
+            return self.clone();
+        }
+        let s = eye_height_m / self.params.eye_height_m;
+        PlaneFit {
+            planes: self
+                .planes
+                .iter()
+                .map(|p| AttenuationPlane {
+                    height_m: p.height_m * s,
+                    ..*p
+                })
+                .collect(),
+            base_gain: self.base_gain,
+            params: OpticsParams {
+                eye_height_m,
+                ..self.params
+            },
+            domain: FitDomain {
+                d_min_m: self.domain.d_min_m * s,
+                d_max_m: self.domain.d_max_m * s,
+                h_max_m: self.domain.h_max_m * s,
+            },
+            orientation: self.orientation,
+        }
+    }
+}
+
+/// How far, as a ratio either way, the eye may move from the height a fit was made for before
+/// an engine refits rather than scaling it ([`PlaneFit::scaled_to_eye_height`]).
+///
+/// The scaled fit covers the fitted metre domain scaled by the ratio, so the scene's far and
+/// high points drift out of it (the eye moves down) or the planes spread over more than the
+/// scene (the eye moves up). Within 1.25 either way the error against the exact `A` over the
+/// original domain stays within 0.025 of a direct fit's at that height (max; measured 0.020)
+/// and 0.008 (rms; measured 0.0066), for 16 to 256 tilted or parallel planes, next to the fits'
+/// own max errors of 0.08 to 0.49; at twice or half the height it does not
+/// (`scaled_fit_stays_close_within_the_refit_ratio`). A camera moving from 1.65 m to 5 m
+/// refits 5 times instead of every frame.
+pub const EYE_HEIGHT_REFIT_RATIO: f64 = 1.25;
+
 /// Error of a plane fit against the exact attenuation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitError {
@@ -745,6 +802,114 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn attenuation_depends_on_distance_and_height_in_eye_heights_only() {
+        for fresnel in [true, false] {
+            let p = OpticsParams::default().with_fresnel(fresnel);
+            for s in [0.3, 0.8, 1.25, 4.0] {
+                let q = OpticsParams {
+                    eye_height_m: p.eye_height_m * s,
+                    ..p
+                };
+                for (d, h) in [(0.5, 0.0), (2.0, 1.0), (30.0, 7.0), (60.0, 15.0)] {
+                    let (a, b) = (attenuation(&p, d, h), attenuation(&q, d * s, h * s));
+                    assert!((a - b).abs() < 1e-12, "s={s} ({d}, {h}): {a} vs {b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_scaled_fit_is_the_fit_over_the_scaled_domain() {
+        let dom = FitDomain::default();
+        for orientation in [PlaneOrientation::Tilted, PlaneOrientation::Parallel] {
+            let p = OpticsParams::default().with_fresnel(orientation == PlaneOrientation::Tilted);
+            let fit = fit_planes(&p, 64, &dom, orientation).unwrap_or_else(|e| panic!("{e}"));
+            for s in [0.5, 0.8, 1.25, 3.0] {
+                let q = OpticsParams {
+                    eye_height_m: p.eye_height_m * s,
+                    ..p
+                };
+                let scaled = fit.scaled_to_eye_height(q.eye_height_m);
+                let direct = fit_planes(&q, 64, &scaled.domain, orientation);
+                let direct = direct.unwrap_or_else(|e| panic!("{e}"));
+                assert_eq!(scaled.params, direct.params);
+                assert!((scaled.base_gain - direct.base_gain).abs() < 1e-12);
+                for (a, b) in scaled.planes.iter().zip(&direct.planes) {
+                    // Bisection to 2^-40 of a sample interval, and rounding elsewhere.
+                    assert!(
+                        (a.slope - b.slope).abs() < 1e-9,
+                        "{orientation:?} s={s}: {a:?} {b:?}"
+                    );
+                    assert!(
+                        (a.height_m - b.height_m).abs() < 1e-9 * q.eye_height_m,
+                        "{a:?} {b:?}"
+                    );
+                    assert!(
+                        (a.transmittance - b.transmittance).abs() < 1e-12,
+                        "{a:?} {b:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The error of a fit scaled by `s` (over the metre domain it was made for) and of a direct
+    /// fit at the scaled eye height, both against the exact `A` over that metre domain.
+    fn scaled_and_direct_errors(
+        p: &OpticsParams,
+        n: u32,
+        orientation: PlaneOrientation,
+        s: f64,
+    ) -> (FitError, FitError) {
+        let dom = FitDomain::default();
+        let fit = fit_planes(p, n, &dom, orientation).unwrap_or_else(|e| panic!("{e}"));
+        let q = OpticsParams {
+            eye_height_m: p.eye_height_m * s,
+            ..*p
+        };
+        let scaled = PlaneFit {
+            domain: dom,
+            ..fit.scaled_to_eye_height(q.eye_height_m)
+        };
+        let direct = fit_planes(&q, n, &dom, orientation).unwrap_or_else(|e| panic!("{e}"));
+        (fit_error(&scaled), fit_error(&direct))
+    }
+
+    #[test]
+    fn scaled_fit_stays_close_within_the_refit_ratio() {
+        // Measured worst cases over these: max +0.0197 (tilted, 16 planes, s = 1.25), rms
+        // +0.0066 (parallel, 64 planes, s = 0.8); the fits' own max errors are 0.08 to 0.49.
+        for (orientation, fresnel) in [
+            (PlaneOrientation::Tilted, true),
+            (PlaneOrientation::Parallel, false),
+        ] {
+            let p = OpticsParams::default().with_fresnel(fresnel);
+            for n in [16, 64, 256] {
+                for s in [1.0 / EYE_HEIGHT_REFIT_RATIO, EYE_HEIGHT_REFIT_RATIO] {
+                    let (scaled, direct) = scaled_and_direct_errors(&p, n, orientation, s);
+                    println!(
+                        "{orientation:?} n={n} s={s:.2}: scaled {scaled:?}, direct {direct:?}"
+                    );
+                    assert!(
+                        scaled.max <= direct.max + 0.025 && scaled.rms <= direct.rms + 0.008,
+                        "{orientation:?} n={n} s={s}: scaled {scaled:?}, direct {direct:?}"
+                    );
+                }
+            }
+        }
+        // Twice as far either way it no longer holds: hence the refit.
+        let p = OpticsParams::default();
+        let (up, up_direct) = scaled_and_direct_errors(&p, 64, PlaneOrientation::Tilted, 2.0);
+        let (down, down_direct) = scaled_and_direct_errors(&p, 64, PlaneOrientation::Tilted, 0.5);
+        println!("s=2: {up:?} vs {up_direct:?}; s=0.5: {down:?} vs {down_direct:?}");
+        assert!(up.max > up_direct.max + 0.025, "{up:?} vs {up_direct:?}");
+        assert!(
+            down.rms > down_direct.rms + 0.008,
+            "{down:?} vs {down_direct:?}"
+        );
     }
 
     #[test]

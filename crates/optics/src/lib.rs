@@ -21,7 +21,7 @@ pub use attenuation::{attenuation, OpticsParams};
 pub use error::OpticsError;
 pub use fit::{
     fit_error, fit_planes, AttenuationPlane, FitDomain, FitError, PlaneFit, PlaneOrientation,
-    ERROR_GRID, FOLD_HEIGHT_M, MAX_PLANES,
+    ERROR_GRID, EYE_HEIGHT_REFIT_RATIO, FOLD_HEIGHT_M, MAX_PLANES,
 };
 pub use fresnel::fresnel_dielectric;
 pub use geometry::{floor_point_m, incidence_cos, relative_blur_radius, MIN_DISTANCE_M};

@@ -3,6 +3,7 @@
 //! ```text
 //! cargo run -p glossy-reflect --example minimal_floor -- [OUT.png] [--size WxH]
 //!     [--msaa 1|4] [--mask stencil|depth] [--reflector on|off] [--sky] [--half-float]
+//!     [--eye-height H] [--fit-eye-height H]
 //! ```
 //!
 //! It opens its own device (no window), draws a dark checkered 20 x 20 m floor and three
@@ -20,7 +21,10 @@
 //!    and composites it into the mask (resolving the multisampled target with `--msaa 4`);
 //! 4. a read-back of the colour target into a PNG (default `minimal_floor.png`, 960x540).
 //!
-//! `--half-float` overrides the reflection format with `Rgba16Float`; `--reflector off` skips
+//! `--eye-height` sets the camera's height (1.8 m); `--fit-eye-height H` prepares the frame once
+//! with the camera at `H` first, as for a camera that moved from there (the crate then scales
+//! the plane fit it made at `H` instead of refitting). `--half-float` overrides the reflection
+//! format with `Rgba16Float`; `--reflector off` skips
 //! steps 2 and 3; `--sky` reflects an opaque white sky instead of the
 //! boxes, so that the composite adds the floor mask's coverage (what the crate's MSAA test
 //! measures). The instance has wgpu's default flags, debug labels on in a debug build: on
@@ -57,6 +61,10 @@ pub struct Options {
     pub sky: bool,
     /// Override of the reflection buffer's format.
     pub reflection_format: Option<wgpu::TextureFormat>,
+    /// Height of the eye above the floor, metres.
+    pub eye_height: f32,
+    /// Prepare the frame with the eye at this height first (a camera that moved from there).
+    pub fit_eye_height: Option<f32>,
 }
 
 impl Options {
@@ -69,6 +77,8 @@ impl Options {
             reflector: true,
             sky: false,
             reflection_format: None,
+            eye_height: EYE_HEIGHT_M,
+            fit_eye_height: None,
         };
         let mut args = std::env::args().skip(1);
         while let Some(arg) = args.next() {
@@ -95,6 +105,8 @@ impl Options {
                     }
                 }
                 "--sky" => options.sky = true,
+                "--eye-height" => options.eye_height = value()?.parse()?,
+                "--fit-eye-height" => options.fit_eye_height = Some(value()?.parse()?),
                 "--half-float" => {
                     options.reflection_format = Some(wgpu::TextureFormat::Rgba16Float)
                 }
@@ -111,6 +123,8 @@ const BACKGROUND: wgpu::Color = wgpu::Color {
     b: 0.5,
     a: 1.0,
 };
+/// The camera's default height above the floor, metres.
+pub const EYE_HEIGHT_M: f32 = 1.8;
 const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 // The stencil aspect is what lets the composite stay inside the floor.
 const DEPTH_STENCIL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
@@ -337,14 +351,17 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
     };
 
     // Per frame: the mirrored camera from the real one, and both cameras' uniforms.
-    let camera = CameraView::look_at(
-        Vec3::new(-1.0, 1.8, 7.0),
-        Vec3::new(0.0, 0.6, 0.0),
-        50.0,
-        extent.width as f32 / extent.height as f32,
-        0.1,
-        100.0,
-    );
+    let camera_at = |eye_height: f32| {
+        CameraView::look_at(
+            Vec3::new(-1.0, eye_height, 7.0),
+            Vec3::new(0.0, 0.6, 0.0),
+            50.0,
+            extent.width as f32 / extent.height as f32,
+            0.1,
+            100.0,
+        )
+    };
+    let camera = camera_at(options.eye_height);
     let inputs = FrameInputs {
         camera,
         plane: ReflectorPlane::horizontal(0.0),
@@ -352,6 +369,13 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
         settings: &GlossySettings::default(),
         clip_method,
     };
+    if let (Some(height), true) = (options.fit_eye_height, options.reflector) {
+        let earlier = FrameInputs {
+            camera: camera_at(height),
+            ..inputs
+        };
+        frame.prepare(&device, &queue, &reflector, &earlier)?;
+    }
     let prepared = match options.reflector {
         true => Some(frame.prepare(&device, &queue, &reflector, &inputs)?),
         false => None,
@@ -436,7 +460,7 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
 
 /// A device on the first Vulkan or GL adapter, with clip distances and 32-bit float blending
 /// and filtering where the adapter has them (the reflector degrades gracefully without).
-fn open_device() -> anyhow::Result<(wgpu::Device, wgpu::Queue)> {
+pub fn open_device() -> anyhow::Result<(wgpu::Device, wgpu::Queue)> {
     let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
     descriptor.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
     // wgpu's defaults: debug labels on in a debug build. The reflector's debug groups stay off

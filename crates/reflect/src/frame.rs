@@ -11,7 +11,9 @@ use crate::{
     MAX_PLANES, REFLECTION_DEPTH_FORMAT,
 };
 use glam::{Mat4, Vec3};
-use glossy_optics::{fit_planes, OpticsParams, PlaneFit, PlaneOrientation, FOLD_HEIGHT_M};
+use glossy_optics::{
+    fit_planes, OpticsParams, PlaneFit, PlaneOrientation, EYE_HEIGHT_REFIT_RATIO, FOLD_HEIGHT_M,
+};
 // std::time::Instant panics on wasm32; web-time is it on native and the browser clock there.
 use web_time::Instant;
 
@@ -168,8 +170,13 @@ struct TargetBuffers {
     composite: wgpu::Buffer,
 }
 
+/// What a plane fit depends on, but the eye height: `A` is a function of distance and height in
+/// units of the eye height, so a fit is scaled to a new eye height rather than redone
+/// ([`PlaneFit::scaled_to_eye_height`]) while the height stays within
+/// [`EYE_HEIGHT_REFIT_RATIO`] of the one it was made for.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct FitKey {
+    /// The parameters with `eye_height_m` set to 1.
     params: OpticsParams,
     count: u32,
     orientation: PlaneOrientation,
@@ -187,7 +194,10 @@ pub struct ReflectionFrame {
     buffers: TargetBuffers,
     mask_uniforms: wgpu::Buffer,
     targets: ReflectionTargets,
+    /// The fit as made, at its own eye height.
     fit: Option<(FitKey, PlaneFit)>,
+    /// That fit scaled to the last prepared frame's eye height: what the planes' instances hold.
+    placed_fit: Option<PlaneFit>,
     settings: GlossySettings,
     background: wgpu::Color,
     stats: FrameStats,
@@ -303,6 +313,7 @@ impl ReflectionFrame {
             buffers,
             targets,
             fit: None,
+            placed_fit: None,
             settings: GlossySettings::default(),
             background: wgpu::Color::TRANSPARENT,
             stats: FrameStats::default(),
@@ -361,16 +372,19 @@ impl ReflectionFrame {
         }
     }
 
-    /// The plane fit in use, when the attenuation is `Planes`.
+    /// The plane fit in use, when the attenuation is `Planes`: scaled to the last prepared
+    /// frame's eye height (its `params.eye_height_m`), as the planes were drawn.
     pub fn plane_fit(&self) -> Option<&PlaneFit> {
         match self.settings.attenuation {
-            Attenuation::Planes { .. } => self.fit.as_ref().map(|(_, fit)| fit),
+            Attenuation::Planes { .. } => self.placed_fit.as_ref(),
             _ => None,
         }
     }
 
     /// Validates the inputs, (re)creates targets for the output size, refits the attenuation
-    /// planes when the eye height or a parameter changed, and uploads this frame's uniforms.
+    /// planes when a parameter changed or the eye height moved beyond
+    /// [`EYE_HEIGHT_REFIT_RATIO`] of the fit's (else scales the fit to it), and uploads this
+    /// frame's uniforms.
     /// Returns the prepared frame: the mirrored view the caller draws its scene with
     /// ([`PreparedFrame::view`]) and the methods that record the passes.
     pub fn prepare<'a>(
@@ -500,17 +514,36 @@ impl ReflectionFrame {
             Attenuation::Off => {}
             Attenuation::Planes { count, orientation } => {
                 let key = FitKey {
-                    params,
+                    params: OpticsParams {
+                        eye_height_m: 1.0,
+                        ..params
+                    },
                     count,
                     orientation,
                     domain: settings.fit_domain,
                 };
-                if self.fit.as_ref().map(|(k, _)| k) != Some(&key) {
+                let reusable = self.fit.as_ref().is_some_and(|(k, fit)| {
+                    let ratio = params.eye_height_m / fit.params.eye_height_m;
+                    *k == key
+                        && (1.0 / EYE_HEIGHT_REFIT_RATIO..=EYE_HEIGHT_REFIT_RATIO).contains(&ratio)
+                });
+                if !reusable {
                     let start = Instant::now();
                     let fit = fit_planes(&params, count, &settings.fit_domain, orientation)?;
                     stats.plane_fit_ms = Some(start.elapsed().as_secs_f64() * 1e3);
+                    self.fit = Some((key, fit));
+                    self.placed_fit = None;
+                }
+                let placed_at = self.placed_fit.as_ref().map(|f| f.params.eye_height_m);
+                let to_place = match &self.fit {
+                    Some((_, fit)) if placed_at != Some(params.eye_height_m) => Some(fit),
+                    _ => None,
+                };
+                if let Some(fit) = to_place {
+                    // Only the heights scale, so a moving eye costs this small upload, not a fit.
+                    let placed = fit.scaled_to_eye_height(params.eye_height_m);
                     // Back to front: the farthest plane first (see attenuation.wgsl on order).
-                    let instances: Vec<PlaneInstance> = fit
+                    let instances: Vec<PlaneInstance> = placed
                         .planes
                         .iter()
                         .rev()
@@ -524,9 +557,9 @@ impl ReflectionFrame {
                         })
                         .collect();
                     queue.write_buffer(&self.plane_instances, 0, bytemuck::cast_slice(&instances));
-                    self.fit = Some((key, fit));
+                    self.placed_fit = Some(placed);
                 }
-                let fit = self.fit.as_ref().map(|(_, f)| f);
+                let fit = self.placed_fit.as_ref();
                 stats.gain = fit.map_or(1.0, |f| f.base_gain as f32);
                 stats.planes = count;
                 stats.triangles = 4 * u64::from(count);

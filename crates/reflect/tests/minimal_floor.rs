@@ -33,6 +33,8 @@ fn options(size: [u32; 2]) -> Options {
         reflector: true,
         sky: false,
         reflection_format: None,
+        eye_height: minimal_floor::EYE_HEIGHT_M,
+        fit_eye_height: None,
     }
 }
 
