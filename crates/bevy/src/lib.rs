@@ -327,6 +327,8 @@ fn sync_mirror_cameras(
                     *m_transform = transform;
                     *m_global = GlobalTransform::from(transform);
                     *m_projection = mirror_projection;
+                    // Written only when it differs, so Bevy's change detection sees no change
+                    // every frame.
                     if *m_msaa != *msaa {
                         *m_msaa = *msaa;
                     }
