@@ -301,6 +301,7 @@ pub fn culling_json(enabled: bool, report: &glossy_renderer::FrameReport) -> ser
                 "reflection_size": r.stats.map(|s| s.reflection_size),
                 "reflected": r.reflected.as_ref().map(counts),
                 "reflected_scissor": r.scissor,
+                "roughness": r.roughness,
             })
         })
         .collect();

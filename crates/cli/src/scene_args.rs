@@ -248,6 +248,8 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
         max_reflectors: max_reflectors(args),
         disabled_reflectors: 0,
         reflection_lod: args.reflection_lod.is_some(),
+        // Set where the scene is known: with_floor_pbr.
+        scene_materials: glossy_renderer::SceneMaterials::default(),
     }
 }
 
@@ -255,24 +257,22 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
 /// a floor made of a glTF file's triangles ([`Scene::floor_pbr`]) gives the roughness (GGX
 /// alpha = its perceptual `roughnessFactor` squared) where there is no `--roughness`, and its
 /// `metallicFactor` (with its base colour as the metal's colour) where there is no
-/// `--metallic`. The cathedral and an added ground plane keep the flags' defaults.
+/// `--metallic`. The cathedral and an added ground plane keep the flags' defaults. Every
+/// further reflector does the same with its own material ([`glossy_renderer::SceneMaterials`]).
 pub fn with_floor_pbr(
     mut options: RenderOptions,
     args: &SceneArgs,
     scene: &Scene,
 ) -> RenderOptions {
-    let Some(pbr) = scene.floor_pbr() else {
-        return options;
+    // Every further reflector made of a file's triangles takes the same from its own material
+    // (in the renderer); the floor's goes into the options, for the reports too.
+    options.scene_materials = glossy_renderer::SceneMaterials {
+        roughness: args.roughness.is_none(),
+        metallic: args.metallic.is_none(),
     };
-    if args.roughness.is_none() {
-        options.glossy.ggx.roughness =
-            glossy_optics::ggx_alpha_from_perceptual(f64::from(pbr.perceptual_roughness)) as f32;
-    }
-    if args.metallic.is_none() {
-        options.glossy.ggx.metallic = pbr.metallic.clamp(0.0, 1.0);
-        let [r, g, b, _] = pbr.base_color;
-        options.glossy.ggx.metal_color = [r, g, b].map(|c| c.clamp(0.0, 1.0));
-    }
+    options.glossy = options
+        .scene_materials
+        .apply(&options.glossy, scene.floor_pbr());
     options
 }
 

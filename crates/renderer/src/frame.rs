@@ -159,6 +159,44 @@ pub struct RenderOptions {
     /// reflections' mirrored passes, where it has one (not in `mirror` mode, whose sharp image
     /// would show it, nor in the peers').
     pub reflection_lod: bool,
+    /// Which GGX parameters each reflector takes from its own glTF material
+    /// ([`SceneReflector::pbr`]) instead of [`glossy`](Self::glossy), where it has one.
+    pub scene_materials: SceneMaterials,
+}
+
+/// The GGX parameters a reflector takes from its own glTF material: a table top of polished
+/// wood next to a marble floor. Off by default; the CLI turns on what its flags leave open.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SceneMaterials {
+    /// Roughness: GGX alpha = the material's perceptual `roughnessFactor` squared.
+    pub roughness: bool,
+    /// Metalness, with the base colour as the metal's colour.
+    pub metallic: bool,
+}
+
+impl SceneMaterials {
+    /// `settings` with the parts of `pbr` these switches select.
+    pub fn apply(
+        self,
+        settings: &GlossySettings,
+        pbr: Option<glossy_scene::FloorPbr>,
+    ) -> GlossySettings {
+        let mut settings = *settings;
+        let Some(pbr) = pbr else {
+            return settings;
+        };
+        if self.roughness {
+            settings.ggx.roughness = glossy_reflect::optics::ggx_alpha_from_perceptual(f64::from(
+                pbr.perceptual_roughness,
+            )) as f32;
+        }
+        if self.metallic {
+            settings.ggx.metallic = pbr.metallic.clamp(0.0, 1.0);
+            let [r, g, b, _] = pbr.base_color;
+            settings.ggx.metal_color = [r, g, b].map(|c| c.clamp(0.0, 1.0));
+        }
+        settings
+    }
 }
 
 impl Default for RenderOptions {
@@ -174,6 +212,7 @@ impl Default for RenderOptions {
             max_reflectors: DEFAULT_MAX_REFLECTORS,
             disabled_reflectors: 0,
             reflection_lod: false,
+            scene_materials: SceneMaterials::default(),
         }
     }
 }
@@ -224,6 +263,10 @@ pub struct ReflectorReport {
     /// Its mirrored pass's scissor, `[x, y, width, height]` in texels (`None`: the whole
     /// buffer).
     pub scissor: Option<[u32; 4]>,
+    /// The GGX roughness its reflection used (`None` for the paper's model, the mirror and
+    /// the peers): [`RenderOptions::glossy`]'s, or its own material's
+    /// ([`RenderOptions::scene_materials`]).
+    pub roughness: Option<f32>,
 }
 
 /// The scene's reflectors that a frame did not draw, by reason.
@@ -497,17 +540,28 @@ impl Renderer {
 
         // Prepare (and so validate) every reflection before recording anything.
         let mut prepared: Vec<(usize, PreparedFrame<'_>)> = Vec::new();
+        let mut roughness: Vec<Option<f32>> = vec![None; chosen.len()];
         if let Some(settings) = settings {
             for (i, frame) in self.reflections.iter_mut().enumerate() {
                 let Some(k) = chosen.iter().position(|c| c.index == i) else {
                     continue;
                 };
                 frame.set_stencil_reference(Some(k as u32 + 1));
+                let own = match options.mode {
+                    Mode::Glossy => options
+                        .scene_materials
+                        .apply(&settings, scene.reflectors()[i].pbr),
+                    _ => settings,
+                };
+                if options.mode == Mode::Glossy && own.model == glossy_reflect::ReflectionModel::Ggx
+                {
+                    roughness[k] = Some(own.ggx.roughness);
+                }
                 let inputs = FrameInputs {
                     camera: *camera,
                     plane: planes[k],
                     output_size: size,
-                    settings: &settings,
+                    settings: &own,
                     clip_method: self.pipelines.clip_method(),
                 };
                 prepared.push((k, frame.prepare(device, queue, &self.reflector, &inputs)?));
@@ -562,6 +616,7 @@ impl Renderer {
                     stats: None,
                     reflected: None,
                     scissor: None,
+                    roughness: roughness[k],
                 })
                 .collect(),
             reflectors_skipped: skipped,

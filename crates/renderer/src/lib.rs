@@ -18,7 +18,7 @@ pub mod timing;
 
 pub use frame::{
     DebugView, FrameReport, Mode, ReflectorReport, ReflectorSkips, RenderOptions, Renderer,
-    BACKGROUND, DEFAULT_MAX_REFLECTORS, MASK_SHADER, MAX_REFLECTORS,
+    SceneMaterials, BACKGROUND, DEFAULT_MAX_REFLECTORS, MASK_SHADER, MAX_REFLECTORS,
 };
 /// The peer techniques (the glossy-peers crate), which the renderer draws in its peer modes.
 pub use glossy_peers as peers;

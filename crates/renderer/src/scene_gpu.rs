@@ -484,6 +484,9 @@ pub struct SceneReflector {
     pub bounds: glossy_scene::Aabb,
     /// Its triangles.
     pub triangles: u64,
+    /// Its own glTF material's PBR factors ([`Scene::reflector_pbr`]), which
+    /// [`crate::RenderOptions::scene_materials`] may give its reflection.
+    pub pbr: Option<glossy_scene::FloorPbr>,
 }
 
 impl GpuScene {
@@ -504,13 +507,15 @@ impl GpuScene {
         let mut reflectors: Vec<SceneReflector> = scene
             .reflectors
             .iter()
-            .map(|r| SceneReflector {
+            .enumerate()
+            .map(|(i, r)| SceneReflector {
                 plane: ReflectorPlane {
                     normal: r.plane.normal,
                     offset: r.plane.offset,
                 },
                 bounds: glossy_scene::Aabb::EMPTY,
                 triangles: 0,
+                pbr: scene.reflector_pbr(i),
             })
             .collect();
         for (i, mesh) in scene.meshes.iter().enumerate() {

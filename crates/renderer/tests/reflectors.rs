@@ -300,3 +300,54 @@ fn the_reflection_lod_draws_a_quarter_of_the_triangles_for_a_small_floor_error()
         }
     }
 }
+
+#[test]
+fn each_reflector_can_take_its_roughness_from_its_own_material() {
+    let view = camera();
+    let mut scene = scene(true, false);
+    // The wall mirror of brushed metal: perceptual roughness 0.7, GGX alpha 0.49.
+    let mut wall_material = flat("wall", [0.0; 3]);
+    wall_material.metallic_roughness = Some(glossy_scene::MetallicRoughness {
+        perceptual_roughness: 0.7,
+        metallic: 0.0,
+    });
+    scene.materials.push(wall_material);
+    let wall_mesh = scene.reflectors[1].mesh;
+    scene.meshes[wall_mesh].material = scene.materials.len() - 1;
+    // A white box near the wall, large enough to show in the wall's quarter-resolution
+    // reflection (the marker is under a texel there).
+    scene.meshes.push(glossy_scene::primitives::cuboid(
+        Vec3::new(-2.0, 0.5, WALL_Z + 1.0),
+        Vec3::new(-1.0, 1.5, WALL_Z + 2.0),
+        1,
+    ));
+    let shared = RenderOptions {
+        glossy: GlossySettings::ggx(0.05),
+        ..RenderOptions::default()
+    };
+    let own = RenderOptions {
+        scene_materials: glossy_renderer::SceneMaterials {
+            roughness: true,
+            metallic: false,
+        },
+        ..shared
+    };
+    let roughness_of = |report: &glossy_renderer::FrameReport, index: usize| {
+        report
+            .reflectors
+            .iter()
+            .find(|r| r.index == index)
+            .and_then(|r| r.roughness)
+    };
+    let (image_shared, report_shared) = render(&scene, &view, SIZE, &shared);
+    let (image_own, report_own) = render(&scene, &view, SIZE, &own);
+    assert_eq!(roughness_of(&report_shared, 1), Some(0.05));
+    let wall = roughness_of(&report_own, 1).expect("the wall's roughness");
+    assert!((wall - 0.49).abs() < 1e-5, "{wall}");
+    // The floor's material has no PBR factors: it keeps the settings' roughness.
+    assert_eq!(roughness_of(&report_own, 0), Some(0.05));
+    if image_shared == image_own {
+        image_own.save(failure_dir().join("own_roughness.png")).ok();
+        panic!("the wall's own roughness changed nothing");
+    }
+}

@@ -455,11 +455,16 @@ impl Scene {
         self.reflector().and_then(|r| self.meshes.get(r.mesh))
     }
 
-    /// The glTF PBR factors of the first reflector's material: `Some` where the reflector is
-    /// made of a glTF file's own triangles (see [`crate::floor`]), `None` for the cathedral, an
-    /// added ground plane, or no reflector.
+    /// The glTF PBR factors of the first reflector's material ([`Scene::reflector_pbr`] of 0).
     pub fn floor_pbr(&self) -> Option<FloorPbr> {
-        let mesh = self.reflector_mesh()?;
+        self.reflector_pbr(0)
+    }
+
+    /// The glTF PBR factors of reflector `index`'s material: `Some` where the reflector is made
+    /// of a glTF file's own triangles (see [`crate::floor`]), `None` for the cathedral, an added
+    /// ground plane, or no such reflector.
+    pub fn reflector_pbr(&self, index: usize) -> Option<FloorPbr> {
+        let mesh = self.meshes.get(self.reflectors.get(index)?.mesh)?;
         let material = self.materials.get(mesh.material)?;
         let pbr = material.metallic_roughness?;
         Some(FloorPbr {
