@@ -566,6 +566,8 @@ impl App {
                 ));
                 self.view_names = scene.view_names();
                 self.scene = scene;
+                // A dropped file keeps the panel's material for every reflector.
+                self.settings.options.scene_materials = Default::default();
                 if self.scene.views.is_empty() {
                     self.camera.frame(&self.scene.bounds());
                 } else {

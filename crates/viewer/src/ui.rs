@@ -271,7 +271,7 @@ fn reflection_section(ui: &mut egui::Ui, settings: &mut Settings) {
         });
     });
     if options.mode == Mode::Glossy && options.glossy.model == ReflectionModel::Ggx {
-        ggx_section(ui, &mut options.glossy);
+        ggx_section(ui, &mut options.glossy, &mut options.scene_materials);
     }
     let paper = options.mode == Mode::Glossy && options.glossy.model == ReflectionModel::Paper;
     ui.add_enabled_ui(paper, |ui| {
@@ -392,16 +392,27 @@ fn reflectors_section(
 /// logarithmic slider, so that the near-mirror range gets room), metalness, eta, the reflection
 /// resolution and the footprint debug colours. Ranges are those GlossySettings::validate
 /// accepts.
-fn ggx_section(ui: &mut egui::Ui, glossy: &mut GlossySettings) {
+fn ggx_section(
+    ui: &mut egui::Ui,
+    glossy: &mut GlossySettings,
+    scene_materials: &mut glossy_renderer::SceneMaterials,
+) {
     let material = &mut glossy.ggx;
-    ui.add(
+    let roughness = ui.add(
         egui::Slider::new(&mut material.roughness, 0.0..=1.0)
             .max_decimals(3)
             .logarithmic(true)
             .smallest_positive(1e-3)
             .text("roughness α (GGX)"),
     );
-    ui.add(egui::Slider::new(&mut material.metallic, 0.0..=1.0).text("metallic"));
+    let metallic = ui.add(egui::Slider::new(&mut material.metallic, 0.0..=1.0).text("metallic"));
+    // A value set here is every reflector's, over their glTF materials' own.
+    if roughness.changed() {
+        scene_materials.roughness = false;
+    }
+    if metallic.changed() {
+        scene_materials.metallic = false;
+    }
     ui.add(egui::Slider::new(&mut glossy.ior, 1.01..=3.0).text("η"));
     let mut auto = material.reflection_scale.is_none();
     ui.horizontal(|ui| {
