@@ -331,6 +331,7 @@ fn glossy_reflections(
                 output_size: [size.width, size.height],
                 settings: &floor.settings,
                 clip_method: ClipMethod::ObliqueNearPlane,
+                environment: None,
             },
         ) {
             Ok(prepared) => prepared,

@@ -201,6 +201,25 @@ pub struct SceneArgs {
     /// mirrored passes, whose blur hides the coarser geometry (not in mode mirror or the peers).
     #[arg(long, value_parser = parse_detail)]
     pub reflection_lod: Option<f32>,
+    /// What the floor reflects where the mirrored scene holds nothing, and what shows behind
+    /// the scene: an equirectangular linear HDR file (Radiance `.hdr` or OpenEXR `.exr`; +Y up
+    /// in the top row, the centre column facing -Z), `studio` (built in, no file), `color:r,g,b`
+    /// (a constant linear radiance) or `none`. Default: `studio` for glTF files, `none` for the
+    /// cathedral (a closed hall). GGX model only (docs/environment.md).
+    #[arg(long, value_parser = parse_environment)]
+    pub environment: Option<glossy_renderer::environment::EnvironmentSource>,
+    /// Linear factor on the environment's radiance (>= 0).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_intensity)]
+    pub environment_intensity: f32,
+    /// Rotation of the environment about +Y in degrees (positive turns the map's -Z column
+    /// towards -X, as Mitsuba's `rotate([0, 1, 0], D)`).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_rotation, allow_hyphen_values = true)]
+    pub environment_rotation_deg: f32,
+    /// Behind the scene, with an environment: `environment` (sharp), `blurred` (the map at
+    /// GGX alpha 0.25) or `color:r,g,b` (linear). Default: `environment`. Without an
+    /// environment the background is the renderer's plain colour.
+    #[arg(long, value_parser = parse_background)]
+    pub background: Option<glossy_renderer::environment::Background>,
     /// Tessellation of the cathedral: 1 is the paper's 40,250 triangles, roughly proportional.
     #[arg(long, default_value_t = 1.0, value_parser = parse_detail)]
     pub detail: f32,
@@ -622,5 +641,31 @@ mod tests {
         assert_eq!(parse_color("0,0.5,1"), Ok([0.0, 0.5, 1.0]));
         assert!(parse_color("0,2,1").is_err());
         assert!(parse_color("0,1").is_err());
+    }
+}
+
+fn parse_environment(s: &str) -> Result<glossy_renderer::environment::EnvironmentSource, String> {
+    s.parse()
+}
+
+fn parse_background(s: &str) -> Result<glossy_renderer::environment::Background, String> {
+    s.parse()
+}
+
+fn parse_intensity(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("the environment intensity {v} must be finite and >= 0"))
+    }
+}
+
+fn parse_rotation(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|_| format!("`{s}` is not a number of degrees"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("the environment rotation {v} must be finite"))
     }
 }

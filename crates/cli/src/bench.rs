@@ -480,7 +480,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             scene_args::fit_to_adapter(&mut scene, &gpu.device.limits())?;
             let gpu_scenes = renderers
                 .iter()
-                .map(|r| scene_args::upload(&gpu, r.pipelines(), &scene, &args.scene))
+                .map(|r| scene_args::upload(&gpu, r, &scene, &args.scene))
                 .collect::<Result<Vec<_>, _>>()?;
             cached = Some((point, scene, gpu_scenes));
         }

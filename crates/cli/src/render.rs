@@ -112,7 +112,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         glossy_renderer::OFFSCREEN_FORMAT,
         options.clip_method,
     )?;
-    let gpu_scene = scene_args::upload(&gpu, renderer.pipelines(), &scene, &args.scene)?;
+    let gpu_scene = scene_args::upload(&gpu, &renderer, &scene, &args.scene)?;
     let setup_ms = start.elapsed().as_secs_f64() * 1e3;
     let camera = camera_for_view(&view, args.size);
     if scene_args::simulate_device_loss() {

@@ -17,6 +17,8 @@ use glossy_scene::{NamedView, Scene, SceneLimits, Vec3};
 use std::path::Path;
 
 /// Field of view of `--eye/--target` cameras when `--fov-deg` is not given.
+use glossy_renderer::environment::{self, Background, EnvironmentSource, SceneEnvironment};
+
 const DEFAULT_FOV_DEG: f32 = 60.0;
 
 /// Builds or loads the scene named by `--scene`: the cathedral, or a glTF file with a
@@ -97,15 +99,18 @@ fn cathedral(detail: f32, floor: &FloorOptions, notes: bool) -> Result<Scene> {
     Ok(scene)
 }
 
-/// Uploads `scene` for `pipelines`, with its reflection LOD where `--reflection-lod` asks for
-/// one (the cathedral at that detail, with the same reflector flags).
+/// Uploads `scene` for `renderer`, with its reflection LOD where `--reflection-lod` asks for
+/// one (the cathedral at that detail, with the same reflector flags), and its environment
+/// ([`environment_source`]), prefiltered once.
 pub fn upload(
     gpu: &glossy_renderer::Gpu,
-    pipelines: &glossy_renderer::ScenePipelines,
+    renderer: &glossy_renderer::Renderer,
     scene: &Scene,
     args: &SceneArgs,
 ) -> Result<glossy_renderer::GpuScene> {
+    let pipelines = renderer.pipelines();
     let mut gpu_scene = glossy_renderer::GpuScene::new(&gpu.device, &gpu.queue, pipelines, scene)?;
+    gpu_scene.set_environment(scene_environment(gpu, renderer, args)?);
     if let Some(detail) = args.reflection_lod {
         let coarse = cathedral(detail, &floor_options(args), false)?;
         let coarse = glossy_renderer::GpuScene::new(&gpu.device, &gpu.queue, pipelines, &coarse)
@@ -113,6 +118,49 @@ pub fn upload(
         gpu_scene.set_reflection_lod(coarse);
     }
     Ok(gpu_scene)
+}
+
+/// The environment `--environment` names, else the default: `studio` for glTF files, `none`
+/// for the closed cathedral.
+pub fn environment_source(args: &SceneArgs) -> EnvironmentSource {
+    match &args.environment {
+        Some(source) => source.clone(),
+        None if args.scene == "cathedral" => EnvironmentSource::None,
+        None => EnvironmentSource::Studio,
+    }
+}
+
+/// `--environment-intensity` and `--environment-rotation-deg` as glossy-reflect takes them.
+pub fn environment_settings(args: &SceneArgs) -> glossy_renderer::EnvironmentSettings {
+    glossy_renderer::EnvironmentSettings {
+        intensity: args.environment_intensity,
+        rotation_rad: args.environment_rotation_deg.to_radians(),
+    }
+}
+
+/// The scene's environment on the GPU (`None` for `none`). A file that cannot be read ends
+/// with one error naming it and what to do.
+fn scene_environment(
+    gpu: &glossy_renderer::Gpu,
+    renderer: &glossy_renderer::Renderer,
+    args: &SceneArgs,
+) -> Result<Option<SceneEnvironment>> {
+    let source = environment_source(args);
+    let Some(texels) = environment::load(&source)? else {
+        if args.background.is_some() {
+            bail!("--background needs an environment (this scene's is `none`)");
+        }
+        return Ok(None);
+    };
+    let environment = SceneEnvironment::new(
+        &gpu.device,
+        &gpu.queue,
+        renderer.glossy_reflector(),
+        &texels,
+        environment_settings(args),
+        args.background.unwrap_or(Background::Environment),
+    )?;
+    Ok(Some(environment))
 }
 
 /// The most reflectors a frame draws: `--max-reflectors`, else the renderer's default.

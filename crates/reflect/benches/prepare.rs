@@ -76,6 +76,7 @@ fn prepare(c: &mut Criterion) {
             output_size: [1280, 1024],
             settings: &settings,
             clip_method: ClipMethod::ClipDistance,
+            environment: None,
         };
         c.bench_function(&format!("prepare/{name}, walking (fit cached)"), |b| {
             b.iter(|| {

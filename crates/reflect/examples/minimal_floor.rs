@@ -368,6 +368,7 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
         output_size: options.size,
         settings: &GlossySettings::default(),
         clip_method,
+        environment: None,
     };
     if let (Some(height), true) = (options.fit_eye_height, options.reflector) {
         let earlier = FrameInputs {

@@ -4,6 +4,7 @@
 //! not by a runtime check).
 
 use crate::fullscreen::{color_pass, read_only_depth_stencil, ColorTarget};
+use crate::environment::EnvironmentMap;
 use crate::ggx::{GgxFrame, GgxInputs};
 use crate::view::{CameraView, ClipMethod, ReflectedView, ReflectorPlane};
 use crate::{
@@ -86,6 +87,9 @@ pub struct FrameInputs<'a> {
     pub settings: &'a GlossySettings,
     /// How the caller clips geometry below the plane in its mirrored pass.
     pub clip_method: ClipMethod,
+    /// What the floor reflects where the mirrored scene holds nothing (GGX model;
+    /// docs/environment.md). `None` reflects nothing there, as before the term existed.
+    pub environment: Option<&'a EnvironmentMap>,
 }
 
 /// What the reflector did in the last prepared frame.
@@ -200,6 +204,8 @@ pub struct ReflectionFrame {
     placed_fit: Option<PlaneFit>,
     settings: GlossySettings,
     background: wgpu::Color,
+    /// The environment's bind group of the last prepare, if it had one.
+    environment: Option<wgpu::BindGroup>,
     stats: FrameStats,
     placement: Option<AttenuationPlacement>,
     ggx: GgxFrame,
@@ -317,6 +323,7 @@ impl ReflectionFrame {
             placed_fit: None,
             settings: GlossySettings::default(),
             background: wgpu::Color::TRANSPARENT,
+            environment: None,
             stats: FrameStats::default(),
             placement: None,
             mask_uniforms: uniform_buffer(
@@ -475,6 +482,13 @@ impl ReflectionFrame {
             };
             queue.write_buffer(&self.mask_uniforms, 0, bytemuck::bytes_of(&uniforms));
         }
+        self.environment = match (settings.model, inputs.environment) {
+            (ReflectionModel::Ggx, Some(map)) => {
+                reflector.ggx.ensure_environment(device, &reflector.fullscreen);
+                Some(map.bind_group().clone())
+            }
+            _ => None,
+        };
         self.settings = settings;
         self.stats = stats;
         self.placement = placement;
@@ -1027,8 +1041,18 @@ impl PreparedFrame<'_> {
                 None,
                 self.writes(timestamps.as_ref(), ReflectionPass::Filter),
             );
-            pass.set_pipeline(reflector.ggx.filter_for(&frame.settings.ggx));
+            let environment = frame.environment.as_ref();
+            pass.set_pipeline(
+                reflector
+                    .ggx
+                    .filter_for(&frame.settings.ggx, environment.is_some()),
+            );
             pass.set_bind_group(0, &targets.ggx_filter, &[]);
+            pass.set_bind_group(
+                1,
+                environment.unwrap_or(&reflector.ggx.no_environment),
+                &[],
+            );
             pass.draw(0..3, 0..1);
         });
     }

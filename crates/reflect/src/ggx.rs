@@ -25,7 +25,7 @@ pub(crate) struct GgxUniforms {
     plane: [f32; 4],
     eye_world: [f32; 4],
     target_size: [f32; 4],
-    /// Metallic, highest mip level, index of refraction, unused.
+    /// Metallic, highest mip level, index of refraction, GGX alpha.
     params: [f32; 4],
     metal_color: [f32; 4],
 }
@@ -70,6 +70,15 @@ pub(crate) fn mip_levels(size: [u32; 2]) -> u32 {
 #[derive(Debug)]
 pub(crate) struct GgxPipelines {
     pub(crate) filter_layout: wgpu::BindGroupLayout,
+    /// Group 1 of the filter: an [`EnvironmentMap`](crate::EnvironmentMap)'s bind group.
+    pub(crate) environment_layout: wgpu::BindGroupLayout,
+    /// Group 1 for frames without an environment (a black 1x1 map, never read).
+    pub(crate) no_environment: wgpu::BindGroup,
+    /// The filter's module, kept for the environment's pipelines.
+    module: wgpu::ShaderModule,
+    /// The rough floor's filter and the sharp mirror with the environment term, compiled by
+    /// the first frame with an environment ([`GgxPipelines::ensure_environment`]).
+    environment_pipelines: std::sync::OnceLock<[wgpu::RenderPipeline; 2]>,
     /// The rough floor's filter.
     pub(crate) filter_pipeline: wgpu::RenderPipeline,
     /// Roughness 0: the sharp mirror times the Fresnel factor (no taps).
@@ -78,18 +87,68 @@ pub(crate) struct GgxPipelines {
     pub(crate) footprint_pipeline: wgpu::RenderPipeline,
     pub(crate) downsample_pipeline: wgpu::RenderPipeline,
     pub(crate) trilinear: wgpu::Sampler,
+    color_format: wgpu::TextureFormat,
 }
 
 impl GgxPipelines {
-    /// The filter pipeline for `material`.
-    pub(crate) fn filter_for(&self, material: &GgxMaterial) -> &wgpu::RenderPipeline {
-        if material.debug_footprint {
-            &self.footprint_pipeline
-        } else if material.roughness == 0.0 {
-            &self.sharp_pipeline
-        } else {
-            &self.filter_pipeline
+    /// The filter pipeline for `material`, with the environment term or without.
+    pub(crate) fn filter_for(
+        &self,
+        material: &GgxMaterial,
+        environment: bool,
+    ) -> &wgpu::RenderPipeline {
+        match (material.debug_footprint, material.roughness == 0.0, environment) {
+            (true, _, _) => &self.footprint_pipeline,
+            (false, true, false) => &self.sharp_pipeline,
+            (false, false, false) => &self.filter_pipeline,
+            (false, sharp, true) => match self.environment_pipelines.get() {
+                Some([filter, sharp_mirror]) => {
+                    if sharp {
+                        sharp_mirror
+                    } else {
+                        filter
+                    }
+                }
+                // prepare() compiles them before any frame with an environment records.
+                None => unreachable!("environment pipelines are made in prepare"),
+            },
         }
+    }
+
+    /// Compiles the environment's filter pipelines once (frames without one never pay).
+    pub(crate) fn ensure_environment(&self, device: &wgpu::Device, fullscreen: &Fullscreen) {
+        self.environment_pipelines.get_or_init(|| {
+            let pipeline = |label: &str, entry: &str| {
+                self.specialised(device, fullscreen, label, entry, true)
+            };
+            [
+                pipeline("glossy ggx filter + environment", "fs_main"),
+                pipeline("glossy ggx sharp mirror + environment", "fs_sharp"),
+            ]
+        });
+    }
+
+    fn specialised(
+        &self,
+        device: &wgpu::Device,
+        fullscreen: &Fullscreen,
+        label: &str,
+        entry: &str,
+        environment: bool,
+    ) -> wgpu::RenderPipeline {
+        fullscreen.pipeline(
+            device,
+            &FullscreenPipeline {
+                label,
+                bind_group_layouts: &[&self.filter_layout, &self.environment_layout],
+                module: &self.module,
+                fragment_entry: entry,
+                constants: &[("ENVIRONMENT", if environment { 1.0 } else { 0.0 })],
+                target: self.color_format.into(),
+                depth_stencil: None,
+                sample_count: 1,
+            },
+        )
     }
 
     pub(crate) fn new(
@@ -138,23 +197,26 @@ impl GgxPipelines {
             label: Some("glossy ggx filter"),
             source: wgpu::ShaderSource::Wgsl(shaders::GGX_FILTER.into()),
         });
-        // One pipeline per entry point rather than a uniform switch: a software rasteriser
-        // (lavapipe) pays for both sides of a branch it cannot prove uniform.
-        let filter = |label: &str, entry: &str| {
+        let environment_layout = crate::environment::environment_layout(device);
+        let no_environment = crate::environment::empty_environment(device, &environment_layout);
+        // One pipeline per entry point and environment rather than a uniform switch: a
+        // software rasteriser (lavapipe) pays for both sides of a branch it cannot prove uniform.
+        let specialised = |label: &str, entry: &str, environment: bool| {
             fullscreen.pipeline(
                 device,
                 &FullscreenPipeline {
                     label,
-                    bind_group_layouts: &[&filter_layout],
+                    bind_group_layouts: &[&filter_layout, &environment_layout],
                     module: &module,
                     fragment_entry: entry,
-                    constants: &[],
+                    constants: &[("ENVIRONMENT", if environment { 1.0 } else { 0.0 })],
                     target: color_format.into(),
                     depth_stencil: None,
                     sample_count: 1,
                 },
             )
         };
+        let filter = |label: &str, entry: &str| specialised(label, entry, false);
         let filter_pipeline = filter("glossy ggx filter", "fs_main");
         let sharp_pipeline = filter("glossy ggx sharp mirror", "fs_sharp");
         let footprint_pipeline = filter("glossy ggx footprint colours", "fs_footprint");
@@ -178,6 +240,11 @@ impl GgxPipelines {
         });
         Self {
             filter_layout,
+            environment_layout,
+            no_environment,
+            module,
+            environment_pipelines: std::sync::OnceLock::new(),
+            color_format,
             filter_pipeline,
             sharp_pipeline,
             footprint_pipeline,
@@ -269,7 +336,12 @@ impl GgxFrame {
                 .extend(if perspective { 1.0 } else { 0.0 })
                 .to_array(),
             target_size: [size[0], size[1], 1.0 / size[0], 1.0 / size[1]],
-            params: [material.metallic, (levels - 1) as f32, inputs.ior, 0.0],
+            params: [
+                material.metallic,
+                (levels - 1) as f32,
+                inputs.ior,
+                material.roughness,
+            ],
             metal_color: [
                 material.metal_color[0],
                 material.metal_color[1],

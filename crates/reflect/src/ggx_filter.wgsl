@@ -13,7 +13,10 @@
 // to the floor than the centre's is seen with a narrower lobe, so it is fetched sharper and
 // weighted by that lobe's density at this offset (no halos at contacts, see fs_main).
 // The result is scaled by the directional albedo E(theta, a): Fresnel and masking, no height fade.
-// Vertex stage: the full-screen triangle of fullscreen.wgsl; fresnel.wgsl is prepended.
+// With the override ENVIRONMENT (a specialised pipeline), the environment term of
+// environment.wgsl fills what the buffer does not cover: (c + env * (1 - coverage)) * E, opaque.
+// Vertex stage: the full-screen triangle of fullscreen.wgsl; fresnel.wgsl and environment.wgsl
+// are prepended.
 
 // Keep in sync with `GgxUniforms` in ggx.rs.
 struct GgxUniforms {
@@ -32,7 +35,7 @@ struct GgxUniforms {
     eye_world: vec4<f32>,
     // xy: reflection buffer size in texels, zw: its inverse.
     target_size: vec4<f32>,
-    // x: metallic, y: highest mip level, z: the floor's index of refraction, w: unused.
+    // x: metallic, y: highest mip level, z: the floor's index of refraction, w: GGX alpha.
     params: vec4<f32>,
     // rgb: the metal's reflectance (glTF base colour), linear.
     metal_color: vec4<f32>,
@@ -58,6 +61,10 @@ const PROBE_RAD: f32 = 0.01;
 struct GgxTableUniforms {
     rows: array<vec4<f32>, 192>,
 }
+
+// Whether the frame has an environment map (group 1, environment.wgsl): a pipeline constant, so
+// frames without one run exactly the shader they ran before the term existed.
+override ENVIRONMENT: bool = false;
 
 @group(0) @binding(0) var<uniform> u: GgxUniforms;
 @group(0) @binding(1) var<uniform> table: GgxTableUniforms;
@@ -282,6 +289,19 @@ fn texel_at(frag: vec4<f32>) -> Texel {
     return t;
 }
 
+// The reflection `c` (premultiplied by its filtered coverage `c.a`) with the environment
+// filling the rest of the lobe, in the reflected direction of the eye ray `dir` at the lobe's
+// width; then opaque, so the composite's hole filling (a divide by coverage) leaves it as is.
+fn with_environment(c: vec4<f32>, dir: vec3<f32>, alpha: f32) -> vec4<f32> {
+    if !ENVIRONMENT {
+        return c;
+    }
+    let n = u.plane.xyz;
+    let reflected = dir - 2.0 * dot(dir, n) * n;
+    let env = environment_radiance(reflected, alpha);
+    return vec4<f32>(c.rgb + env * clamp(1.0 - c.a, 0.0, 1.0), 1.0);
+}
+
 fn energy(row: LobeRow) -> vec3<f32> {
     let metal = row.albedo_no_fresnel * u.metal_color.rgb;
     return mix(vec3<f32>(row.albedo), metal, u.params.x);
@@ -324,7 +344,8 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let span_texels = (row.along[ALONG_TAPS - 1u] - row.along[0]) * along_len;
     if span_texels < SHARP_SPAN_TEXELS && across_box <= 1.0 {
         // The whole lobe falls inside one texel (a smooth floor, or content touching it).
-        let color = textureLoad(reflection, vec2<i32>(frag.xy), 0);
+        let color = with_environment(textureLoad(reflection, vec2<i32>(frag.xy), 0), t.hit.dir,
+            u.params.w);
         return vec4<f32>(color.rgb * energy(row), color.a);
     }
     let h = heights();
@@ -362,6 +383,7 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     if weight < 1e-3 {
         color = textureSampleLevel(reflection, trilinear, t.uv, 0.0);
     }
+    color = with_environment(color, t.hit.dir, u.params.w);
     return vec4<f32>(color.rgb * energy(row), color.a);
 }
 
@@ -375,7 +397,7 @@ fn fs_sharp(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         return vec4<f32>(0.0);
     }
     let f = fresnel_dielectric(-dot(u.plane.xyz, hit.dir), u.params.z);
-    let color = textureLoad(reflection, vec2<i32>(frag.xy), 0);
+    let color = with_environment(textureLoad(reflection, vec2<i32>(frag.xy), 0), hit.dir, 0.0);
     return vec4<f32>(color.rgb * mix(vec3<f32>(f), u.metal_color.rgb, u.params.x), color.a);
 }
 

@@ -47,6 +47,7 @@
 //!     output_size: [1280, 1024],
 //!     settings: &GlossySettings::default(),
 //!     clip_method: ClipMethod::for_device(device),
+//!     environment: None,
 //! })?;
 //! let target = CompositeTarget { color, resolve_target: None, depth: depth_stencil };
 //! prepared.record(device, encoder, &target, None, |pass, view| {
@@ -157,6 +158,7 @@
 //! # let _ = instance; }
 //! ```
 
+mod environment;
 mod frame;
 pub mod fullscreen;
 mod ggx;
@@ -167,6 +169,10 @@ mod view;
 pub use frame::{
     AttenuationPlacement, CompositeTarget, FrameInputs, FrameStats, PassTimestamps, PreparedFrame,
     ReflectionFrame, ReflectionPass, ReflectionTargets,
+};
+pub use environment::{
+    EnvironmentMap, EnvironmentSettings, EquirectImage, ENVIRONMENT_FORMAT, ENVIRONMENT_LEVELS,
+    MAX_ENVIRONMENT_SIDE, PREFILTER_SAMPLES,
 };
 pub use ggx::MAX_MIP_LEVELS;
 pub use glossy_optics as optics;
@@ -198,10 +204,16 @@ pub mod shaders {
     /// The GGX model's lobe filter and energy.
     pub const GGX_FILTER: &str = concat!(
         include_str!("fresnel.wgsl"),
+        include_str!("environment.wgsl"),
         include_str!("ggx_filter.wgsl")
     );
+    /// The environment lookup (group 1: an [`EnvironmentMap`](crate::EnvironmentMap)'s bind
+    /// group): prepend it to a shader of your own, e.g. a background or image-based lighting.
+    pub const ENVIRONMENT: &str = include_str!("environment.wgsl");
+    /// The environment map's GGX prefilter and its f32 upload.
+    pub const PREFILTER: &str = include_str!("prefilter.wgsl");
     /// Every shader with its name.
-    pub const ALL: [(&str, &str); 7] = [
+    pub const ALL: [(&str, &str); 9] = [
         ("fullscreen.wgsl", FULLSCREEN),
         ("attenuation.wgsl", ATTENUATION),
         ("analytic.wgsl", ANALYTIC),
@@ -209,6 +221,8 @@ pub mod shaders {
         ("composite.wgsl", COMPOSITE),
         ("downsample.wgsl", DOWNSAMPLE),
         ("ggx_filter.wgsl", GGX_FILTER),
+        ("environment.wgsl", ENVIRONMENT),
+        ("prefilter.wgsl", PREFILTER),
     ];
 }
 

@@ -540,6 +540,12 @@ impl GlossyReflector {
         self.color_format
     }
 
+    /// Group 1 of a shader that includes [`shaders::ENVIRONMENT`]: what
+    /// [`EnvironmentMap::bind_group`](crate::EnvironmentMap::bind_group) binds.
+    pub fn environment_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.ggx.environment_layout
+    }
+
     /// The full-screen-triangle vertex stage the reflector's own passes use, for the caller's.
     pub fn fullscreen(&self) -> &Fullscreen {
         &self.fullscreen

@@ -63,6 +63,7 @@ fn a_camera_moving_in_height_scales_the_fit_instead_of_refitting() {
                     output_size: SIZE,
                     settings: &settings,
                     clip_method: ClipMethod::ObliqueNearPlane,
+                    environment: None,
                 },
             )
             .expect("prepare");

@@ -12,6 +12,7 @@
 //! reflectors as plain surfaces: no reflection of a reflection.
 
 use crate::culling::{screen_rect, Frustum, NdcRect};
+use crate::environment::{Background, BackgroundPass, BLURRED_BACKGROUND_ALPHA};
 use crate::peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
 use crate::scene_gpu::{DrawCounts, GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
 use crate::timing::GpuTimer;
@@ -20,7 +21,7 @@ use glossy_reflect::fullscreen::{
     color_pass, read_only_depth_stencil, ColorTarget, Fullscreen, FullscreenPipeline,
 };
 use glossy_reflect::{
-    CameraView, ClipMethod, CompositeTarget, FrameInputs, FrameStats, GlossyReflector,
+    CameraView, ClipMethod, CompositeTarget, EnvironmentMap, FrameInputs, FrameStats, GlossyReflector,
     GlossySettings, PreparedFrame, ReflectedView, ReflectionFrame, ReflectorDescriptor,
     ReflectorPlane,
 };
@@ -311,6 +312,8 @@ pub struct Renderer {
     output_format: wgpu::TextureFormat,
     /// The peer techniques, built by the first frame of a peer mode.
     peers: Option<Peers>,
+    /// The environment behind the scene, built by the first frame of a scene with one.
+    background: Option<BackgroundPass>,
 }
 
 /// Pipelines and per-frame state of the peer techniques.
@@ -374,7 +377,13 @@ impl Renderer {
             reflections: vec![reflection],
             first_drawn: 0,
             depth_stencil: None,
+            background: None,
         })
+    }
+
+    /// The glossy-reflect reflector (for an [`EnvironmentMap`] of this renderer's scenes).
+    pub fn glossy_reflector(&self) -> &GlossyReflector {
+        &self.reflector
     }
 
     /// Pipelines of the scene (for uploading scenes with [`GpuScene::new`]).
@@ -563,6 +572,7 @@ impl Renderer {
                     output_size: size,
                     settings: &own,
                     clip_method: self.pipelines.clip_method(),
+                    environment: scene.environment().map(|e| &e.map),
                 };
                 prepared.push((k, frame.prepare(device, queue, &self.reflector, &inputs)?));
             }
@@ -578,9 +588,21 @@ impl Renderer {
                 light_dir,
             }),
         );
+        let background = prepare_background(
+            &mut self.background,
+            &BackgroundInputs {
+                device,
+                queue,
+                reflector: &self.reflector,
+                output_format: self.output_format,
+                scene,
+                camera,
+            },
+        );
         let main = record_main(
             encoder,
             &MainPass {
+                background,
                 pipelines: &self.pipelines,
                 view: &self.main_view,
                 scene,
@@ -760,6 +782,8 @@ fn faces(height_m: f32) -> bool {
 
 /// What the main pass needs.
 struct MainPass<'a> {
+    /// The environment behind the scene: the pass, the map and what to show.
+    background: Option<(&'a BackgroundPass, &'a EnvironmentMap, Background)>,
     pipelines: &'a ScenePipelines,
     view: &'a (wgpu::Buffer, wgpu::BindGroup),
     scene: &'a GpuScene,
@@ -771,12 +795,58 @@ struct MainPass<'a> {
     culling: bool,
 }
 
+/// What [`prepare_background`] needs.
+struct BackgroundInputs<'a> {
+    device: &'a wgpu::Device,
+    queue: &'a wgpu::Queue,
+    reflector: &'a GlossyReflector,
+    output_format: wgpu::TextureFormat,
+    scene: &'a GpuScene,
+    camera: &'a CameraView,
+}
+
+/// The background of a scene with an environment: builds the pass on first use and uploads
+/// this frame's camera.
+fn prepare_background<'a>(
+    pass: &'a mut Option<BackgroundPass>,
+    inputs: &BackgroundInputs<'a>,
+) -> Option<(&'a BackgroundPass, &'a EnvironmentMap, Background)> {
+    let environment = inputs.scene.environment()?;
+    let pass = pass.get_or_insert_with(|| {
+        BackgroundPass::new(
+            inputs.device,
+            inputs.reflector,
+            inputs.output_format,
+            MAIN_DEPTH_FORMAT,
+        )
+    });
+    let alpha = match environment.background {
+        Background::Blurred => BLURRED_BACKGROUND_ALPHA,
+        _ => 0.0,
+    };
+    pass.prepare(
+        inputs.queue,
+        inputs.camera.clip_from_world().inverse(),
+        alpha,
+    );
+    Some((pass, &environment.map, environment.background))
+}
+
 /// The main pass: the scene, each drawn reflector writing its stencil reference.
 fn record_main(
     encoder: &mut wgpu::CommandEncoder,
     main: &MainPass<'_>,
     timer: Option<&GpuTimer>,
 ) -> DrawCounts {
+    let clear = match main.background {
+        Some((_, _, Background::Color([r, g, b]))) => wgpu::Color {
+            r: f64::from(r),
+            g: f64::from(g),
+            b: f64::from(b),
+            a: 1.0,
+        },
+        _ => BACKGROUND,
+    };
     encoder.push_debug_group("main scene");
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some("main scene"),
@@ -785,7 +855,7 @@ fn record_main(
             depth_slice: None,
             resolve_target: None,
             ops: wgpu::Operations {
-                load: wgpu::LoadOp::Clear(BACKGROUND),
+                load: wgpu::LoadOp::Clear(clear),
                 store: wgpu::StoreOp::Store,
             },
         })],
@@ -804,6 +874,11 @@ fn record_main(
         occlusion_query_set: None,
         multiview_mask: None,
     });
+    if let Some((pass_state, map, background)) = main.background {
+        if !matches!(background, Background::Color(_)) {
+            pass_state.draw(&mut pass, map);
+        }
+    }
     let frustum = main
         .culling
         .then(|| Frustum::from_clip(main.camera.clip_from_world()));

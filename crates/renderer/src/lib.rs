@@ -10,6 +10,7 @@
 pub mod blit;
 pub mod camera;
 pub mod culling;
+pub mod environment;
 mod frame;
 mod gpu;
 mod offscreen;
@@ -32,6 +33,7 @@ pub use scene_gpu::{
     MAIN_DEPTH_FORMAT, SCENE_CLIP_SHADER, SCENE_SHADER,
 };
 pub use timing::{FrameTimings, GpuTimer, PassTime};
+pub use glossy_reflect::EnvironmentSettings;
 
 use glossy_reflect::{CameraView, ReflectorPlane};
 use glossy_scene::{NamedView, Scene};
@@ -81,6 +83,14 @@ pub enum RenderError {
     /// The scene is invalid or does not fit the device.
     #[error("scene: {0}")]
     Scene(String),
+    /// An environment file could not be used (the reason says what to do).
+    #[error("environment {}: {reason}", path.display())]
+    Environment {
+        /// The file given.
+        path: std::path::PathBuf,
+        /// What is wrong with it, and what to do.
+        reason: String,
+    },
     /// The reflection could not be set up.
     #[error(transparent)]
     Reflect(#[from] glossy_reflect::ReflectError),

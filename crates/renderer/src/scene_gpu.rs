@@ -464,6 +464,9 @@ pub struct GpuScene {
     reflectors: Vec<SceneReflector>,
     /// Coarser geometry for the mirrored passes ([`GpuScene::set_reflection_lod`]).
     reflection_lod: Option<ReflectionLod>,
+    /// What the floors reflect where the mirrored scene is empty, and the background
+    /// ([`GpuScene::set_environment`]).
+    environment: Option<crate::environment::SceneEnvironment>,
 }
 
 /// A coarser upload of the same scene that mirrored passes may draw instead.
@@ -681,12 +684,30 @@ impl GpuScene {
             triangles: scene.triangle_count() as u64,
             reflectors,
             reflection_lod: None,
+            environment: None,
         })
     }
 
     /// Triangles of the whole scene.
     pub fn triangles(&self) -> u64 {
         self.triangles
+    }
+
+    /// Sets what the scene's floors reflect where their mirrored scene is empty, and what the
+    /// main pass shows behind the scene (`None`: nothing reflected there, and the plain
+    /// background colour, as before environments existed).
+    pub fn set_environment(&mut self, environment: Option<crate::environment::SceneEnvironment>) {
+        self.environment = environment;
+    }
+
+    /// The scene's environment, if it has one.
+    pub fn environment(&self) -> Option<&crate::environment::SceneEnvironment> {
+        self.environment.as_ref()
+    }
+
+    /// The scene's environment, to change its intensity or rotation.
+    pub fn environment_mut(&mut self) -> Option<&mut crate::environment::SceneEnvironment> {
+        self.environment.as_mut()
     }
 
     /// Gives the mirrored passes `coarse` to draw instead of this scene's geometry where
