@@ -66,6 +66,9 @@ class Args:
     references_only: bool = False
     jobs: int = 2
     render_jobs: int = 1
+    #: glossy's --environment and --environment-rotation-deg, passed to every export and render.
+    environment: str | None = None
+    environment_rotation_deg: float | None = None
 
 
 def parser() -> argparse.ArgumentParser:
@@ -82,6 +85,11 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--scene", type=Path, metavar="FILE",
                     help="a .gltf/.glb scene: validate it on its auto floor (view `default`, or --eye/--target); "
                          "the peers and the paper model are still calibrated on the cathedral's `paper` view")
+    ap.add_argument("--environment", metavar="FILE|studio|color:R,G,B|none", default=None,
+                    help="the environment of glossy's renders and of the references (glossy's flag; "
+                         "default: glossy's, studio for glTF scenes and none for the cathedral)")
+    ap.add_argument("--environment-rotation-deg", type=float, default=None, metavar="D",
+                    help="rotation of the environment about +Y (glossy's flag)")
     ap.add_argument("--out", type=Path, default=Path("validation-out"), help="output folder (report.json, report.md, pictures)")
     ap.add_argument("--glossy", type=Path, required=True, help="path to the glossy binary")
     ap.add_argument("--cache", type=Path, default=None, help="reference cache folder (default: OUT/../.validation-cache)")
@@ -117,4 +125,5 @@ def parse(argv: list[str]) -> Args:
     return Args(quick=ns.quick, eye=fmt(ns.eye), target=fmt(ns.target), scene=ns.scene, out=ns.out,
                 glossy=ns.glossy, cache=ns.cache, spp=ns.spp, pareto=ns.pareto, bench_frames=ns.bench_frames,
                 references_only=ns.references_only, jobs=max(1, ns.jobs),
-                render_jobs=max(1, ns.render_jobs))
+                render_jobs=max(1, ns.render_jobs), environment=ns.environment,
+                environment_rotation_deg=ns.environment_rotation_deg)

@@ -31,6 +31,15 @@ class Export:
         return self.doc.get("floor")
 
     @property
+    def environment(self) -> dict | None:
+        """`environment.json` (a constant radiance or an equirectangular map), or None: the
+        background colour is then the environment."""
+        path = self.root / "environment.json"
+        if not path.is_file():
+            return None
+        return json.loads(path.read_text())
+
+    @property
     def size(self) -> tuple[int, int]:
         return int(self.camera["width"]), int(self.camera["height"])
 
@@ -59,6 +68,16 @@ def load(root: Path) -> Export:
     for mat in doc["materials"]:
         if mat.get("texture") and not (root / mat["texture"]).is_file():
             raise ExportError(f"{path}: texture file {mat['texture']} is missing")
+    env_path = root / "environment.json"
+    if env_path.is_file():
+        try:
+            env = json.loads(env_path.read_text())
+        except ValueError as e:
+            raise ExportError(f"cannot read {env_path}: {e}") from e
+        if env.get("type") not in ("constant", "envmap"):
+            raise ExportError(f"{env_path}: type {env.get('type')!r}, expected constant or envmap")
+        if env["type"] == "envmap" and not (root / env["file"]).is_file():
+            raise ExportError(f"{env_path}: map file {env['file']} is missing")
     return Export(root, doc)
 
 
@@ -92,8 +111,14 @@ def reference_hash(export: Export) -> str:
                    for m in doc["meshes"]],
         "floor": {"mesh": floor.get("mesh"), "plane": floor.get("plane"), "ior": material.get("ior")},
     }
+    environment = export.environment
+    if environment is not None:
+        # Only what the reference reads: the same map under another source name is the same.
+        subset["environment"] = {k: v for k, v in environment.items() if k not in ("source", "mapping")}
     h = hashlib.sha256(json.dumps(subset, sort_keys=True).encode())
     files = sorted({m["file"] for m in doc["meshes"]} | {m["texture"] for m in doc["materials"] if m.get("texture")})
+    if environment is not None and environment.get("type") == "envmap":
+        files.append(environment["file"])
     for rel in files:
         h.update(rel.encode() + b"\0")
         h.update(hashlib.sha256((export.root / rel).read_bytes()).digest())

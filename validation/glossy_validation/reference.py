@@ -48,6 +48,26 @@ _variant: str | None = None
 INTEGRATOR = {"type": "direct", "emitter_samples": 0, "bsdf_samples": 1}
 
 
+def environment_emitter(export: Export) -> dict:
+    """The scene's environment as a Mitsuba emitter: `constant` for a constant radiance (or,
+    without an environment, the background colour glossy clears to), `envmap` for a map, with
+    glossy's intensity as `scale` and its rotation about +Y as `to_world` (glossy maps
+    directions as Mitsuba's envmap does: docs/environment.md)."""
+    env = export.environment
+    if env is None:
+        return {"type": "constant", "radiance": {"type": "rgb", "value": list(export.doc["background_linear_rgb"])}}
+    if env["type"] == "constant":
+        return {"type": "constant", "radiance": {"type": "rgb", "value": list(env["radiance_linear_rgb"])}}
+    import mitsuba as mi
+
+    return {
+        "type": "envmap",
+        "filename": str(export.root / env["file"]),
+        "scale": float(env["intensity"]),
+        "to_world": mi.ScalarTransform4f().rotate([0.0, 1.0, 0.0], float(env["rotation_deg"])),
+    }
+
+
 def init_mitsuba(prefer: str = "llvm_ad_rgb") -> str:
     """Selects Mitsuba's variant once: `llvm_ad_rgb` (needs LLVM >= 16, Debian's libllvm19), else
     `scalar_rgb`. Returns the variant in use."""
@@ -168,10 +188,7 @@ def scene_dict(export: Export, ggx_alpha: float, spp: int, seed: int) -> dict:
             },
             "sampler": {"type": "independent", "sample_count": int(spp), "seed": int(seed)},
         },
-        "background": {
-            "type": "constant",
-            "radiance": {"type": "rgb", "value": list(export.doc["background_linear_rgb"])},
-        },
+        "background": environment_emitter(export),
     }
     floor = export.floor
     ior = float(floor["material"]["ior"]) if floor else 1.5

@@ -200,6 +200,10 @@ def main(argv: list[str] | None = None) -> int:
             log(f"modes not in this `glossy render`, skipped: {', '.join(missing)}")
         w, h = cfg.size
         common = ["--size", f"{w}x{h}", "--shading", "unlit", "--floor-texture", "off"]
+        if args.environment is not None:
+            common += ["--environment", args.environment]
+        if args.environment_rotation_deg is not None:
+            common += ["--environment-rotation-deg", f"{args.environment_rotation_deg:g}"]
 
         exports: dict[str, export.Export] = {}
         masks: dict[str, np.ndarray] = {}

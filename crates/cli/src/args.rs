@@ -203,7 +203,7 @@ pub struct SceneArgs {
     pub reflection_lod: Option<f32>,
     /// What the floor reflects where the mirrored scene holds nothing, and what shows behind
     /// the scene: an equirectangular linear HDR file (Radiance `.hdr` or OpenEXR `.exr`; +Y up
-    /// in the top row, the centre column facing -Z), `studio` (built in, no file), `color:r,g,b`
+    /// in the top row, -Z at the left edge, +Z in the centre column), `studio` (built in), `color:r,g,b`
     /// (a constant linear radiance) or `none`. Default: `studio` for glTF files, `none` for the
     /// cathedral (a closed hall). GGX model only (docs/environment.md).
     #[arg(long, value_parser = parse_environment)]
@@ -211,8 +211,8 @@ pub struct SceneArgs {
     /// Linear factor on the environment's radiance (>= 0).
     #[arg(long, default_value_t = 1.0, value_parser = parse_intensity)]
     pub environment_intensity: f32,
-    /// Rotation of the environment about +Y in degrees (positive turns the map's -Z column
-    /// towards -X, as Mitsuba's `rotate([0, 1, 0], D)`).
+    /// Rotation of the environment about +Y in degrees (right-handed: positive turns the map's -Z
+    /// edge towards -X, as Mitsuba's `rotate([0, 1, 0], D)`).
     #[arg(long, default_value_t = 0.0, value_parser = parse_rotation, allow_hyphen_values = true)]
     pub environment_rotation_deg: f32,
     /// Behind the scene, with an environment: `environment` (sharp), `blurred` (the map at
@@ -657,12 +657,16 @@ fn parse_intensity(s: &str) -> Result<f32, String> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {
-        Err(format!("the environment intensity {v} must be finite and >= 0"))
+        Err(format!(
+            "the environment intensity {v} must be finite and >= 0"
+        ))
     }
 }
 
 fn parse_rotation(s: &str) -> Result<f32, String> {
-    let v: f32 = s.parse().map_err(|_| format!("`{s}` is not a number of degrees"))?;
+    let v: f32 = s
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of degrees"))?;
     if v.is_finite() {
         Ok(v)
     } else {

@@ -286,7 +286,11 @@ fn validate_image(image: &EquirectImage<'_>) -> Result<(), ReflectError> {
             image.rgba_linear.len()
         )));
     }
-    if let Some(bad) = image.rgba_linear.iter().find(|v| !v.is_finite() || **v < 0.0) {
+    if let Some(bad) = image
+        .rgba_linear
+        .iter()
+        .find(|v| !v.is_finite() || **v < 0.0)
+    {
         return Err(ReflectError::InvalidSettings(format!(
             "environment map radiance {bad} must be finite and >= 0"
         )));
@@ -317,7 +321,14 @@ impl EnvironmentMap {
         });
         upload(device, queue, &mut encoder, &prefilter, &source, image);
         let sampler = equirect_sampler(device, "glossy environment prefilter");
-        source_chain(device, &mut encoder, &prefilter, &source, &sampler, source_levels);
+        source_chain(
+            device,
+            &mut encoder,
+            &prefilter,
+            &source,
+            &sampler,
+            source_levels,
+        );
         copy_level_zero(&mut encoder, &source, &prefiltered, size);
         let lobes = LobeLevels {
             prefilter: &prefilter,
@@ -703,23 +714,33 @@ mod tests {
             rgba_linear: &data[..8],
             ..ok
         };
-        assert!(validate_image(&short).unwrap_err().to_string().contains("floats"));
-        let narrow = EquirectImage {
-            width_px: 1,
-            ..ok
-        };
-        assert!(validate_image(&narrow).unwrap_err().to_string().contains("size"));
+        assert!(validate_image(&short)
+            .unwrap_err()
+            .to_string()
+            .contains("floats"));
+        let narrow = EquirectImage { width_px: 1, ..ok };
+        assert!(validate_image(&narrow)
+            .unwrap_err()
+            .to_string()
+            .contains("size"));
         let mut nan = data.clone();
         nan[3] = f32::NAN;
         let nan = EquirectImage {
             rgba_linear: &nan,
             ..ok
         };
-        assert!(validate_image(&nan).unwrap_err().to_string().contains("radiance"));
+        assert!(validate_image(&nan)
+            .unwrap_err()
+            .to_string()
+            .contains("radiance"));
         let settings = EnvironmentSettings {
             intensity: -1.0,
             rotation_rad: 0.0,
         };
-        assert!(settings.validate().unwrap_err().to_string().contains("intensity"));
+        assert!(settings
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("intensity"));
     }
 }

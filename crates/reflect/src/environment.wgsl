@@ -4,7 +4,7 @@
 // the map binds as group 1 (`GlossyReflector::environment_layout`).
 //
 // Mapping (Mitsuba's `envmap`, +Y up): u = atan2(x, -z) / 2pi (wrapped to [0, 1)), v = acos(y) / pi,
-// so the top row is +Y, the centre column looks down -Z and u grows towards +X. The rotation
+// so the top row is +Y, the left edge looks down -Z, the centre column down +Z. The rotation
 // turns the map about +Y by `rotation` radians (Mitsuba: `to_world = rotate([0, 1, 0], deg)`).
 
 // Keep in sync with `EnvironmentUniforms` in environment.rs.

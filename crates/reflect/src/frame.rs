@@ -3,8 +3,8 @@
 //! methods encode the passes in the paper's order (recording needs a prepared frame by type,
 //! not by a runtime check).
 
-use crate::fullscreen::{color_pass, read_only_depth_stencil, ColorTarget};
 use crate::environment::EnvironmentMap;
+use crate::fullscreen::{color_pass, read_only_depth_stencil, ColorTarget};
 use crate::ggx::{GgxFrame, GgxInputs};
 use crate::view::{CameraView, ClipMethod, ReflectedView, ReflectorPlane};
 use crate::{
@@ -484,7 +484,9 @@ impl ReflectionFrame {
         }
         self.environment = match (settings.model, inputs.environment) {
             (ReflectionModel::Ggx, Some(map)) => {
-                reflector.ggx.ensure_environment(device, &reflector.fullscreen);
+                reflector
+                    .ggx
+                    .ensure_environment(device, &reflector.fullscreen);
                 Some(map.bind_group().clone())
             }
             _ => None,
@@ -1048,11 +1050,7 @@ impl PreparedFrame<'_> {
                     .filter_for(&frame.settings.ggx, environment.is_some()),
             );
             pass.set_bind_group(0, &targets.ggx_filter, &[]);
-            pass.set_bind_group(
-                1,
-                environment.unwrap_or(&reflector.ggx.no_environment),
-                &[],
-            );
+            pass.set_bind_group(1, environment.unwrap_or(&reflector.ggx.no_environment), &[]);
             pass.draw(0..3, 0..1);
         });
     }

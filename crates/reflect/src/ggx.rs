@@ -97,7 +97,11 @@ impl GgxPipelines {
         material: &GgxMaterial,
         environment: bool,
     ) -> &wgpu::RenderPipeline {
-        match (material.debug_footprint, material.roughness == 0.0, environment) {
+        match (
+            material.debug_footprint,
+            material.roughness == 0.0,
+            environment,
+        ) {
             (true, _, _) => &self.footprint_pipeline,
             (false, true, false) => &self.sharp_pipeline,
             (false, false, false) => &self.filter_pipeline,
@@ -118,9 +122,8 @@ impl GgxPipelines {
     /// Compiles the environment's filter pipelines once (frames without one never pay).
     pub(crate) fn ensure_environment(&self, device: &wgpu::Device, fullscreen: &Fullscreen) {
         self.environment_pipelines.get_or_init(|| {
-            let pipeline = |label: &str, entry: &str| {
-                self.specialised(device, fullscreen, label, entry, true)
-            };
+            let pipeline =
+                |label: &str, entry: &str| self.specialised(device, fullscreen, label, entry, true);
             [
                 pipeline("glossy ggx filter + environment", "fs_main"),
                 pipeline("glossy ggx sharp mirror + environment", "fs_sharp"),

@@ -166,13 +166,13 @@ mod reflector;
 mod settings;
 mod view;
 
-pub use frame::{
-    AttenuationPlacement, CompositeTarget, FrameInputs, FrameStats, PassTimestamps, PreparedFrame,
-    ReflectionFrame, ReflectionPass, ReflectionTargets,
-};
 pub use environment::{
     EnvironmentMap, EnvironmentSettings, EquirectImage, ENVIRONMENT_FORMAT, ENVIRONMENT_LEVELS,
     MAX_ENVIRONMENT_SIDE, PREFILTER_SAMPLES,
+};
+pub use frame::{
+    AttenuationPlacement, CompositeTarget, FrameInputs, FrameStats, PassTimestamps, PreparedFrame,
+    ReflectionFrame, ReflectionPass, ReflectionTargets,
 };
 pub use ggx::MAX_MIP_LEVELS;
 pub use glossy_optics as optics;

@@ -33,7 +33,9 @@ pub fn parse_rgb(text: &str) -> Result<[f32; 3], String> {
         .map_err(|_| format!("`{text}` is not three numbers r,g,b"))?;
     match values.as_slice() {
         [r, g, b] if values.iter().all(|v| v.is_finite() && *v >= 0.0) => Ok([*r, *g, *b]),
-        [_, _, _] => Err(format!("colour `{text}`: each component must be finite and >= 0")),
+        [_, _, _] => Err(format!(
+            "colour `{text}`: each component must be finite and >= 0"
+        )),
         _ => Err(format!("`{text}` is not three numbers r,g,b")),
     }
 }
@@ -44,7 +46,9 @@ impl std::str::FromStr for EnvironmentSource {
         match s {
             "none" => Ok(Self::None),
             "studio" => Ok(Self::Studio),
-            "" => Err("the environment is empty (expected FILE, studio, color:r,g,b or none)".into()),
+            "" => {
+                Err("the environment is empty (expected FILE, studio, color:r,g,b or none)".into())
+            }
             _ => match s.strip_prefix("color:") {
                 Some(rgb) => parse_rgb(rgb).map(Self::Color),
                 None => Ok(Self::File(PathBuf::from(s))),
@@ -174,16 +178,15 @@ pub fn read_equirect(path: &Path) -> Result<EquirectTexels, RenderError> {
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    let format = match extension.as_deref() {
-        Some("hdr") => image::ImageFormat::Hdr,
-        Some("exr") => image::ImageFormat::OpenExr,
-        _ => {
-            return Err(fail(
+    let format =
+        match extension.as_deref() {
+            Some("hdr") => image::ImageFormat::Hdr,
+            Some("exr") => image::ImageFormat::OpenExr,
+            _ => return Err(fail(
                 "is not a .hdr or .exr file (give an equirectangular Radiance HDR or OpenEXR map)"
                     .into(),
-            ))
-        }
-    };
+            )),
+        };
     let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot be read: {e}")))?;
     let decoded = image::load_from_memory_with_format(&bytes, format).map_err(|e| {
         let text = e.to_string();
@@ -400,7 +403,10 @@ mod tests {
             .collect();
         assert_eq!(
             offsets,
-            [("world_from_clip".to_string(), 0), ("params".to_string(), 64)]
+            [
+                ("world_from_clip".to_string(), 0),
+                ("params".to_string(), 64)
+            ]
         );
     }
 

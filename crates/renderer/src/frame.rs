@@ -21,9 +21,9 @@ use glossy_reflect::fullscreen::{
     color_pass, read_only_depth_stencil, ColorTarget, Fullscreen, FullscreenPipeline,
 };
 use glossy_reflect::{
-    CameraView, ClipMethod, CompositeTarget, EnvironmentMap, FrameInputs, FrameStats, GlossyReflector,
-    GlossySettings, PreparedFrame, ReflectedView, ReflectionFrame, ReflectorDescriptor,
-    ReflectorPlane,
+    CameraView, ClipMethod, CompositeTarget, EnvironmentMap, FrameInputs, FrameStats,
+    GlossyReflector, GlossySettings, PreparedFrame, ReflectedView, ReflectionFrame,
+    ReflectorDescriptor, ReflectorPlane,
 };
 
 /// Which reflection the floor shows.

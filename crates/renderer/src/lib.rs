@@ -23,6 +23,7 @@ pub use frame::{
 };
 /// The peer techniques (the glossy-peers crate), which the renderer draws in its peer modes.
 pub use glossy_peers as peers;
+pub use glossy_reflect::EnvironmentSettings;
 pub use gpu::{BackendChoice, Gpu};
 pub use offscreen::{
     create_frame_texture, read_texture, render_to_image, Readback, OFFSCREEN_FORMAT,
@@ -33,7 +34,6 @@ pub use scene_gpu::{
     MAIN_DEPTH_FORMAT, SCENE_CLIP_SHADER, SCENE_SHADER,
 };
 pub use timing::{FrameTimings, GpuTimer, PassTime};
-pub use glossy_reflect::EnvironmentSettings;
 
 use glossy_reflect::{CameraView, ReflectorPlane};
 use glossy_scene::{NamedView, Scene};
