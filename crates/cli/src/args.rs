@@ -304,6 +304,10 @@ pub struct RenderArgs {
     /// Also write statistics (adapter, backend, triangles, timings) to this JSON file.
     #[arg(long)]
     pub stats: Option<std::path::PathBuf>,
+    /// Seconds a frame may take on the GPU before the run gives up on it with an error
+    /// (above 0; a driver that never finishes a frame would otherwise hang the run).
+    #[arg(long, value_name = "S", default_value = "60", value_parser = parse_frame_timeout)]
+    pub frame_timeout: std::time::Duration,
 }
 
 /// What `glossy bench --sweep` varies.
@@ -380,6 +384,10 @@ pub struct BenchArgs {
     /// Plot the sweep's frame time per mode to this PNG (with --sweep).
     #[arg(long)]
     pub plot: Option<std::path::PathBuf>,
+    /// Seconds a frame may take on the GPU before the run gives up on it with an error
+    /// (above 0; a driver that never finishes a frame would otherwise hang the run).
+    #[arg(long, value_name = "S", default_value = "60", value_parser = parse_frame_timeout)]
+    pub frame_timeout: std::time::Duration,
 }
 
 /// `glossy figures`.
@@ -460,6 +468,20 @@ pub fn parse_size(s: &str) -> Result<[u32; 2], String> {
         Ok(n)
     };
     Ok([side(w)?, side(h)?])
+}
+
+/// The longest `--frame-timeout`: a day.
+const MAX_FRAME_TIMEOUT_S: f64 = 86_400.0;
+
+/// `--frame-timeout`: seconds, above 0 and at most a day.
+pub fn parse_frame_timeout(s: &str) -> Result<std::time::Duration, String> {
+    let v = parse_f32(s, "frame timeout")? as f64;
+    if !(v > 0.0 && v <= MAX_FRAME_TIMEOUT_S) {
+        return Err(format!(
+            "frame timeout {v} s is not in (0, {MAX_FRAME_TIMEOUT_S}] seconds"
+        ));
+    }
+    Ok(std::time::Duration::from_secs_f64(v))
 }
 
 /// `x,y,z` in metres, finite.
@@ -593,6 +615,13 @@ mod tests {
     #[test]
     fn parsers_accept_good_and_reject_bad_values() {
         assert_eq!(parse_size("256x192"), Ok([256, 192]));
+        assert_eq!(
+            parse_frame_timeout("2.5"),
+            Ok(std::time::Duration::from_millis(2500))
+        );
+        for bad in ["0", "-1", "abc", "inf", "NaN", "86401"] {
+            assert!(parse_frame_timeout(bad).is_err(), "{bad}");
+        }
         assert!(parse_size("0x10").is_err());
         assert!(parse_size("10").is_err());
         assert!(parse_size("-3x4").is_err());

@@ -16,7 +16,8 @@ use anyhow::{bail, Context, Result};
 use glam::Vec3;
 use glossy_reflect::{Attenuation, PlaneOrientation, ReflectionModel};
 use glossy_renderer::{
-    camera_for_view, Gpu, GpuScene, GpuTimer, Mode, RenderOptions, Renderer, OFFSCREEN_FORMAT,
+    camera_for_view, Gpu, GpuScene, GpuTimer, Mode, RenderError, RenderOptions, Renderer,
+    OFFSCREEN_FORMAT,
 };
 use glossy_scene::{NamedView, Scene};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -412,7 +413,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
 
     let points = sweep_points(args, is_cathedral);
 
-    let gpu = Gpu::new(scene_args::backend(&args.scene))?;
+    let mut gpu = Gpu::new(scene_args::backend(&args.scene))?;
+    gpu.set_frame_timeout(args.frame_timeout)?;
     let simulate_loss = scene_args::simulate_device_loss();
     let max = gpu.max_texture_side();
     for Point { size, .. } in &points {
@@ -512,7 +514,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     // Mid-run, after every mode has rendered a frame (see scene_args).
                     gpu.simulate_loss();
                 }
-                let sample = render_frame(
+                let sampled = render_frame(
                     &gpu,
                     &mut renderers[i],
                     &gpu_scenes[i],
@@ -523,7 +525,18 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     args,
                     timer.as_ref(),
                 )
-                .with_context(|| format!("mode {}", mode.name))?;
+                .with_context(|| format!("mode {}", mode.name));
+                let sample = match sampled {
+                    Ok(sample) => sample,
+                    Err(error) if is_frame_timeout(&error) => {
+                        // The device still runs the frame: dropping anything of it would
+                        // wait for it (Gpu::abandon).
+                        std::mem::forget((renderers, cached, timer, target));
+                        gpu.abandon();
+                        return Err(error.context(format!("view `{}`", start_view.name)));
+                    }
+                    Err(error) => return Err(error),
+                };
                 progress.inc(1);
                 if frame >= args.warmup {
                     samples[i].add(sample);
@@ -857,6 +870,7 @@ fn render_frame(
     };
     let camera = camera_for_view(&path.at(t), target.size);
     let start = Instant::now();
+    let watch = gpu.frame_watch(target.size, options.mode.name());
     if let Some(timer) = timer {
         timer.begin_frame();
     }
@@ -876,17 +890,19 @@ fn render_frame(
         options,
         timer,
     )?;
+    glossy_renderer::watchdog::record_simulated_hang(
+        &gpu.device,
+        &mut encoder,
+        &target.view,
+        OFFSCREEN_FORMAT,
+    );
     if let Some(timer) = timer {
         timer.resolve(&mut encoder);
     }
-    gpu.queue.submit([encoder.finish()]);
+    let submission = watch.submit(&gpu.queue, encoder.finish())?;
     let waited = match timer {
-        Some(timer) => timer.read(&gpu.device).map(Some).map_err(Into::into),
-        None => gpu
-            .device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map(|_| None)
-            .map_err(|e| anyhow::anyhow!("GPU: {e}")),
+        Some(timer) => timer.read(&gpu.device, &watch).map(Some),
+        None => watch.wait(&gpu.device, Some(submission)).map(|()| None),
     };
     // A lost device fails the wait vaguely or not at all (its timestamps then read as zeros),
     // so the loss is named before either result is used.
@@ -897,6 +913,13 @@ fn render_frame(
         cpu_ms: start.elapsed().as_secs_f64() * 1e3,
         timings,
     })
+}
+
+/// Whether `error` is a frame that did not finish within `--frame-timeout`.
+fn is_frame_timeout(error: &anyhow::Error) -> bool {
+    error
+        .chain()
+        .any(|cause| matches!(cause.downcast_ref(), Some(RenderError::FrameTimeout { .. })))
 }
 
 /// Median of `values` (the mean of the middle two for an even count); 0 when empty.

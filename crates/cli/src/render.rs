@@ -4,7 +4,7 @@ use crate::args::RenderArgs;
 use crate::scene_args;
 use anyhow::{bail, Context, Result};
 use glossy_reflect::{Attenuation, ClipMethod, ReflectionModel};
-use glossy_renderer::{camera_for_view, render_to_image, Gpu, Renderer};
+use glossy_renderer::{camera_for_view, render_to_image, Gpu, RenderError, Renderer};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -93,7 +93,8 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let image_file = PendingFile::create(&args.out)?;
     let stats_file = args.stats.as_deref().map(PendingFile::create).transpose()?;
 
-    let gpu = Gpu::new(scene_args::backend(&args.scene))?;
+    let mut gpu = Gpu::new(scene_args::backend(&args.scene))?;
+    gpu.set_frame_timeout(args.frame_timeout)?;
     eprintln!(
         "adapter: {} ({}, {})",
         gpu.info.name,
@@ -120,14 +121,25 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         gpu.simulate_loss();
     }
     let start = Instant::now();
-    let (image, report) = render_to_image(
+    let rendered = render_to_image(
         &gpu,
         &mut renderer,
         &gpu_scene,
         &camera,
         args.size,
         &options,
-    )?;
+    );
+    let (image, report) = match rendered {
+        Ok(rendered) => rendered,
+        Err(error) => {
+            if matches!(error, RenderError::FrameTimeout { .. }) {
+                // The device still runs the frame: dropping anything of it would wait.
+                std::mem::forget((renderer, gpu_scene));
+                gpu.abandon();
+            }
+            return Err(anyhow::Error::new(error).context(format!("view `{}`", view.name)));
+        }
+    };
     let frame_ms = start.elapsed().as_secs_f64() * 1e3;
     image
         .save_with_format(image_file.path(), image::ImageFormat::Png)

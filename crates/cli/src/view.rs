@@ -65,6 +65,10 @@ pub struct ViewArgs {
     /// with --no-ui).
     #[arg(long)]
     pub plane_lines: bool,
+    /// Seconds a frame may take on the GPU (above 0). A frame past it: the window shows the
+    /// error in its panel and goes on, on a new device; a scripted run fails with it.
+    #[arg(long, value_name = "S", default_value = "60", value_parser = crate::args::parse_frame_timeout)]
+    pub frame_timeout: std::time::Duration,
 }
 
 /// What the viewer's frame shows.
@@ -141,6 +145,7 @@ pub fn run(args: &ViewArgs) -> Result<()> {
     let view = scene_args::view(&args.scene, &scene)?;
     let options = scene_args::with_floor_pbr(options, &args.scene, &scene);
     options.glossy.validate()?;
+    let view_name = view.name.clone();
     let scene_name = if args.scene.scene == "cathedral" {
         "cathedral".to_string()
     } else {
@@ -189,6 +194,7 @@ pub fn run(args: &ViewArgs) -> Result<()> {
         show_planes: args.plane_lines,
         simulate_device_loss_at: args.simulate_device_loss_at,
         report: report_file.is_some(),
+        frame_timeout: args.frame_timeout,
     });
     for loss in &report.device_losses {
         eprintln!("{}", loss.note());
@@ -199,7 +205,15 @@ pub fn run(args: &ViewArgs) -> Result<()> {
             .with_context(|| format!("cannot write `{}`", file.target().display()))?;
         file.commit()?;
     }
-    let outcome = outcome?;
+    let outcome = match outcome {
+        Ok(outcome) => outcome,
+        Err(
+            error @ glossy_viewer::ViewerError::Render(glossy_renderer::RenderError::FrameTimeout {
+                ..
+            }),
+        ) => return Err(anyhow::Error::new(error).context(format!("view `{view_name}`"))),
+        Err(error) => return Err(error.into()),
+    };
     eprintln!(
         "adapter: {} ({}); {} frames",
         outcome.adapter, outcome.backend, outcome.frames

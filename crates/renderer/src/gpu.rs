@@ -5,6 +5,7 @@
 
 use crate::RenderError;
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 /// Which wgpu backend to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -110,6 +111,8 @@ pub struct Gpu {
     pub info: wgpu::AdapterInfo,
     /// Why the device was lost, once wgpu's device-lost callback has said so.
     lost: Arc<Mutex<Option<String>>>,
+    /// How long a wait for a frame may take ([`crate::FrameWatch`]).
+    frame_timeout: Duration,
 }
 
 impl Gpu {
@@ -214,6 +217,7 @@ impl Gpu {
             queue,
             info,
             lost,
+            frame_timeout: crate::DEFAULT_FRAME_TIMEOUT,
         })
     }
 
@@ -268,6 +272,38 @@ impl Gpu {
         self.device.destroy();
         // The poll's own result says nothing the callback does not.
         let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+    }
+
+    /// How long a wait for a frame may take before it fails with
+    /// [`RenderError::FrameTimeout`] ([`crate::DEFAULT_FRAME_TIMEOUT`] unless set).
+    pub fn frame_timeout(&self) -> Duration {
+        self.frame_timeout
+    }
+
+    /// Sets [`frame_timeout`](Self::frame_timeout); zero is [`RenderError::FrameTimeoutRange`].
+    pub fn set_frame_timeout(&mut self, timeout: Duration) -> Result<(), RenderError> {
+        if timeout.is_zero() {
+            return Err(RenderError::FrameTimeoutRange {
+                seconds: timeout.as_secs_f64(),
+            });
+        }
+        self.frame_timeout = timeout;
+        Ok(())
+    }
+
+    /// The watch of a frame of `size` in `mode` ([`crate::Mode::name`]) on this device, its
+    /// deadline [`frame_timeout`](Self::frame_timeout) from now.
+    pub fn frame_watch(&self, size: [u32; 2], mode: &'static str) -> crate::FrameWatch {
+        crate::FrameWatch::new(size, mode, self.frame_timeout)
+    }
+
+    /// Gives up a device whose frame timed out: it still runs that frame, and dropping its
+    /// queue would wait for the queue to go idle (wgpu does), that is forever. So all of it is
+    /// leaked, with whatever thread of the driver runs the frame, until the process ends.
+    /// Leak what was made on it too (`std::mem::forget`): on GL, dropping any of it needs the
+    /// context that the stuck submission holds, and wgpu panics after waiting for it.
+    pub fn abandon(self) {
+        std::mem::forget(self);
     }
 
     /// The largest texture side the device accepts.

@@ -10,11 +10,13 @@
 pub mod blit;
 pub mod camera;
 pub mod culling;
+pub mod driver;
 mod frame;
 mod gpu;
 mod offscreen;
 mod scene_gpu;
 pub mod timing;
+pub mod watchdog;
 
 pub use frame::{
     DebugView, FrameReport, Mode, ReflectorReport, ReflectorSkips, RenderOptions, Renderer,
@@ -32,6 +34,7 @@ pub use scene_gpu::{
     MAIN_DEPTH_FORMAT, SCENE_CLIP_SHADER, SCENE_SHADER,
 };
 pub use timing::{FrameTimings, GpuTimer, PassTime};
+pub use watchdog::{FrameWatch, DEFAULT_FRAME_TIMEOUT};
 
 use glossy_reflect::{CameraView, ReflectorPlane};
 use glossy_scene::{NamedView, Scene};
@@ -87,6 +90,34 @@ pub enum RenderError {
     /// The GPU failed while reading back or waiting.
     #[error("GPU: {0}")]
     Gpu(String),
+    /// [`driver::ANISOTROPY_ENV`] is set to something other than a whole number in range.
+    #[error("{env} `{value}` is not a whole number within 1..={max}", env = driver::ANISOTROPY_ENV)]
+    Anisotropy {
+        /// The variable's value.
+        value: String,
+        /// [`driver::MAX_ANISOTROPY`].
+        max: u16,
+    },
+    /// A frame's work did not finish on the device within the frame timeout
+    /// ([`Gpu::set_frame_timeout`]); the device still runs it, so it can only be abandoned
+    /// ([`Gpu::abandon`]).
+    #[error("the frame of {width}x{height} pixels in mode {mode} did not finish on the GPU within {timeout_s} s")]
+    FrameTimeout {
+        /// The frame's width in pixels.
+        width: u32,
+        /// Its height.
+        height: u32,
+        /// Its mode.
+        mode: &'static str,
+        /// The timeout in seconds.
+        timeout_s: f64,
+    },
+    /// A frame timeout of zero was asked for.
+    #[error("frame timeout {seconds} s is not above 0 s")]
+    FrameTimeoutRange {
+        /// The timeout asked for in seconds.
+        seconds: f64,
+    },
     /// The device was lost (driver reset, GPU removed, or `Device::destroy`); nothing made on
     /// it works any more.
     #[error("the GPU device was lost ({0})")]

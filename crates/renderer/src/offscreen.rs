@@ -1,8 +1,10 @@
-//! Headless rendering: a frame into an off-screen sRGB texture, read back into an image.
+//! Headless rendering: a frame into an off-screen sRGB texture, read back into an image, with
+//! the wait for it bounded by the device's frame timeout ([`crate::FrameWatch`]).
 
 use crate::frame::{FrameReport, RenderOptions, Renderer};
 use crate::gpu::Gpu;
 use crate::scene_gpu::GpuScene;
+use crate::watchdog::{record_simulated_hang, FrameWatch};
 use crate::RenderError;
 use glossy_reflect::CameraView;
 
@@ -30,7 +32,8 @@ pub fn create_frame_texture(device: &wgpu::Device, label: &str, size: [u32; 2]) 
     })
 }
 
-/// Renders one frame of `scene` and returns its pixels (RGBA8, sRGB, rows top to bottom).
+/// Renders one frame of `scene` and returns its pixels (RGBA8, sRGB, rows top to bottom). A
+/// frame that does not finish within [`Gpu::frame_timeout`] is [`RenderError::FrameTimeout`].
 pub fn render_to_image(
     gpu: &Gpu,
     renderer: &mut Renderer,
@@ -44,6 +47,7 @@ pub fn render_to_image(
     if width == 0 || height == 0 || width > max || height > max {
         return Err(RenderError::InvalidSize { width, height, max });
     }
+    let watch = gpu.frame_watch(size, options.mode.name());
     let device = &gpu.device;
     let texture = create_frame_texture(device, "offscreen colour", size);
     let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
@@ -61,22 +65,25 @@ pub fn render_to_image(
         options,
         None,
     )?;
-    let image = read_texture(gpu, encoder, &texture, size)?;
+    record_simulated_hang(device, &mut encoder, &view, OFFSCREEN_FORMAT);
+    let image = read_texture(gpu, encoder, &texture, &watch)?;
     Ok((image, report))
 }
 
-/// Copies an RGBA8 texture into an image, finishing `encoder` on the way.
+/// Copies an RGBA8 texture of `watch`'s size into an image, finishing and submitting
+/// `encoder` on the way; waits for the frame until `watch`'s deadline.
 pub fn read_texture(
     gpu: &Gpu,
     mut encoder: wgpu::CommandEncoder,
     texture: &wgpu::Texture,
-    size: [u32; 2],
+    watch: &FrameWatch,
 ) -> Result<image::RgbaImage, RenderError> {
+    let size = watch.size;
     // On a lost device the readback buffer would be invalid, and mapping an invalid buffer
     // is a validation error (a panic under wgpu's default handler): name the loss instead.
     gpu.check_lost()?;
     let readback = Readback::record(&gpu.device, &mut encoder, texture, size);
-    gpu.queue.submit([encoder.finish()]);
+    let submission = watch.submit(&gpu.queue, encoder.finish())?;
     // A loss during the frame: wgpu reports it from its maintenance, which this poll runs.
     let _ = gpu.device.poll(wgpu::PollType::Poll);
     gpu.check_lost()?;
@@ -86,14 +93,15 @@ pub fn read_texture(
         .map_async(wgpu::MapMode::Read, .., move |result| {
             let _ = sender.send(result);
         });
-    let polled = gpu.device.poll(wgpu::PollType::wait_indefinitely());
+    let waited = watch.wait(&gpu.device, Some(submission));
     // On a lost device the copy never ran and the poll's or the mapping's error would only
     // say so vaguely: name the loss.
     gpu.check_lost()?;
-    polled.map_err(|e| RenderError::Gpu(e.to_string()))?;
+    waited?;
+    // The finished wait ran the mapping's callback.
     receiver
-        .recv()
-        .map_err(|e| RenderError::Gpu(e.to_string()))?
+        .recv_timeout(watch.timeout)
+        .map_err(|e| RenderError::Gpu(format!("the readback's mapping never came: {e}")))?
         .map_err(|e| RenderError::Gpu(e.to_string()))?;
     readback.to_image()
 }

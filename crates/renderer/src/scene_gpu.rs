@@ -588,15 +588,17 @@ impl GpuScene {
             usage: wgpu::BufferUsages::INDEX,
         });
 
+        // llvmpipe hangs in some frames with anisotropic filtering (issue 25): 1 there.
+        let anisotropy = crate::driver::scene_anisotropy(&device.adapter_info())?;
         let mut samplers: HashMap<Sampler, wgpu::Sampler> = HashMap::new();
         for m in &scene.materials {
             for key in [m.base_color_sampler, m.emissive_sampler] {
                 samplers
                     .entry(key)
-                    .or_insert_with(|| create_sampler(device, &key));
+                    .or_insert_with(|| create_sampler(device, &key, anisotropy));
             }
         }
-        let default_sampler = create_sampler(device, &Sampler::default());
+        let default_sampler = create_sampler(device, &Sampler::default(), anisotropy);
         let max_side = limits.max_texture_dimension_2d;
         let mut textures = Vec::with_capacity(scene.textures.len());
         for texture in &scene.textures {
@@ -835,9 +837,10 @@ fn pick<'a>(
     index.and_then(|t| textures.get(t)).unwrap_or(fallback)
 }
 
-/// A wgpu sampler for a material's [`Sampler`]. Anisotropic filtering (8x, as before samplers
-/// were read) only where every filter is linear: wgpu requires that.
-fn create_sampler(device: &wgpu::Device, key: &Sampler) -> wgpu::Sampler {
+/// A wgpu sampler for a material's [`Sampler`]. Anisotropic filtering (`anisotropy`, from
+/// [`crate::driver::scene_anisotropy`]: 8x where the driver is sound, as before samplers were
+/// read) only where every filter is linear: wgpu requires that.
+fn create_sampler(device: &wgpu::Device, key: &Sampler, anisotropy: u16) -> wgpu::Sampler {
     let address = |wrap: Wrap| match wrap {
         Wrap::Repeat => wgpu::AddressMode::Repeat,
         Wrap::ClampToEdge => wgpu::AddressMode::ClampToEdge,
@@ -868,7 +871,7 @@ fn create_sampler(device: &wgpu::Device, key: &Sampler) -> wgpu::Sampler {
         } else {
             0.0
         },
-        anisotropy_clamp: if trilinear { 8 } else { 1 },
+        anisotropy_clamp: if trilinear { anisotropy } else { 1 },
         ..Default::default()
     })
 }

@@ -9,7 +9,7 @@
 //! [`GpuTimer::pass_writes`] or a block from [`GpuTimer::reflector_timestamps`]), then
 //! [`GpuTimer::resolve`] into the same encoder, submit, and [`GpuTimer::read`].
 
-use crate::RenderError;
+use crate::{FrameWatch, RenderError};
 use glossy_reflect::{PassTimestamps, ReflectionPass};
 use std::cell::RefCell;
 
@@ -177,9 +177,14 @@ impl GpuTimer {
         }
     }
 
-    /// Waits for the frame's work and returns its pass times. Call after submitting the
-    /// encoder that [`resolve`](Self::resolve)d.
-    pub fn read(&self, device: &wgpu::Device) -> Result<FrameTimings, RenderError> {
+    /// Waits for the frame's work (at most `watch`'s timeout: else
+    /// [`RenderError::FrameTimeout`]) and returns its pass times. Call after submitting the
+    /// encoder that [`resolve`](Self::resolve)d, as the latest submission.
+    pub fn read(
+        &self,
+        device: &wgpu::Device,
+        watch: &FrameWatch,
+    ) -> Result<FrameTimings, RenderError> {
         let frame = self.frame.borrow();
         if frame.overflowed {
             return Err(RenderError::Gpu(format!(
@@ -196,12 +201,11 @@ impl GpuTimer {
         slice.map_async(wgpu::MapMode::Read, move |result| {
             let _ = sender.send(result);
         });
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| RenderError::Gpu(e.to_string()))?;
+        watch.wait(device, None)?;
+        // The finished wait ran the mapping's callback.
         receiver
-            .recv()
-            .map_err(|e| RenderError::Gpu(e.to_string()))?
+            .recv_timeout(watch.timeout)
+            .map_err(|e| RenderError::Gpu(format!("the timestamps' mapping never came: {e}")))?
             .map_err(|e| RenderError::Gpu(e.to_string()))?;
         let ticks: Vec<[u64; 2]> = {
             let data = slice

@@ -389,7 +389,8 @@ fn every_peer_pass_is_timed_under_its_name() {
             .expect("render");
         timer.resolve(&mut encoder);
         gpu.queue.submit([encoder.finish()]);
-        let timings = timer.read(&gpu.device).expect("timings");
+        let watch = gpu.frame_watch(SMALL, mode.name());
+        let timings = timer.read(&gpu.device, &watch).expect("timings");
         let ours: Vec<_> = timings
             .passes
             .iter()

@@ -5,6 +5,12 @@
 //! camera, settings and script live in [`App`]. A lost device (wgpu's device-lost callback,
 //! recorded by [`Gpu`]) therefore costs one `Gfx`: it is dropped, surface first, and rebuilt
 //! on a new device for the same window, and the run goes on from the same state.
+//!
+//! A frame the device does not finish within the frame timeout (issue 25) cannot be undone:
+//! a scripted run fails with it; an interactive one shows it in the title (and in the panel
+//! once the device has caught up), draws nothing until then, and still answers the window.
+//! Either way the `Gfx` of a device still running a frame is leaked rather than dropped, since
+//! dropping its queue or swapchain waits for the device to go idle.
 
 use crate::blit::{Blit, BlitParams};
 use crate::camera::{fly_speed_mps, Camera};
@@ -66,6 +72,12 @@ pub(crate) fn run(config: ViewerConfig) -> (Result<Outcome, ViewerError>, RunRep
             .map(|g| report::sample(app.frames, &g.gpu.device));
     }
     let report = app.report();
+    if app.wedged {
+        // Dropping a device that still runs a frame waits for it, forever.
+        if let Some(gfx) = app.gfx.take() {
+            std::mem::forget(gfx);
+        }
+    }
     (looped.and_then(|()| app.outcome()), report)
 }
 
@@ -159,6 +171,10 @@ struct App {
     last_presented_at: Option<Instant>,
     at_report_frame: Option<MemorySample>,
     at_end: Option<MemorySample>,
+    /// The error of a frame that timed out while the device has not finished it yet.
+    stalled: Option<String>,
+    /// A frame has timed out on the current device: it must never be dropped.
+    wedged: bool,
 }
 
 impl App {
@@ -215,6 +231,8 @@ impl App {
             last_presented_at: None,
             at_report_frame: None,
             at_end: None,
+            stalled: None,
+            wedged: false,
         }
     }
 
@@ -306,7 +324,8 @@ impl App {
     /// Everything on the device for `window`: a new device, its surface, pipelines, the scene
     /// upload, the panel's renderer and the timer. Used at the start and after a device loss.
     fn open_gpu(&mut self, window: Arc<Window>) -> Result<Gfx, ViewerError> {
-        let gpu = Gpu::new(self.config.backend)?;
+        let mut gpu = Gpu::new(self.config.backend)?;
+        gpu.set_frame_timeout(self.config.frame_timeout)?;
         let max = gpu.max_texture_side();
         let sizes = std::iter::once(self.config.window_size)
             .chain(self.script.as_ref().and_then(|s| s.script.resize_to));
@@ -659,6 +678,9 @@ impl App {
         self.last_frame = Some(now);
         self.fly(dt_s);
         self.watch_device()?;
+        if !self.stall_is_over() {
+            return Ok(());
+        }
 
         let Some(gfx) = self.gfx.as_mut() else {
             return Ok(());
@@ -756,6 +778,13 @@ impl App {
             }
             Err(e) => return Err(e.into()),
         };
+        glossy_renderer::watchdog::record_simulated_hang(
+            device,
+            &mut encoder,
+            &frame_view,
+            OFFSCREEN_FORMAT,
+        );
+        let watch = gfx.gpu.frame_watch(size, options.mode.name());
         if let Some(t) = timer {
             t.resolve(&mut encoder);
         }
@@ -928,7 +957,7 @@ impl App {
                 .as_ref()
                 .map(|(t, _)| t.clone())
                 .ok_or_else(|| ViewerError::Surface("no frame texture".into()))?;
-            let image = read_texture(&gfx.gpu, encoder, &texture, size)?;
+            let image = read_texture(&gfx.gpu, encoder, &texture, &watch)?;
             if script_last {
                 let path = self.script.as_ref().map(|s| s.script.screenshot.clone());
                 if let Some(path) = path {
@@ -949,10 +978,13 @@ impl App {
                 };
             }
         } else {
-            queue.submit([encoder.finish()]);
+            let submission = watch.submit(queue, encoder.finish())?;
+            // Before presenting: lavapipe's present to an X window waits for the frame itself,
+            // without a bound. (It costs the overlap of one frame's CPU and GPU work.)
+            watch.wait(device, Some(submission))?;
         }
         if let Some(t) = timer {
-            match t.read(&gfx.gpu.device) {
+            match t.read(&gfx.gpu.device, &watch) {
                 Ok(timings) => {
                     self.gpu_pass_ms = timings
                         .passes
@@ -961,6 +993,7 @@ impl App {
                         .collect();
                     self.gpu_pass_ms.push(("span".into(), timings.span_ms));
                 }
+                Err(e @ RenderError::FrameTimeout { .. }) => return Err(e.into()),
                 Err(e) => self.gpu_note = Some(format!("no GPU pass times: {e}")),
             }
         }
@@ -1082,6 +1115,44 @@ impl App {
 }
 
 impl App {
+    /// Whether a frame may be drawn: `false` while a frame that timed out still runs on the
+    /// device (a non-blocking check; each frame's own wait is bounded where it is submitted).
+    fn stall_is_over(&mut self) -> bool {
+        let Some(gfx) = &self.gfx else {
+            return true;
+        };
+        if self.stalled.is_some() {
+            let polled = gfx.gpu.device.poll(wgpu::PollType::Poll);
+            if !polled.is_ok_and(|status| status.is_queue_empty()) {
+                return false;
+            }
+            // The device caught up: drawing resumes, the panel keeps the message.
+            self.stalled = None;
+            self.wedged = false;
+            gfx.window
+                .set_title(&format!("glossy view: {}", self.scene_name));
+        }
+        true
+    }
+
+    /// A frame did not finish in time: a scripted run fails with it; an interactive one
+    /// shows it and waits for the device ([`stall_is_over`](Self::stall_is_over)).
+    fn frame_timed_out(&mut self, error: RenderError) -> Result<(), ViewerError> {
+        self.wedged = true;
+        if self.script.is_some() {
+            return Err(error.into());
+        }
+        let text = format!("{error}; waiting for the GPU to finish it");
+        log::error!("{text}");
+        if let Some(gfx) = &self.gfx {
+            gfx.window
+                .set_title(&format!("glossy view: {}: {text}", self.scene_name));
+        }
+        self.message = text.clone();
+        self.stalled = Some(text);
+        Ok(())
+    }
+
     /// Turns an error wgpu reported outside any error scope into the viewer's error, unless
     /// the run has a report: then it goes on, counting them, and fails at its end.
     fn check_gpu_error(&self) -> Result<(), ViewerError> {
@@ -1229,6 +1300,9 @@ impl ApplicationHandler for App {
                     // The device went while the frame was drawn: the next frame recovers and
                     // draws it again (a scripted run counts only presented frames).
                     Err(_) if self.device_lost() => self.watch_device(),
+                    Err(ViewerError::Render(e @ RenderError::FrameTimeout { .. })) => {
+                        self.frame_timed_out(e)
+                    }
                     other => other,
                 };
                 if let Err(e) = result.and_then(|()| self.check_gpu_error()) {
@@ -1241,7 +1315,7 @@ impl ApplicationHandler for App {
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
         self.check_script(event_loop);
-        if self.minimised {
+        if self.minimised || self.stalled.is_some() {
             // Nothing to draw; wake up now and then for the script's time-outs.
             event_loop.set_control_flow(ControlFlow::WaitUntil(
                 Instant::now() + Duration::from_millis(100),

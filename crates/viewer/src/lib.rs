@@ -131,6 +131,11 @@ pub struct ViewerConfig {
     /// A run report is wanted: a scripted run then goes on after a GPU error instead of
     /// stopping at the first, so that the report counts them all, and fails at its end.
     pub report: bool,
+    /// How long a frame may take on the GPU. Past it a scripted run fails with
+    /// [`glossy_renderer::RenderError::FrameTimeout`]; an interactive one shows the error
+    /// (title and panel) and stops drawing until the device has finished the frame, keeping
+    /// the window responsive.
+    pub frame_timeout: std::time::Duration,
 }
 
 impl std::fmt::Debug for ViewerConfig {
