@@ -34,6 +34,11 @@ fn render(dir: &Path, name: &str, scene: &Path, extra: &[&str]) -> (Output, Path
     if !extra.contains(&"--size") {
         args.extend_from_slice(&["--size", "128x96"]);
     }
+    // What the file draws, on the plain background: the default studio environment would add
+    // its own light to the floor and the sky (crates/renderer/tests/environment.rs tests it).
+    if !extra.contains(&"--environment") {
+        args.extend_from_slice(&["--environment", "none"]);
+    }
     args.extend_from_slice(extra);
     (glossy(&args), out)
 }

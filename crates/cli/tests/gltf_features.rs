@@ -77,6 +77,10 @@ fn render(dir: &Path, name: &str, scene: &Path, extra: &[&str]) -> (RgbImage, Ve
     let fov = FOV_DEG.to_string();
     let mut args = vec![
         "render",
+        // What the file draws, on the plain background (the default studio environment would
+        // add its own light to the floor and the sky).
+        "--environment",
+        "none",
         "--scene",
         scene.to_str().unwrap(),
         "--out",
@@ -724,6 +728,10 @@ fn export_bakes_uv_transforms_and_vertex_colours_and_records_emission() {
     let out = dir.join("out");
     let output = glossy(&[
         "export",
+        // What the file draws, on the plain background (the default studio environment would
+        // add its own light to the floor and the sky).
+        "--environment",
+        "none",
         "--scene",
         scene.to_str().unwrap(),
         "--out-dir",
@@ -780,6 +788,10 @@ fn the_gltf_floor_sets_the_ggx_roughness_and_metallic_unless_flags_do() {
         let stats = dir.join(format!("{name}.json"));
         let mut args = vec![
             "render",
+            // What the file draws, on the plain background (the default studio environment would
+            // add its own light to the floor and the sky).
+            "--environment",
+            "none",
             "--scene",
             scene.to_str().unwrap(),
             "--size",
@@ -840,6 +852,10 @@ fn the_gltf_floor_sets_the_ggx_roughness_and_metallic_unless_flags_do() {
     let out = dir.join("export");
     let output = glossy(&[
         "export",
+        // What the file draws, on the plain background (the default studio environment would
+        // add its own light to the floor and the sky).
+        "--environment",
+        "none",
         "--scene",
         with_floor.to_str().unwrap(),
         "--out-dir",
