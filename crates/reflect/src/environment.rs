@@ -692,6 +692,43 @@ impl LobeLevels<'_> {
 mod tests {
     use super::*;
 
+    /// Size and (member, offset) list of struct `name` in WGSL `source`, as naga lays it out.
+    fn wgsl_layout(source: &str, name: &str) -> (usize, Vec<(String, u32)>) {
+        let module = naga::front::wgsl::parse_str(source).expect("parses");
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&module)
+        .expect("validates");
+        let (_, ty) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no struct {name}"));
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            panic!("{name} is not a struct");
+        };
+        let offsets = members
+            .iter()
+            .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+            .collect();
+        (*span as usize, offsets)
+    }
+
+    #[test]
+    fn uniforms_match_the_wgsl() {
+        let (size, members) = wgsl_layout(shaders::GGX_FILTER, "EnvironmentUniforms");
+        assert_eq!(size, size_of::<EnvironmentUniforms>());
+        assert_eq!(members, [("params".to_string(), 0)]);
+        let (size, members) = wgsl_layout(shaders::PREFILTER, "PrefilterUniforms");
+        assert_eq!(size, size_of::<PrefilterUniforms>());
+        assert_eq!(
+            members,
+            [("params".to_string(), 0), ("sizes".to_string(), 16)]
+        );
+    }
+
     #[test]
     fn level_sizes_halve_down_to_one() {
         assert_eq!(level_size([512, 256], 0), [512, 256]);

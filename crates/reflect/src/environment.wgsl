@@ -1,7 +1,7 @@
 // The environment term's shared half (docs/environment.md): the equirectangular mapping of a
 // world direction, and the lookup of the prefiltered map at a GGX lobe's width. Prepended to
-// every shader that reads an `EnvironmentMap` (the GGX filter here, a renderer's background);
-// the map binds as group 1 (`GlossyReflector::environment_layout`).
+// every shader that reads an `EnvironmentMap` (the GGX filter here, a renderer's background
+// and image-based lighting), which declares the map's bindings (see below).
 //
 // Mapping (Mitsuba's `envmap`, +Y up): u = atan2(x, -z) / 2pi (wrapped to [0, 1)), v = acos(y) / pi,
 // so the top row is +Y, the left edge looks down -Z, the centre column down +Z. The rotation
@@ -14,9 +14,11 @@ struct EnvironmentUniforms {
     params: vec4<f32>,
 }
 
-@group(1) @binding(0) var<uniform> environment: EnvironmentUniforms;
-@group(1) @binding(1) var environment_map: texture_2d<f32>;
-@group(1) @binding(2) var environment_sampler: sampler;
+// The includer declares the three bindings (binding 0, 1, 2 of whichever group it gives the
+// map; `GlossyReflector::environment_layout` is that group's layout):
+//   @group(G) @binding(0) var<uniform> environment: EnvironmentUniforms;
+//   @group(G) @binding(1) var environment_map: texture_2d<f32>;
+//   @group(G) @binding(2) var environment_sampler: sampler;
 
 const ENV_PI: f32 = 3.14159265;
 

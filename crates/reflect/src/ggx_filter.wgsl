@@ -73,6 +73,10 @@ override ENVIRONMENT: bool = false;
 // formats in unfilterable-float bindings.
 @group(0) @binding(3) var reflection_depth: texture_2d<f32>;
 @group(0) @binding(4) var trilinear: sampler;
+// The environment map (environment.wgsl's lookup): an `EnvironmentMap`'s bind group.
+@group(1) @binding(0) var<uniform> environment: EnvironmentUniforms;
+@group(1) @binding(1) var environment_map: texture_2d<f32>;
+@group(1) @binding(2) var environment_sampler: sampler;
 
 struct LobeRow {
     along: array<f32, 8>,

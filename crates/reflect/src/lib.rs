@@ -207,13 +207,14 @@ pub mod shaders {
         include_str!("environment.wgsl"),
         include_str!("ggx_filter.wgsl")
     );
-    /// The environment lookup (group 1: an [`EnvironmentMap`](crate::EnvironmentMap)'s bind
-    /// group): prepend it to a shader of your own, e.g. a background or image-based lighting.
+    /// The environment lookup: prepend it to a shader of your own (a background, image-based
+    /// lighting) that declares the map's three bindings in a group of its choice, bound to an
+    /// [`EnvironmentMap`](crate::EnvironmentMap)'s bind group (the file says how).
     pub const ENVIRONMENT: &str = include_str!("environment.wgsl");
     /// The environment map's GGX prefilter and its f32 upload.
     pub const PREFILTER: &str = include_str!("prefilter.wgsl");
     /// Every shader with its name.
-    pub const ALL: [(&str, &str); 9] = [
+    pub const ALL: [(&str, &str); 8] = [
         ("fullscreen.wgsl", FULLSCREEN),
         ("attenuation.wgsl", ATTENUATION),
         ("analytic.wgsl", ANALYTIC),
@@ -221,7 +222,6 @@ pub mod shaders {
         ("composite.wgsl", COMPOSITE),
         ("downsample.wgsl", DOWNSAMPLE),
         ("ggx_filter.wgsl", GGX_FILTER),
-        ("environment.wgsl", ENVIRONMENT),
         ("prefilter.wgsl", PREFILTER),
     ];
 }

@@ -12,6 +12,10 @@ struct BackgroundUniforms {
 }
 
 @group(0) @binding(0) var<uniform> background: BackgroundUniforms;
+// The environment map (glossy-reflect's environment.wgsl lookup).
+@group(1) @binding(0) var<uniform> environment: EnvironmentUniforms;
+@group(1) @binding(1) var environment_map: texture_2d<f32>;
+@group(1) @binding(2) var environment_sampler: sampler;
 
 fn background_unproject(ndc: vec2<f32>, depth: f32) -> vec3<f32> {
     let h = background.world_from_clip * vec4<f32>(ndc, depth, 1.0);
