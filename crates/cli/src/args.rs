@@ -627,6 +627,36 @@ fn parse_detail(s: &str) -> Result<f32, String> {
     Ok(v)
 }
 
+fn parse_environment(s: &str) -> Result<glossy_renderer::environment::EnvironmentSource, String> {
+    s.parse()
+}
+
+fn parse_background(s: &str) -> Result<glossy_renderer::environment::Background, String> {
+    s.parse()
+}
+
+fn parse_intensity(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "the environment intensity {v} must be finite and >= 0"
+        ))
+    }
+}
+
+fn parse_rotation(s: &str) -> Result<f32, String> {
+    let v: f32 = s
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of degrees"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("the environment rotation {v} must be finite"))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -670,35 +700,5 @@ mod tests {
         assert_eq!(parse_color("0,0.5,1"), Ok([0.0, 0.5, 1.0]));
         assert!(parse_color("0,2,1").is_err());
         assert!(parse_color("0,1").is_err());
-    }
-}
-
-fn parse_environment(s: &str) -> Result<glossy_renderer::environment::EnvironmentSource, String> {
-    s.parse()
-}
-
-fn parse_background(s: &str) -> Result<glossy_renderer::environment::Background, String> {
-    s.parse()
-}
-
-fn parse_intensity(s: &str) -> Result<f32, String> {
-    let v: f32 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
-    if v.is_finite() && v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(format!(
-            "the environment intensity {v} must be finite and >= 0"
-        ))
-    }
-}
-
-fn parse_rotation(s: &str) -> Result<f32, String> {
-    let v: f32 = s
-        .parse()
-        .map_err(|_| format!("`{s}` is not a number of degrees"))?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(format!("the environment rotation {v} must be finite"))
     }
 }

@@ -403,47 +403,6 @@ pub fn write_ply(path: &Path, m: &Mesh, uv: &UvTransform) -> Result<()> {
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use glam::Vec3;
-
-    #[test]
-    fn ply_has_header_and_exact_binary_payload() {
-        let mut m = Mesh::new("tri \"a\"", 0);
-        let a = m.push_vertex(Vec3::ZERO, Vec3::Y, [0.0, 0.0]);
-        let b = m.push_vertex(Vec3::X, Vec3::Y, [1.0, 0.0]);
-        let c = m.push_vertex(Vec3::Z, Vec3::Y, [0.0, 1.0]);
-        m.push_triangle(a, b, c);
-        let dir = std::env::temp_dir().join(format!("glossy-ply-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join("t.ply");
-        write_ply(&p, &m, &UvTransform::IDENTITY).unwrap();
-        let bytes = std::fs::read(&p).unwrap();
-        let text = String::from_utf8_lossy(&bytes);
-        let end = text.find("end_header\n").unwrap() + "end_header\n".len();
-        assert!(text.starts_with("ply\nformat binary_little_endian 1.0\n"));
-        assert!(text[..end].contains("element vertex 3\n"));
-        assert!(text[..end].contains("element face 1\n"));
-        assert_eq!(bytes.len() - end, 3 * 32 + 13);
-        // Second vertex: position (1, 0, 0), normal (0, 1, 0), uv (1, 0).
-        let f =
-            |k: usize| f32::from_le_bytes(bytes[end + 4 * k..end + 4 * k + 4].try_into().unwrap());
-        assert_eq!((f(8), f(9), f(10), f(12), f(14)), (1.0, 0.0, 0.0, 1.0, 1.0));
-        let face = &bytes[end + 96..];
-        assert_eq!(face[0], 3);
-        assert_eq!(i32::from_le_bytes(face[9..13].try_into().unwrap()), 2);
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
-    fn slugs_are_safe_file_names() {
-        assert_eq!(slug("nave/floor 1"), "nave_floor_1");
-        assert_eq!(slug(""), "unnamed");
-        assert_eq!(slug("../x"), "___x");
-    }
-}
-
 /// The scene's environment for the path tracer (docs/export-format.md): `environment.json`
 /// says what it is, a constant radiance or an equirectangular map, which is written beside it
 /// (`environment.hdr`: the file's texels, or the built-in studio's), with the intensity and the
@@ -488,4 +447,45 @@ fn write_hdr(path: &Path, texels: &glossy_renderer::environment::EquirectTexels)
         .encode(&pixels, texels.width_px as usize, texels.height_px as usize)
         .with_context(|| format!("cannot write `{}`", path.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn ply_has_header_and_exact_binary_payload() {
+        let mut m = Mesh::new("tri \"a\"", 0);
+        let a = m.push_vertex(Vec3::ZERO, Vec3::Y, [0.0, 0.0]);
+        let b = m.push_vertex(Vec3::X, Vec3::Y, [1.0, 0.0]);
+        let c = m.push_vertex(Vec3::Z, Vec3::Y, [0.0, 1.0]);
+        m.push_triangle(a, b, c);
+        let dir = std::env::temp_dir().join(format!("glossy-ply-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("t.ply");
+        write_ply(&p, &m, &UvTransform::IDENTITY).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        let end = text.find("end_header\n").unwrap() + "end_header\n".len();
+        assert!(text.starts_with("ply\nformat binary_little_endian 1.0\n"));
+        assert!(text[..end].contains("element vertex 3\n"));
+        assert!(text[..end].contains("element face 1\n"));
+        assert_eq!(bytes.len() - end, 3 * 32 + 13);
+        // Second vertex: position (1, 0, 0), normal (0, 1, 0), uv (1, 0).
+        let f =
+            |k: usize| f32::from_le_bytes(bytes[end + 4 * k..end + 4 * k + 4].try_into().unwrap());
+        assert_eq!((f(8), f(9), f(10), f(12), f(14)), (1.0, 0.0, 0.0, 1.0, 1.0));
+        let face = &bytes[end + 96..];
+        assert_eq!(face[0], 3);
+        assert_eq!(i32::from_le_bytes(face[9..13].try_into().unwrap()), 2);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn slugs_are_safe_file_names() {
+        assert_eq!(slug("nave/floor 1"), "nave_floor_1");
+        assert_eq!(slug(""), "unnamed");
+        assert_eq!(slug("../x"), "___x");
+    }
 }

@@ -104,7 +104,7 @@ fn cameras(scene: &Scene, random: usize) -> Vec<NamedView> {
     let mut cameras = scene.views.clone();
     let bounds = scene.bounds();
     let mut rng = SplitMix(SEED);
-    let mut point = |rng: &mut SplitMix, y: [f32; 2]| {
+    let point = |rng: &mut SplitMix, y: [f32; 2]| {
         let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
         Vec3::new(
             lerp(bounds.min.x, bounds.max.x, 0.1 + 0.8 * rng.unit()),

@@ -293,17 +293,55 @@ fn texel_at(frag: vec4<f32>) -> Texel {
     return t;
 }
 
-// The reflection `c` (premultiplied by its filtered coverage `c.a`) with the environment
-// filling the rest of the lobe, in the reflected direction of the eye ray `dir` at the lobe's
-// width; then opaque, so the composite's hole filling (a divide by coverage) leaves it as is.
-fn with_environment(c: vec4<f32>, dir: vec3<f32>, alpha: f32) -> vec4<f32> {
+// The mirror direction of the eye ray `dir` about the reflector.
+fn mirror_direction(dir: vec3<f32>) -> vec3<f32> {
+    let n = u.plane.xyz;
+    return dir - 2.0 * dot(dir, n) * n;
+}
+
+// The environment in the mirror direction of `dir` at the prefiltered width of `alpha` (nothing
+// without an environment: the constant folds the lookup away).
+fn environment_mirrored(dir: vec3<f32>, alpha: f32) -> vec3<f32> {
+    if !ENVIRONMENT {
+        return vec3<f32>(0.0);
+    }
+    return environment_radiance(mirror_direction(dir), alpha);
+}
+
+// The reflection `c` (premultiplied by its filtered coverage `c.a`) with `env` filling the rest
+// of the lobe; then opaque, so the composite's hole filling (a divide by coverage) keeps it.
+fn with_environment(c: vec4<f32>, env: vec3<f32>) -> vec4<f32> {
     if !ENVIRONMENT {
         return c;
     }
-    let n = u.plane.xyz;
-    let reflected = dir - 2.0 * dot(dir, n) * n;
-    let env = environment_radiance(reflected, alpha);
     return vec4<f32>(c.rgb + env * clamp(1.0 - c.a, 0.0, 1.0), 1.0);
+}
+
+// The environment over the rough lobe of `row` around the mirror direction of `dir`, from the
+// same eight equal-energy strata along the plane of incidence as the screen-space gather: the
+// table's quantiles carry the lobe's off-specular tilt and its clipping at the horizon, which
+// one lookup of the n = v = r prefiltered lobe would miss (at grazing angles half of that lobe
+// lies below the floor). Each stratum is looked up at the prefiltered width that matches the
+// lobe's across-streak width here: alpha scaled by across sigma(theta) / across sigma(0),
+// since the prefiltered levels hold the lobe seen head-on.
+fn environment_over_lobe(row: ptr<function, LobeRow>, dir: vec3<f32>) -> vec3<f32> {
+    if !ENVIRONMENT {
+        return vec3<f32>(0.0);
+    }
+    let n = u.plane.xyz;
+    let r = mirror_direction(dir);
+    let towards_normal = normalize(n - dot(n, r) * r);
+    let head_on = lobe_row(0.0).across_sigma;
+    let alpha = u.params.w * (*row).across_sigma / max(head_on, 1e-6);
+    var sum = vec3<f32>(0.0);
+    for (var k = 0u; k < ALONG_TAPS; k++) {
+        let delta = (*row).along[k];
+        var d = r * cos(delta) + towards_normal * sin(delta);
+        // A direction below the reflector is no reflection: it grazes the horizon instead.
+        d = normalize(d - min(dot(d, n), 0.0) * n);
+        sum += environment_radiance(d, alpha);
+    }
+    return sum / f32(ALONG_TAPS);
 }
 
 fn energy(row: LobeRow) -> vec3<f32> {
@@ -348,8 +386,8 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let span_texels = (row.along[ALONG_TAPS - 1u] - row.along[0]) * along_len;
     if span_texels < SHARP_SPAN_TEXELS && across_box <= 1.0 {
         // The whole lobe falls inside one texel (a smooth floor, or content touching it).
-        let color = with_environment(textureLoad(reflection, vec2<i32>(frag.xy), 0), t.hit.dir,
-            u.params.w);
+        let env = environment_mirrored(t.hit.dir, u.params.w);
+        let color = with_environment(textureLoad(reflection, vec2<i32>(frag.xy), 0), env);
         return vec4<f32>(color.rgb * energy(row), color.a);
     }
     let h = heights();
@@ -387,7 +425,7 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     if weight < 1e-3 {
         color = textureSampleLevel(reflection, trilinear, t.uv, 0.0);
     }
-    color = with_environment(color, t.hit.dir, u.params.w);
+    color = with_environment(color, environment_over_lobe(&row, t.hit.dir));
     return vec4<f32>(color.rgb * energy(row), color.a);
 }
 
@@ -401,7 +439,8 @@ fn fs_sharp(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         return vec4<f32>(0.0);
     }
     let f = fresnel_dielectric(-dot(u.plane.xyz, hit.dir), u.params.z);
-    let color = with_environment(textureLoad(reflection, vec2<i32>(frag.xy), 0), hit.dir, 0.0);
+    let env = environment_mirrored(hit.dir, 0.0);
+    let color = with_environment(textureLoad(reflection, vec2<i32>(frag.xy), 0), env);
     return vec4<f32>(color.rgb * mix(vec3<f32>(f), u.metal_color.rgb, u.params.x), color.a);
 }
 

@@ -260,8 +260,11 @@ pub(crate) struct BackgroundUniforms {
     world_from_clip: [[f32; 4]; 4],
     /// x: GGX alpha of the level shown; yzw: unused.
     params: [f32; 4],
+    /// A plane (unit normal, offset) to mirror each pixel's direction about, for a mirrored
+    /// view drawn with the main camera's pixels; a zero normal mirrors nothing.
+    mirror_plane: [f32; 4],
 }
-const _: () = assert!(size_of::<BackgroundUniforms>() == 80);
+const _: () = assert!(size_of::<BackgroundUniforms>() == 96);
 
 /// background.wgsl, which [`background_shader`] puts after glossy-reflect's environment
 /// lookup.
@@ -273,7 +276,8 @@ pub fn background_shader() -> String {
 }
 
 /// The pass that draws the environment behind the scene: first in the main pass, with depth
-/// and stencil untouched, so the scene draws over it.
+/// and stencil untouched, so the scene draws over it; and first in a peer technique's mirrored
+/// view, the way three.js, drei and UE put the sky into their reflections.
 #[derive(Debug)]
 pub(crate) struct BackgroundPass {
     pipeline: wgpu::RenderPipeline,
@@ -358,11 +362,19 @@ impl BackgroundPass {
         }
     }
 
-    /// Uploads the camera and the level for this frame.
-    pub(crate) fn prepare(&self, queue: &wgpu::Queue, world_from_clip: glam::Mat4, alpha: f32) {
+    /// Uploads the camera, the level and the mirror plane (`None`: the camera's own view) for
+    /// this frame.
+    pub(crate) fn prepare(
+        &self,
+        queue: &wgpu::Queue,
+        world_from_clip: glam::Mat4,
+        alpha: f32,
+        mirror_plane: Option<glam::Vec4>,
+    ) {
         let uniforms = BackgroundUniforms {
             world_from_clip: world_from_clip.to_cols_array_2d(),
             params: [alpha, 0.0, 0.0, 0.0],
+            mirror_plane: mirror_plane.unwrap_or(glam::Vec4::ZERO).to_array(),
         };
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
     }

@@ -314,6 +314,8 @@ pub struct Renderer {
     peers: Option<Peers>,
     /// The environment behind the scene, built by the first frame of a scene with one.
     background: Option<BackgroundPass>,
+    /// The environment in a peer technique's mirrored view (its reflection format).
+    mirrored_background: Option<BackgroundPass>,
 }
 
 /// Pipelines and per-frame state of the peer techniques.
@@ -378,6 +380,7 @@ impl Renderer {
             first_drawn: 0,
             depth_stencil: None,
             background: None,
+            mirrored_background: None,
         })
     }
 
@@ -646,6 +649,18 @@ impl Renderer {
         if let (Some(inputs), Some(peers), Some(first)) =
             (peer, self.peers.as_mut(), chosen.first())
         {
+            let sky = prepare_mirrored_background(
+                &mut self.mirrored_background,
+                &BackgroundInputs {
+                    device,
+                    queue,
+                    reflector: &self.reflector,
+                    output_format: self.reflector.reflection_color_format(),
+                    scene,
+                    camera,
+                },
+                scene.reflectors()[first.index].plane,
+            );
             let (counts, stats) = record_peer(
                 device,
                 queue,
@@ -660,6 +675,7 @@ impl Renderer {
                     output,
                     depth_stencil: &depth_stencil,
                     culling: options.culling,
+                    sky,
                 },
                 timer,
             )?;
@@ -828,6 +844,7 @@ fn prepare_background<'a>(
         inputs.queue,
         inputs.camera.clip_from_world().inverse(),
         alpha,
+        None,
     );
     Some((pass, &environment.map, environment.background))
 }
@@ -985,6 +1002,34 @@ struct PeerPass<'a> {
     output: &'a wgpu::TextureView,
     depth_stencil: &'a wgpu::TextureView,
     culling: bool,
+    /// The environment, drawn first into each mirrored render (`None`: the scene has none).
+    sky: Option<(&'a BackgroundPass, &'a EnvironmentMap)>,
+}
+
+/// The peers' sky: the environment drawn into their mirrored view as their own engines do
+/// (three.js Reflector, drei, UE's planar reflections), each pixel the main camera's ray
+/// mirrored about `plane` (the mirrored view has the main camera's pixels).
+fn prepare_mirrored_background<'a>(
+    pass: &'a mut Option<BackgroundPass>,
+    inputs: &BackgroundInputs<'a>,
+    plane: ReflectorPlane,
+) -> Option<(&'a BackgroundPass, &'a EnvironmentMap)> {
+    let environment = inputs.scene.environment()?;
+    let pass = pass.get_or_insert_with(|| {
+        BackgroundPass::new(
+            inputs.device,
+            inputs.reflector,
+            inputs.output_format,
+            glossy_reflect::REFLECTION_DEPTH_FORMAT,
+        )
+    });
+    pass.prepare(
+        inputs.queue,
+        inputs.camera.clip_from_world().inverse(),
+        0.0,
+        Some(plane.as_vec4()),
+    );
+    Some((pass, &environment.map))
 }
 
 /// A peer technique on one reflector. Returns what its mirrored renders drew, summed, and its
@@ -1025,6 +1070,9 @@ fn record_peer(
                     light_dir: pass.light_dir,
                 }),
             );
+            if let Some((sky, map)) = pass.sky {
+                sky.draw(render_pass, map);
+            }
             // Peers blur at full resolution with wide kernels: cull against the whole
             // mirrored view only.
             let frustum = pass.culling.then(|| mirrored_frustum(view, NdcRect::FULL));
