@@ -138,6 +138,17 @@ pub fn environment_settings(args: &SceneArgs) -> glossy_renderer::EnvironmentSet
     }
 }
 
+/// The texels of the scene's environment (`None` for `none`), for the viewer, which
+/// prefilters them on each device it opens.
+pub fn environment_texels(args: &SceneArgs) -> Result<Option<environment::EquirectTexels>> {
+    let source = environment_source(args);
+    let texels = environment::load(&source)?;
+    if texels.is_none() && args.background.is_some() {
+        bail!("--background needs an environment (this scene's is `none`)");
+    }
+    Ok(texels)
+}
+
 /// The scene's environment on the GPU (`None` for `none`). A file that cannot be read ends
 /// with one error naming it and what to do.
 fn scene_environment(
@@ -145,11 +156,7 @@ fn scene_environment(
     renderer: &glossy_renderer::Renderer,
     args: &SceneArgs,
 ) -> Result<Option<SceneEnvironment>> {
-    let source = environment_source(args);
-    let Some(texels) = environment::load(&source)? else {
-        if args.background.is_some() {
-            bail!("--background needs an environment (this scene's is `none`)");
-        }
+    let Some(texels) = environment_texels(args)? else {
         return Ok(None);
     };
     let environment = SceneEnvironment::new(

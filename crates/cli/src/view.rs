@@ -173,8 +173,19 @@ pub fn run(args: &ViewArgs) -> Result<()> {
         // wgpu's validation and driver messages arrive as log records: count them.
         glossy_viewer::report::install_log_counter();
     }
+    let environment = scene_args::environment_texels(&args.scene)?.map(|texels| {
+        glossy_viewer::ViewerEnvironment {
+            texels,
+            settings: scene_args::environment_settings(&args.scene),
+            background: args
+                .scene
+                .background
+                .unwrap_or(glossy_renderer::environment::Background::Environment),
+        }
+    });
     let (outcome, report) = glossy_viewer::run_reporting(glossy_viewer::ViewerConfig {
         scene,
+        environment,
         scene_name,
         view,
         options,

@@ -177,6 +177,27 @@ struct App {
     wedged: bool,
 }
 
+/// Uploads `scene` with the viewer's environment, prefiltered for this device.
+fn upload(
+    gpu: &Gpu,
+    renderer: &Renderer,
+    scene: &Scene,
+    environment: Option<&crate::ViewerEnvironment>,
+) -> Result<GpuScene, glossy_renderer::RenderError> {
+    let mut scene_gpu = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), scene)?;
+    if let Some(env) = environment {
+        scene_gpu.set_environment(Some(glossy_renderer::environment::SceneEnvironment::new(
+            &gpu.device,
+            &gpu.queue,
+            renderer.glossy_reflector(),
+            &env.texels,
+            env.settings,
+            env.background,
+        )?));
+    }
+    Ok(scene_gpu)
+}
+
 impl App {
     fn new(mut config: ViewerConfig) -> Self {
         let scene = std::mem::replace(&mut config.scene, empty_scene());
@@ -384,7 +405,12 @@ impl App {
             OFFSCREEN_FORMAT,
             self.settings.options.clip_method,
         )?;
-        let scene_gpu = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), &self.scene)?;
+        let scene_gpu = upload(
+            &gpu,
+            &renderer,
+            &self.scene,
+            self.config.environment.as_ref(),
+        )?;
         let to_surface = Blit::new(&gpu.device, format, "frame to surface");
         let to_frame = Blit::new(&gpu.device, OFFSCREEN_FORMAT, "debug reflection buffer");
         let title = format!(
@@ -530,11 +556,11 @@ impl App {
         let Some(gfx) = self.gfx.as_mut() else {
             return;
         };
-        match GpuScene::new(
-            &gfx.gpu.device,
-            &gfx.gpu.queue,
-            gfx.renderer.pipelines(),
+        match upload(
+            &gfx.gpu,
+            &gfx.renderer,
             &scene,
+            self.config.environment.as_ref(),
         ) {
             Ok(scene_gpu) => {
                 gfx.scene_gpu = scene_gpu;
@@ -547,7 +573,55 @@ impl App {
         }
     }
 
+    /// A dropped `.hdr` or `.exr` becomes the environment (intensity, rotation and background
+    /// kept), prefiltered for the current scene; it replaces the environment only once it has
+    /// loaded, so a bad file changes nothing.
+    fn load_environment(&mut self, path: &std::path::Path) {
+        let texels = match glossy_renderer::environment::read_equirect(path) {
+            Ok(texels) => texels,
+            Err(e) => {
+                self.message = format!("cannot use `{}`: {e}", path.display());
+                return;
+            }
+        };
+        let environment = crate::ViewerEnvironment {
+            texels,
+            settings: self
+                .config
+                .environment
+                .as_ref()
+                .map(|e| e.settings)
+                .unwrap_or_default(),
+            background: self
+                .config
+                .environment
+                .as_ref()
+                .map_or(glossy_renderer::environment::Background::Environment, |e| {
+                    e.background
+                }),
+        };
+        let Some(gfx) = self.gfx.as_mut() else {
+            return;
+        };
+        match upload(&gfx.gpu, &gfx.renderer, &self.scene, Some(&environment)) {
+            Ok(scene_gpu) => {
+                gfx.scene_gpu = scene_gpu;
+                self.config.environment = Some(environment);
+                self.message = format!("environment: {}", path.display());
+            }
+            Err(e) => self.message = format!("cannot use `{}`: {e}", path.display()),
+        }
+    }
+
     fn load_dropped(&mut self, path: &std::path::Path) {
+        let is_environment = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("hdr") || e.eq_ignore_ascii_case("exr"));
+        if is_environment {
+            self.load_environment(path);
+            return;
+        }
         let Some(loader) = self.config.loader.as_mut() else {
             self.message = format!(
                 "cannot load `{}`: this viewer has no loader",
@@ -565,11 +639,11 @@ impl App {
         let Some(gfx) = self.gfx.as_mut() else {
             return;
         };
-        match GpuScene::new(
-            &gfx.gpu.device,
-            &gfx.gpu.queue,
-            gfx.renderer.pipelines(),
+        match upload(
+            &gfx.gpu,
+            &gfx.renderer,
             &scene,
+            self.config.environment.as_ref(),
         ) {
             Ok(scene_gpu) => {
                 gfx.scene_gpu = scene_gpu;

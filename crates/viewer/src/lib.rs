@@ -97,10 +97,25 @@ pub fn resize_cycle(base: [u32; 2]) -> Vec<[u32; 2]> {
     cycle
 }
 
+/// The viewer's environment: decoded texels (prefiltered on each device the viewer opens),
+/// their intensity and rotation, and the background.
+#[derive(Clone, Debug)]
+pub struct ViewerEnvironment {
+    /// The equirectangular texels.
+    pub texels: glossy_renderer::environment::EquirectTexels,
+    /// Intensity and rotation.
+    pub settings: glossy_renderer::EnvironmentSettings,
+    /// What shows behind the scene.
+    pub background: glossy_renderer::environment::Background,
+}
+
 /// Everything the viewer starts from.
 pub struct ViewerConfig {
     /// The scene.
     pub scene: Scene,
+    /// What the floors reflect where their mirrored scene is empty, and the background
+    /// (`None`: nothing; docs/environment.md). Kept for every scene the viewer loads.
+    pub environment: Option<ViewerEnvironment>,
     /// Its name in the title and panel.
     pub scene_name: String,
     /// The initial camera.
