@@ -417,7 +417,8 @@ mod tests {
             offsets,
             [
                 ("world_from_clip".to_string(), 0),
-                ("params".to_string(), 64)
+                ("params".to_string(), 64),
+                ("mirror_plane".to_string(), 80),
             ]
         );
     }

@@ -177,6 +177,15 @@ struct App {
     wedged: bool,
 }
 
+/// The panel's controls for `environment`, switched on.
+fn environment_panel(environment: &crate::ViewerEnvironment) -> ui::EnvironmentPanel {
+    ui::EnvironmentPanel {
+        enabled: true,
+        intensity: environment.settings.intensity,
+        rotation_deg: environment.settings.rotation_rad.to_degrees(),
+    }
+}
+
 /// Uploads `scene` with the viewer's environment, prefiltered for this device.
 fn upload(
     gpu: &Gpu,
@@ -220,12 +229,15 @@ impl App {
             view_names: scene.view_names(),
             scene_name: config.scene_name.clone(),
             camera: Camera::from_view(&config.view),
-            settings: Settings::new(
-                config.options,
-                config.vsync,
-                config.display,
-                config.show_planes,
-            ),
+            settings: Settings {
+                environment: config.environment.as_ref().map(environment_panel),
+                ..Settings::new(
+                    config.options,
+                    config.vsync,
+                    config.display,
+                    config.show_planes,
+                )
+            },
             show_ui: config.show_ui,
             scene,
             config,
@@ -573,6 +585,36 @@ impl App {
         }
     }
 
+    /// The panel's environment controls: a new intensity or rotation is a uniform (no new
+    /// prefilter); switching on again prefilters the kept texels.
+    fn apply_environment(&mut self, panel: ui::EnvironmentPanel) {
+        let Some(environment) = self.config.environment.as_mut() else {
+            return;
+        };
+        environment.settings = glossy_renderer::EnvironmentSettings {
+            intensity: panel.intensity,
+            rotation_rad: panel.rotation_deg.to_radians(),
+        };
+        let Some(gfx) = self.gfx.as_mut() else {
+            return;
+        };
+        if !panel.enabled {
+            gfx.scene_gpu.set_environment(None);
+            return;
+        }
+        let result = match gfx.scene_gpu.environment_mut() {
+            Some(current) => current
+                .map
+                .set_settings(&gfx.gpu.queue, environment.settings)
+                .map_err(glossy_renderer::RenderError::from),
+            None => upload(&gfx.gpu, &gfx.renderer, &self.scene, Some(environment))
+                .map(|scene_gpu| gfx.scene_gpu = scene_gpu),
+        };
+        if let Err(e) = result {
+            self.message = format!("environment: {e}");
+        }
+    }
+
     /// A dropped `.hdr` or `.exr` becomes the environment (intensity, rotation and background
     /// kept), prefiltered for the current scene; it replaces the environment only once it has
     /// loaded, so a bad file changes nothing.
@@ -606,6 +648,7 @@ impl App {
         match upload(&gfx.gpu, &gfx.renderer, &self.scene, Some(&environment)) {
             Ok(scene_gpu) => {
                 gfx.scene_gpu = scene_gpu;
+                self.settings.environment = Some(environment_panel(&environment));
                 self.config.environment = Some(environment);
                 self.message = format!("environment: {}", path.display());
             }
@@ -1087,6 +1130,9 @@ impl App {
         }
         if let Some(note) = actions.note {
             self.message = note;
+        }
+        if let Some(panel) = actions.environment {
+            self.apply_environment(panel);
         }
         if actions.add_reflector.is_some() || actions.remove_reflector.is_some() {
             self.edit_reflectors(actions.add_reflector, actions.remove_reflector);

@@ -68,6 +68,19 @@ pub struct Settings {
     pub vsync: bool,
     /// The panel's "add a reflector" field: `y=H` or `a,b,c,d`.
     pub new_plane: String,
+    /// The environment's switch and settings (`None`: the viewer has no environment to show).
+    pub environment: Option<EnvironmentPanel>,
+}
+
+/// The panel's environment controls.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnvironmentPanel {
+    /// Reflect and show the environment.
+    pub enabled: bool,
+    /// Linear factor on its radiance.
+    pub intensity: f32,
+    /// Rotation about +Y in degrees.
+    pub rotation_deg: f32,
 }
 
 impl Settings {
@@ -94,6 +107,7 @@ impl Settings {
             show_planes,
             vsync,
             new_plane: String::new(),
+            environment: None,
         }
     }
 
@@ -166,6 +180,8 @@ pub struct Actions {
     pub remove_reflector: Option<usize>,
     /// A message for the panel (a plane that does not parse).
     pub note: Option<String>,
+    /// The environment's controls changed.
+    pub environment: Option<EnvironmentPanel>,
 }
 
 /// Draws the panel (and the plane lines) and applies its edits to `settings` and `camera`.
@@ -198,6 +214,7 @@ pub fn panel(
                 ui.separator();
                 reflectors_section(ui, settings, info, &mut actions);
                 ui.separator();
+                environment_section(ui, settings, &mut actions);
                 debug_section(ui, settings);
                 ui.separator();
                 timing_section(ui, info);
@@ -435,6 +452,35 @@ fn ggx_section(
         &mut material.debug_footprint,
         "footprint colours (R along, G across, B ratio)",
     );
+}
+
+/// The environment (docs/environment.md): on or off, intensity and rotation; dropping an
+/// `.hdr` or `.exr` on the window changes the map.
+fn environment_section(ui: &mut egui::Ui, settings: &mut Settings, actions: &mut Actions) {
+    let Some(panel) = settings.environment.as_mut() else {
+        ui.label("environment: none (drop an .hdr or .exr file)");
+        ui.separator();
+        return;
+    };
+    let before = *panel;
+    ui.checkbox(
+        &mut panel.enabled,
+        "environment (reflected, behind the scene)",
+    );
+    ui.add_enabled(
+        panel.enabled,
+        egui::Slider::new(&mut panel.intensity, 0.0..=8.0)
+            .logarithmic(true)
+            .text("intensity"),
+    );
+    ui.add_enabled(
+        panel.enabled,
+        egui::Slider::new(&mut panel.rotation_deg, -180.0..=180.0).text("rotation °"),
+    );
+    if *panel != before {
+        actions.environment = Some(*panel);
+    }
+    ui.separator();
 }
 
 fn debug_section(ui: &mut egui::Ui, settings: &mut Settings) {

@@ -486,13 +486,26 @@ impl App {
         let mut state = self.state.borrow_mut();
         let limits = adapter_limits(&state.gpu);
         let loaded = scene::gltf_from_bytes(name, bytes, &limits).map_err(js_error)?;
-        let gpu_scene = GpuScene::new(
+        let mut gpu_scene = GpuScene::new(
             &state.gpu.device,
             &state.gpu.queue,
             state.renderer.pipelines(),
             &loaded.scene,
         )
         .map_err(js_error)?;
+        // An open glTF scene reflects and shows the built-in studio, as `glossy render` does
+        // by default (docs/environment.md); the cathedral, closed, has none.
+        let studio = glossy_renderer::environment::studio();
+        let environment = glossy_renderer::environment::SceneEnvironment::new(
+            &state.gpu.device,
+            &state.gpu.queue,
+            state.renderer.glossy_reflector(),
+            &studio,
+            glossy_renderer::EnvironmentSettings::default(),
+            glossy_renderer::environment::Background::Environment,
+        )
+        .map_err(js_error)?;
+        gpu_scene.set_environment(Some(environment));
         let view = loaded
             .scene
             .views
