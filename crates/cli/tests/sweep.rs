@@ -34,13 +34,30 @@ const MEDIAN_FACTOR: f64 = 10.0;
 const FLOOR_S: f64 = 3.0;
 /// Seed of the random cameras.
 const SEED: u64 = 0x2025_0025;
-/// Widths and heights of the grid: 1 to 320, odd and even, around powers of two, and the
+/// Widths and heights of CI's grid: 1 to 320, odd and even, around powers of two, and the
 /// issue's 223 and 48.
-const GRID: [u32; 14] = [1, 2, 3, 7, 16, 31, 48, 64, 97, 128, 160, 223, 256, 320];
-/// Of which CI renders these.
-const GRID_CI: [u32; 6] = [1, 7, 48, 97, 223, 320];
-/// Window sizes whose `resize_cycle` the viewer's soak runs go through.
-const WINDOWS: [[u32; 2]; 5] = [[256, 192], [320, 240], [640, 480], [800, 600], [1280, 720]];
+const GRID_CI: [u32; 14] = [1, 2, 3, 7, 16, 31, 48, 64, 97, 128, 160, 223, 256, 320];
+/// Sizes of the grid each random camera renders in CI.
+const RANDOM_SIZES_CI: usize = 40;
+/// Window sizes whose `resize_cycle` the viewer's soak runs go through (the full run adds
+/// 1920x1080).
+const WINDOWS: [[u32; 2]; 6] = [
+    [256, 192],
+    [320, 240],
+    [640, 480],
+    [800, 600],
+    [1280, 720],
+    [1920, 1080],
+];
+
+/// Widths and heights of the full run's grid: 1 to 8, then every 13th to 320, and CI's.
+fn grid_full() -> Vec<u32> {
+    let mut sides: Vec<u32> = (1..=8).chain((13..=320).step_by(13)).collect();
+    sides.extend(GRID_CI);
+    sides.sort_unstable();
+    sides.dedup();
+    sides
+}
 
 /// One frame of the sweep.
 #[derive(Clone, Debug)]
@@ -104,7 +121,7 @@ fn cameras(scene: &Scene, random: usize) -> Vec<NamedView> {
     let mut cameras = scene.views.clone();
     let bounds = scene.bounds();
     let mut rng = SplitMix(SEED);
-    let mut point = |rng: &mut SplitMix, y: [f32; 2]| {
+    let point = |rng: &mut SplitMix, y: [f32; 2]| {
         let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
         Vec3::new(
             lerp(bounds.min.x, bounds.max.x, 0.1 + 0.8 * rng.unit()),
@@ -134,21 +151,24 @@ fn csv(v: Vec3) -> String {
     format!("{:.2},{:.2},{:.2}", v.x, v.y, v.z)
 }
 
-/// The frames of `plan`: every camera at every size of the grid and of the viewer's cycles
-/// (full), or in CI every named view at the CI grid and the cycle of 256x192, the random
-/// cameras at a few sizes each, and the frame.
+/// The frames of `plan`, each camera's plus the frame: in CI every named view at
+/// every size of CI's grid and of the cycles of the windows up to 1280x720, each random camera
+/// at [`RANDOM_SIZES_CI`] of those; in the full run every camera at every size of the full
+/// grid and of all the cycles.
 fn cases(cameras: &[NamedView], plan: Plan) -> Vec<Case> {
-    let grid: &[u32] = if plan == Plan::Full { &GRID } else { &GRID_CI };
+    let grid: Vec<u32> = match plan {
+        Plan::Full => grid_full(),
+        Plan::Ci => GRID_CI.to_vec(),
+    };
     let mut grid_sizes: Vec<[u32; 2]> = Vec::new();
-    for &w in grid {
-        for &h in grid {
+    for &w in &grid {
+        for &h in &grid {
             grid_sizes.push([w, h]);
         }
     }
-    let windows: &[[u32; 2]] = if plan == Plan::Full {
-        &WINDOWS
-    } else {
-        &WINDOWS[..1]
+    let windows: &[[u32; 2]] = match plan {
+        Plan::Full => &WINDOWS,
+        Plan::Ci => &WINDOWS[..5],
     };
     let mut cycle_sizes: Vec<[u32; 2]> = Vec::new();
     for &window in windows {
@@ -159,14 +179,16 @@ fn cases(cameras: &[NamedView], plan: Plan) -> Vec<Case> {
     for (camera, view) in cameras.iter().enumerate() {
         let random = view.name.starts_with("random");
         let mut sizes: Vec<[u32; 2]> = if plan == Plan::Ci && random {
-            // A few of the grid per random camera, different for each.
-            (0..6)
-                .map(|_| grid_sizes[rng.below(grid_sizes.len())])
+            // Some of the grid and the cycles per random camera, different for each.
+            let all: Vec<[u32; 2]> = grid_sizes.iter().chain(&cycle_sizes).copied().collect();
+            (0..RANDOM_SIZES_CI)
+                .map(|_| all[rng.below(all.len())])
                 .collect()
         } else {
-            grid_sizes.clone()
+            let mut all = grid_sizes.clone();
+            all.extend(cycle_sizes.iter().copied());
+            all
         };
-        sizes.extend(cycle_sizes.iter().copied());
         sizes.push([223, 48]);
         let mut seen = std::collections::HashSet::new();
         sizes.retain(|s| seen.insert(*s));
