@@ -21,7 +21,10 @@ fn check(name: &str, options: &RenderOptions, threshold: f32) {
 // Thresholds: lavapipe renders these bit-exactly run to run (see rendering_is_deterministic);
 // a different rasteriser (llvmpipe GL, a real GPU) differs in texture filtering and edge
 // rules by about 0.01-0.02 mean FLIP. The mirror is the sharpest image and so the most
-// sensitive to such differences.
+// sensitive to such differences. The references are lavapipe's with the scene samplers'
+// anisotropy at 1 (llvmpipe hangs some frames with more, issue 25): paper-none, the one with
+// the textured floor at grazing angles, was 0.042 from its 8x render and was re-blessed; a
+// driver filtering at 8x may differ from it by about that much.
 
 #[test]
 fn golden_none() {
