@@ -20,7 +20,7 @@ use crate::scene_args;
 use anyhow::{bail, Context, Result};
 use glossy_reflect::{Attenuation, GlossySettings, PlaneOrientation, ReflectionModel};
 use glossy_renderer::{
-    camera_for_view, render_to_image, Gpu, GpuScene, Mode, RenderOptions, Renderer,
+    camera_for_view, render_to_image, Gpu, GpuScene, Mode, RenderError, RenderOptions, Renderer,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -189,15 +189,26 @@ pub fn run(args: &PaperFiguresArgs) -> Result<()> {
         bar.set_message(figure.stem);
         let options = figure.options(&base);
         let camera = camera_for_view(view, args.size);
-        let (image, _) = render_to_image(
+        let rendered = render_to_image(
             &gpu,
             &mut renderer,
             &gpu_scene,
             &camera,
             args.size,
             &options,
-        )
-        .with_context(|| format!("rendering {}", figure.stem))?;
+        );
+        let (image, _) = match rendered {
+            Ok(rendered) => rendered,
+            Err(error) => {
+                if matches!(error, RenderError::FrameTimeout { .. }) {
+                    // The device still runs the frame: dropping anything of it would wait
+                    // (Gpu::abandon).
+                    std::mem::forget((renderer, gpu_scene));
+                    gpu.abandon();
+                }
+                return Err(anyhow::Error::new(error).context(format!("rendering {}", figure.stem)));
+            }
+        };
         image
             .save_with_format(full.path(), image::ImageFormat::Png)
             .with_context(|| format!("cannot write {}.png", figure.stem))?;

@@ -11,7 +11,10 @@
 //! Every frame must finish within the renderer's frame timeout (the watchdog's typed error,
 //! [`RenderError::FrameTimeout`]) and within ten times its camera's median frame time plus a
 //! floor; the frames run on a thread of their own, so that a driver blocking past the
-//! watchdog fails the test too instead of hanging it.
+//! watchdog fails the test too instead of hanging it. With `GLOSSY_SWEEP_SURVEY=1` a frame
+//! past the watchdog does not stop the sweep: its device is abandoned, a new one opened, and
+//! the test fails at the end with every such frame listed (to survey a driver, e.g. with
+//! `GLOSSY_ANISOTROPY=8`).
 
 use glossy_renderer::{
     camera_for_view, render_to_image, BackendChoice, Gpu, GpuScene, RenderError, RenderOptions,
@@ -208,11 +211,18 @@ fn sweep(scene: Scene, cameras: Vec<NamedView>, cases: Vec<Case>) -> Outcome {
         .spawn(move || render_all(&scene, &cameras, &thread_cases, &sender))
         .expect("spawn the sweep's thread");
     let mut seconds = Vec::with_capacity(cases.len());
+    let mut hung = Vec::new();
     let mut current = 0usize;
     loop {
         match receiver.recv_timeout(FRAME_TIMEOUT + BACKSTOP_GRACE) {
             Ok(Message::Frame(s)) => {
                 seconds.push(s);
+                current += 1;
+            }
+            Ok(Message::Hung(error)) => {
+                eprintln!("hung: {error}");
+                hung.push(error);
+                seconds.push(FRAME_TIMEOUT.as_secs_f64());
                 current += 1;
             }
             Ok(Message::Failed(error)) => panic!("{error}"),
@@ -231,6 +241,13 @@ fn sweep(scene: Scene, cameras: Vec<NamedView>, cases: Vec<Case>) -> Outcome {
         }
     }
     let _ = worker.join();
+    assert!(
+        hung.is_empty(),
+        "{} of {} frames did not finish within {} s: {hung:#?}",
+        hung.len(),
+        cases.len(),
+        FRAME_TIMEOUT.as_secs()
+    );
     Outcome {
         seconds,
         wall_s: started.elapsed().as_secs_f64(),
@@ -239,8 +256,41 @@ fn sweep(scene: Scene, cameras: Vec<NamedView>, cases: Vec<Case>) -> Outcome {
 
 enum Message {
     Frame(f64),
+    /// A frame past the watchdog, in a survey.
+    Hung(String),
     Failed(String),
     Done,
+}
+
+/// A device with the scene uploaded.
+struct Device {
+    gpu: Gpu,
+    renderer: Renderer,
+    scene: GpuScene,
+}
+
+impl Device {
+    fn open(scene: &Scene, options: &RenderOptions) -> Result<Self, String> {
+        let mut gpu = Gpu::new(BackendChoice::Auto)
+            .map_err(|e| format!("the sweep needs an adapter: {e}"))?;
+        gpu.set_frame_timeout(FRAME_TIMEOUT)
+            .map_err(|e| e.to_string())?;
+        let renderer = Renderer::new(&gpu.device, OFFSCREEN_FORMAT, options.clip_method)
+            .map_err(|e| e.to_string())?;
+        let scene = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), scene)
+            .map_err(|e| e.to_string())?;
+        Ok(Self {
+            gpu,
+            renderer,
+            scene,
+        })
+    }
+
+    /// Leaks it all: the device still runs a frame, and dropping any of it would wait.
+    fn abandon(self) {
+        std::mem::forget((self.renderer, self.scene));
+        self.gpu.abandon();
+    }
 }
 
 fn render_all(
@@ -249,58 +299,62 @@ fn render_all(
     cases: &[Case],
     sender: &mpsc::Sender<Message>,
 ) {
-    let mut gpu = match Gpu::new(BackendChoice::Auto) {
-        Ok(gpu) => gpu,
+    let survey = std::env::var("GLOSSY_SWEEP_SURVEY").is_ok_and(|v| v == "1");
+    let options = RenderOptions::default();
+    let mut device = match Device::open(scene, &options) {
+        Ok(device) => device,
         Err(e) => {
-            let _ = sender.send(Message::Failed(format!("the sweep needs an adapter: {e}")));
+            let _ = sender.send(Message::Failed(e));
             return;
         }
     };
-    gpu.set_frame_timeout(FRAME_TIMEOUT)
-        .expect("timeout above 0");
+    let info = &device.gpu.info;
     eprintln!(
         "adapter: {} ({}, {})",
-        gpu.info.name,
-        gpu.backend_name(),
-        gpu.info.driver_info
+        info.name,
+        device.gpu.backend_name(),
+        info.driver_info
     );
-    let options = RenderOptions::default();
-    let mut renderer =
-        Renderer::new(&gpu.device, OFFSCREEN_FORMAT, options.clip_method).expect("renderer");
-    let gpu_scene =
-        GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), scene).expect("upload");
     for case in cases {
         let view = &cameras[case.camera];
         let camera = camera_for_view(view, case.size);
         let start = Instant::now();
-        let rendered = render_to_image(
-            &gpu,
-            &mut renderer,
-            &gpu_scene,
-            &camera,
-            case.size,
-            &options,
-        );
+        let Device {
+            gpu,
+            renderer,
+            scene: gpu_scene,
+        } = &mut device;
+        let rendered = render_to_image(gpu, renderer, gpu_scene, &camera, case.size, &options);
         let seconds = start.elapsed().as_secs_f64();
-        match rendered {
+        let error = match rendered {
             Ok((image, _)) => {
                 assert_eq!(image.dimensions(), (case.size[0], case.size[1]));
                 let _ = sender.send(Message::Frame(seconds));
+                continue;
             }
-            Err(error) => {
-                let timed_out = matches!(error, RenderError::FrameTimeout { .. });
-                let _ = sender.send(Message::Failed(format!(
-                    "view `{}` at {}x{}: {error}",
-                    view.name, case.size[0], case.size[1]
-                )));
-                if timed_out {
-                    // Dropping the device would wait for the frame that never ends.
-                    std::mem::forget((renderer, gpu_scene));
-                    gpu.abandon();
-                }
+            Err(error) => error,
+        };
+        let text = format!(
+            "view `{}` at {}x{}: {error}",
+            view.name, case.size[0], case.size[1]
+        );
+        if !matches!(error, RenderError::FrameTimeout { .. }) {
+            let _ = sender.send(Message::Failed(text));
+            return;
+        }
+        device.abandon();
+        if !survey {
+            let _ = sender.send(Message::Failed(text));
+            return;
+        }
+        let _ = sender.send(Message::Hung(text));
+        device = match Device::open(scene, &options) {
+            Ok(device) => device,
+            Err(e) => {
+                let _ = sender.send(Message::Failed(e));
                 return;
             }
-        }
+        };
     }
     let _ = sender.send(Message::Done);
 }

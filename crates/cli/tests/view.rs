@@ -570,6 +570,8 @@ fn short_soak_keeps_memory_flat_without_errors() {
 /// (`LP_NATIVE_VECTOR_WIDTH=128`, measured headless with `glossy bench`), where the viewer in
 /// turn crashes at its first present, and wgpu's GL backend cannot present under Xvfb: no
 /// leak-free way to run it here (docs/robustness.md). Run it with `--ignored` on a newer Mesa.
+/// It was not stuck in one of llvmpipe's hanging frames (issue 25): after that fix it runs in
+/// 16 s and still grows from 327 MB at frame 100 to 1,107 MB.
 #[test]
 #[ignore = "Mesa 22.3 llvmpipe leaks ~1.4 MB/frame in the GGX filter at 256-bit vectors; its 128-bit path crashes presenting (docs/robustness.md)"]
 fn short_soak_of_the_ggx_model_keeps_memory_flat() {
