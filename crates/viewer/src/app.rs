@@ -1297,12 +1297,14 @@ impl ApplicationHandler for App {
             }
             WindowEvent::RedrawRequested => {
                 let result = match self.frame() {
-                    // The device went while the frame was drawn: the next frame recovers and
-                    // draws it again (a scripted run counts only presented frames).
-                    Err(_) if self.device_lost() => self.watch_device(),
+                    // First: the device-lost check polls the device, which on GL waits for
+                    // the submission a timed-out frame is stuck in.
                     Err(ViewerError::Render(e @ RenderError::FrameTimeout { .. })) => {
                         self.frame_timed_out(e)
                     }
+                    // The device went while the frame was drawn: the next frame recovers and
+                    // draws it again (a scripted run counts only presented frames).
+                    Err(_) if self.device_lost() => self.watch_device(),
                     other => other,
                 };
                 if let Err(e) = result.and_then(|()| self.check_gpu_error()) {
