@@ -26,7 +26,9 @@ pub const DEFAULT_FRAME_TIMEOUT: Duration = Duration::from_secs(60);
 /// (any non-empty value but `0`), to test the watchdog.
 pub const SIMULATE_HANG_ENV: &str = "GLOSSY_SIMULATE_HANG";
 
-/// What a wait for a frame is bounded by, and what its error names.
+/// What a wait for a frame is bounded by, and what its error names. Native only: its deadline
+/// is std's clock and its submission a thread, neither of which a browser has (the web app
+/// awaits its frames instead).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrameWatch {
     /// The frame's size in pixels.
