@@ -11,7 +11,10 @@
 //! Every frame must finish within the renderer's frame timeout (the watchdog's typed error,
 //! [`RenderError::FrameTimeout`]) and within ten times its camera's median frame time plus a
 //! floor; the frames run on a thread of their own, so that a driver blocking past the
-//! watchdog fails the test too instead of hanging it.
+//! watchdog fails the test too instead of hanging it. With `GLOSSY_SWEEP_SURVEY=1` a frame
+//! past the watchdog does not stop the sweep: its device is abandoned, a new one opened, and
+//! the test fails at the end with every such frame listed (to survey a driver, e.g. with
+//! `GLOSSY_ANISOTROPY=8`).
 
 use glossy_renderer::{
     camera_for_view, render_to_image, BackendChoice, Gpu, GpuScene, RenderError, RenderOptions,
@@ -34,13 +37,30 @@ const MEDIAN_FACTOR: f64 = 10.0;
 const FLOOR_S: f64 = 3.0;
 /// Seed of the random cameras.
 const SEED: u64 = 0x2025_0025;
-/// Widths and heights of the grid: 1 to 320, odd and even, around powers of two, and the
+/// Widths and heights of CI's grid: 1 to 320, odd and even, around powers of two, and the
 /// issue's 223 and 48.
-const GRID: [u32; 14] = [1, 2, 3, 7, 16, 31, 48, 64, 97, 128, 160, 223, 256, 320];
-/// Of which CI renders these.
-const GRID_CI: [u32; 6] = [1, 7, 48, 97, 223, 320];
-/// Window sizes whose `resize_cycle` the viewer's soak runs go through.
-const WINDOWS: [[u32; 2]; 5] = [[256, 192], [320, 240], [640, 480], [800, 600], [1280, 720]];
+const GRID_CI: [u32; 14] = [1, 2, 3, 7, 16, 31, 48, 64, 97, 128, 160, 223, 256, 320];
+/// Sizes of the grid each random camera renders in CI.
+const RANDOM_SIZES_CI: usize = 40;
+/// Window sizes whose `resize_cycle` the viewer's soak runs go through (the full run adds
+/// 1920x1080).
+const WINDOWS: [[u32; 2]; 6] = [
+    [256, 192],
+    [320, 240],
+    [640, 480],
+    [800, 600],
+    [1280, 720],
+    [1920, 1080],
+];
+
+/// Widths and heights of the full run's grid: 1 to 8, then every 13th to 320, and CI's.
+fn grid_full() -> Vec<u32> {
+    let mut sides: Vec<u32> = (1..=8).chain((13..=320).step_by(13)).collect();
+    sides.extend(GRID_CI);
+    sides.sort_unstable();
+    sides.dedup();
+    sides
+}
 
 /// One frame of the sweep.
 #[derive(Clone, Debug)]
@@ -134,21 +154,24 @@ fn csv(v: Vec3) -> String {
     format!("{:.2},{:.2},{:.2}", v.x, v.y, v.z)
 }
 
-/// The frames of `plan`: every camera at every size of the grid and of the viewer's cycles
-/// (full), or in CI every named view at the CI grid and the cycle of 256x192, the random
-/// cameras at a few sizes each, and the frame.
+/// The frames of `plan`, each camera's plus the frame: in CI every named view at
+/// every size of CI's grid and of the cycles of the windows up to 1280x720, each random camera
+/// at [`RANDOM_SIZES_CI`] of those; in the full run every camera at every size of the full
+/// grid and of all the cycles.
 fn cases(cameras: &[NamedView], plan: Plan) -> Vec<Case> {
-    let grid: &[u32] = if plan == Plan::Full { &GRID } else { &GRID_CI };
+    let grid: Vec<u32> = match plan {
+        Plan::Full => grid_full(),
+        Plan::Ci => GRID_CI.to_vec(),
+    };
     let mut grid_sizes: Vec<[u32; 2]> = Vec::new();
-    for &w in grid {
-        for &h in grid {
+    for &w in &grid {
+        for &h in &grid {
             grid_sizes.push([w, h]);
         }
     }
-    let windows: &[[u32; 2]] = if plan == Plan::Full {
-        &WINDOWS
-    } else {
-        &WINDOWS[..1]
+    let windows: &[[u32; 2]] = match plan {
+        Plan::Full => &WINDOWS,
+        Plan::Ci => &WINDOWS[..5],
     };
     let mut cycle_sizes: Vec<[u32; 2]> = Vec::new();
     for &window in windows {
@@ -159,14 +182,16 @@ fn cases(cameras: &[NamedView], plan: Plan) -> Vec<Case> {
     for (camera, view) in cameras.iter().enumerate() {
         let random = view.name.starts_with("random");
         let mut sizes: Vec<[u32; 2]> = if plan == Plan::Ci && random {
-            // A few of the grid per random camera, different for each.
-            (0..6)
-                .map(|_| grid_sizes[rng.below(grid_sizes.len())])
+            // Some of the grid and the cycles per random camera, different for each.
+            let all: Vec<[u32; 2]> = grid_sizes.iter().chain(&cycle_sizes).copied().collect();
+            (0..RANDOM_SIZES_CI)
+                .map(|_| all[rng.below(all.len())])
                 .collect()
         } else {
-            grid_sizes.clone()
+            let mut all = grid_sizes.clone();
+            all.extend(cycle_sizes.iter().copied());
+            all
         };
-        sizes.extend(cycle_sizes.iter().copied());
         sizes.push([223, 48]);
         let mut seen = std::collections::HashSet::new();
         sizes.retain(|s| seen.insert(*s));
@@ -186,11 +211,18 @@ fn sweep(scene: Scene, cameras: Vec<NamedView>, cases: Vec<Case>) -> Outcome {
         .spawn(move || render_all(&scene, &cameras, &thread_cases, &sender))
         .expect("spawn the sweep's thread");
     let mut seconds = Vec::with_capacity(cases.len());
+    let mut hung = Vec::new();
     let mut current = 0usize;
     loop {
         match receiver.recv_timeout(FRAME_TIMEOUT + BACKSTOP_GRACE) {
             Ok(Message::Frame(s)) => {
                 seconds.push(s);
+                current += 1;
+            }
+            Ok(Message::Hung(error)) => {
+                eprintln!("hung: {error}");
+                hung.push(error);
+                seconds.push(FRAME_TIMEOUT.as_secs_f64());
                 current += 1;
             }
             Ok(Message::Failed(error)) => panic!("{error}"),
@@ -209,6 +241,13 @@ fn sweep(scene: Scene, cameras: Vec<NamedView>, cases: Vec<Case>) -> Outcome {
         }
     }
     let _ = worker.join();
+    assert!(
+        hung.is_empty(),
+        "{} of {} frames did not finish within {} s: {hung:#?}",
+        hung.len(),
+        cases.len(),
+        FRAME_TIMEOUT.as_secs()
+    );
     Outcome {
         seconds,
         wall_s: started.elapsed().as_secs_f64(),
@@ -217,8 +256,41 @@ fn sweep(scene: Scene, cameras: Vec<NamedView>, cases: Vec<Case>) -> Outcome {
 
 enum Message {
     Frame(f64),
+    /// A frame past the watchdog, in a survey.
+    Hung(String),
     Failed(String),
     Done,
+}
+
+/// A device with the scene uploaded.
+struct Device {
+    gpu: Gpu,
+    renderer: Renderer,
+    scene: GpuScene,
+}
+
+impl Device {
+    fn open(scene: &Scene, options: &RenderOptions) -> Result<Self, String> {
+        let mut gpu = Gpu::new(BackendChoice::Auto)
+            .map_err(|e| format!("the sweep needs an adapter: {e}"))?;
+        gpu.set_frame_timeout(FRAME_TIMEOUT)
+            .map_err(|e| e.to_string())?;
+        let renderer = Renderer::new(&gpu.device, OFFSCREEN_FORMAT, options.clip_method)
+            .map_err(|e| e.to_string())?;
+        let scene = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), scene)
+            .map_err(|e| e.to_string())?;
+        Ok(Self {
+            gpu,
+            renderer,
+            scene,
+        })
+    }
+
+    /// Leaks it all: the device still runs a frame, and dropping any of it would wait.
+    fn abandon(self) {
+        std::mem::forget((self.renderer, self.scene));
+        self.gpu.abandon();
+    }
 }
 
 fn render_all(
@@ -227,58 +299,62 @@ fn render_all(
     cases: &[Case],
     sender: &mpsc::Sender<Message>,
 ) {
-    let mut gpu = match Gpu::new(BackendChoice::Auto) {
-        Ok(gpu) => gpu,
+    let survey = std::env::var("GLOSSY_SWEEP_SURVEY").is_ok_and(|v| v == "1");
+    let options = RenderOptions::default();
+    let mut device = match Device::open(scene, &options) {
+        Ok(device) => device,
         Err(e) => {
-            let _ = sender.send(Message::Failed(format!("the sweep needs an adapter: {e}")));
+            let _ = sender.send(Message::Failed(e));
             return;
         }
     };
-    gpu.set_frame_timeout(FRAME_TIMEOUT)
-        .expect("timeout above 0");
+    let info = &device.gpu.info;
     eprintln!(
         "adapter: {} ({}, {})",
-        gpu.info.name,
-        gpu.backend_name(),
-        gpu.info.driver_info
+        info.name,
+        device.gpu.backend_name(),
+        info.driver_info
     );
-    let options = RenderOptions::default();
-    let mut renderer =
-        Renderer::new(&gpu.device, OFFSCREEN_FORMAT, options.clip_method).expect("renderer");
-    let gpu_scene =
-        GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), scene).expect("upload");
     for case in cases {
         let view = &cameras[case.camera];
         let camera = camera_for_view(view, case.size);
         let start = Instant::now();
-        let rendered = render_to_image(
-            &gpu,
-            &mut renderer,
-            &gpu_scene,
-            &camera,
-            case.size,
-            &options,
-        );
+        let Device {
+            gpu,
+            renderer,
+            scene: gpu_scene,
+        } = &mut device;
+        let rendered = render_to_image(gpu, renderer, gpu_scene, &camera, case.size, &options);
         let seconds = start.elapsed().as_secs_f64();
-        match rendered {
+        let error = match rendered {
             Ok((image, _)) => {
                 assert_eq!(image.dimensions(), (case.size[0], case.size[1]));
                 let _ = sender.send(Message::Frame(seconds));
+                continue;
             }
-            Err(error) => {
-                let timed_out = matches!(error, RenderError::FrameTimeout { .. });
-                let _ = sender.send(Message::Failed(format!(
-                    "view `{}` at {}x{}: {error}",
-                    view.name, case.size[0], case.size[1]
-                )));
-                if timed_out {
-                    // Dropping the device would wait for the frame that never ends.
-                    std::mem::forget((renderer, gpu_scene));
-                    gpu.abandon();
-                }
+            Err(error) => error,
+        };
+        let text = format!(
+            "view `{}` at {}x{}: {error}",
+            view.name, case.size[0], case.size[1]
+        );
+        if !matches!(error, RenderError::FrameTimeout { .. }) {
+            let _ = sender.send(Message::Failed(text));
+            return;
+        }
+        device.abandon();
+        if !survey {
+            let _ = sender.send(Message::Failed(text));
+            return;
+        }
+        let _ = sender.send(Message::Hung(text));
+        device = match Device::open(scene, &options) {
+            Ok(device) => device,
+            Err(e) => {
+                let _ = sender.send(Message::Failed(e));
                 return;
             }
-        }
+        };
     }
     let _ = sender.send(Message::Done);
 }
