@@ -14,7 +14,6 @@
 //! alone ends in a second; the instances make it some billions of those.)
 
 use crate::RenderError;
-use std::sync::mpsc;
 use std::time::{Duration, Instant};
 use wgpu::util::DeviceExt;
 
@@ -62,13 +61,14 @@ impl FrameWatch {
     /// return until the deadline ([`RenderError::FrameTimeout`] past it). wgpu's GL backend
     /// runs the commands in the submission, and a frame llvmpipe never finishes blocks it
     /// there for good; the thread is then left to it.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn submit(
         &self,
         queue: &wgpu::Queue,
         commands: wgpu::CommandBuffer,
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         let queue = queue.clone();
-        let (sender, receiver) = mpsc::channel();
+        let (sender, receiver) = std::sync::mpsc::channel();
         std::thread::Builder::new()
             .name("glossy submit".into())
             .spawn(move || {
@@ -79,6 +79,17 @@ impl FrameWatch {
         receiver
             .recv_timeout(self.remaining())
             .map_err(|_| self.timed_out())
+    }
+
+    /// In a browser: the submission itself (wgpu's WebGPU and WebGL objects are not `Send`, and
+    /// the browser's queue does not block in it).
+    #[cfg(target_arch = "wasm32")]
+    pub fn submit(
+        &self,
+        queue: &wgpu::Queue,
+        commands: wgpu::CommandBuffer,
+    ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        Ok(queue.submit([commands]))
     }
 
     /// Waits until the device has finished `submission` (the latest submission with `None`),
