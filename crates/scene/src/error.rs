@@ -7,6 +7,19 @@ use thiserror::Error;
 /// Everything that can go wrong with a scene.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SceneError {
+    /// A light has a value outside the range `KHR_lights_punctual` allows.
+    #[error(transparent)]
+    InvalidLight(#[from] crate::LightError),
+
+    /// More lights than the renderer draws.
+    #[error("the scene has {count} lights; at most {max} are supported")]
+    TooManyLights {
+        /// The scene's light count.
+        count: usize,
+        /// [`crate::MAX_LIGHTS`].
+        max: usize,
+    },
+
     /// A named view was asked for that the scene does not have; `available` lists the names it has,
     /// so a command line can tell the user what to type instead.
     #[error("unknown view {name:?}; available views: {}", available.join(", "))]

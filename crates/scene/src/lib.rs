@@ -2,7 +2,7 @@
 //!
 //! A [`Scene`] is a list of world-space triangle [`Mesh`]es, their [`Material`]s and
 //! [`Texture`]s, planar [`Reflector`]s (the glossy floor of the paper first, then any further
-//! mirrors) and a set of [`NamedView`]s. Nothing here knows about the GPU beyond the [`Vertex`] layout, so the same data
+//! mirrors), punctual [`Light`]s and a set of [`NamedView`]s. Nothing here knows about the GPU beyond the [`Vertex`] layout, so the same data
 //! can come from the procedural [`cathedral`] (the test scene of Fuhrmann, Tobler and Maierhofer
 //! 2004) or from a glTF 2.0 file ([`gltf`]), which [`floor`] then gives its reflectors.
 //!
@@ -13,6 +13,7 @@ pub mod cathedral;
 mod error;
 pub mod floor;
 pub mod gltf;
+mod light;
 mod limits;
 mod mesh;
 mod noise;
@@ -22,6 +23,7 @@ mod texture;
 
 pub use error::SceneError;
 pub use glam::{Mat4, Vec3};
+pub use light::{distance_attenuation, spot_attenuation, Light, LightError, LightKind, MAX_LIGHTS};
 pub use limits::{fit_to_limits, gpu_bytes, LimitError, SceneLimits};
 pub use mesh::{Mesh, Vertex};
 pub use scene::{

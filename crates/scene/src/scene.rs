@@ -3,7 +3,7 @@
 
 use glam::{Mat4, Vec3};
 
-use crate::{Mesh, SceneError, Texture};
+use crate::{Light, Mesh, SceneError, Texture, MAX_LIGHTS};
 
 /// How a mesh is shaded.
 ///
@@ -425,6 +425,9 @@ pub struct Scene {
     pub reflectors: Vec<Reflector>,
     /// Named cameras; the first one is the default.
     pub views: Vec<NamedView>,
+    /// Punctual lights (glTF `KHR_lights_punctual`), at most [`MAX_LIGHTS`]; empty for the
+    /// cathedral, which keeps the renderer's own light.
+    pub lights: Vec<Light>,
 }
 
 /// Largest distance (metres) a reflector vertex may lie off the reflector plane.
@@ -553,11 +556,15 @@ impl Scene {
                 hash.write(&half_height_m.to_le_bytes());
             }
         }
+        for light in &self.lights {
+            hash.write(format!("{light:?}").as_bytes());
+        }
         hash.0
     }
 
     /// Checks internal consistency: triangle lists with indices in range, finite vertex data,
-    /// valid material and texture indices, texture byte sizes, planar reflectors with valid and
+    /// valid material and texture indices, texture byte sizes, at most [`MAX_LIGHTS`] lights with
+    /// values in their ranges, planar reflectors with valid and
     /// distinct mesh indices and unit normals, and usable, uniquely named views.
     pub fn validate(&self) -> Result<(), SceneError> {
         for texture in &self.textures {
@@ -611,6 +618,15 @@ impl Scene {
                     mesh: reflector.mesh,
                 });
             }
+        }
+        if self.lights.len() > MAX_LIGHTS {
+            return Err(SceneError::TooManyLights {
+                count: self.lights.len(),
+                max: MAX_LIGHTS,
+            });
+        }
+        for light in &self.lights {
+            light.validate()?;
         }
         for (i, view) in self.views.iter().enumerate() {
             view.validate()?;

@@ -1215,6 +1215,7 @@ fn empty_scene() -> Scene {
         textures: Vec::new(),
         reflectors: Vec::new(),
         views: Vec::new(),
+        lights: Vec::new(),
     }
 }
 

@@ -77,6 +77,7 @@ pub fn box_scene(boxes: &[(Vec3, Vec3, [f32; 3])], views: Vec<NamedView>) -> Sce
             mesh: 0,
         }],
         views,
+        lights: Vec::new(),
     }
 }
 

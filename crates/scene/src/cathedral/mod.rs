@@ -166,6 +166,7 @@ pub fn cathedral(options: &CathedralOptions) -> Result<Scene, SceneError> {
             mesh: FLOOR_MESH,
         }],
         views: views(),
+        lights: Vec::new(),
     };
     scene.validate()?;
     Ok(scene)

@@ -7,8 +7,8 @@
 use super::data::Data;
 use super::{images, GltfError};
 use crate::{
-    AlphaMode, Filter, LimitError, Material, Mesh, MetallicRoughness, NamedView, Sampler,
-    SceneLimits, Texture, UvTransform, Vertex, Wrap,
+    AlphaMode, Filter, Light, LightKind, LimitError, Material, Mesh, MetallicRoughness, NamedView,
+    Sampler, SceneLimits, Texture, UvTransform, Vertex, Wrap,
 };
 use ::gltf::json;
 use ::gltf::json::mesh::{Mode, Semantic};
@@ -43,6 +43,10 @@ pub(super) struct Builder<'a> {
     texture_map: HashMap<usize, usize>,
     pub(super) textures: Vec<Texture>,
     pub(super) views: Vec<NamedView>,
+    /// `KHR_lights_punctual` lights placed by nodes, the first [`crate::MAX_LIGHTS`].
+    pub(super) lights: Vec<Light>,
+    /// Light placements past [`crate::MAX_LIGHTS`], left out.
+    pub(super) lights_dropped: usize,
     triangles: u64,
 }
 
@@ -76,6 +80,8 @@ impl<'a> Builder<'a> {
             texture_map: HashMap::new(),
             textures: Vec::new(),
             views: Vec::new(),
+            lights: Vec::new(),
+            lights_dropped: 0,
             triangles: 0,
         }
     }
@@ -217,6 +223,10 @@ impl<'a> Builder<'a> {
             if let Some(camera) = node.camera {
                 self.add_camera(camera.value(), index, world);
             }
+            let light = node.extensions.as_ref();
+            if let Some(light) = light.and_then(|e| e.khr_lights_punctual.as_ref()) {
+                self.add_light(light.light.value(), index, world)?;
+            }
             for child in node.children.as_deref().unwrap_or_default().iter().rev() {
                 stack.push((child.value(), world));
             }
@@ -229,6 +239,78 @@ impl<'a> Builder<'a> {
         for mesh in 0..self.root.meshes.len() {
             self.add_mesh(mesh, Mat4::IDENTITY)?;
         }
+        Ok(())
+    }
+
+    /// Places light `light` (of the root's `KHR_lights_punctual.lights`) at node `node`'s
+    /// world transform: its position, and its -Z as the direction (the node's scale does not
+    /// scale the light, as the extension says).
+    fn add_light(&mut self, light: usize, node: usize, world: Mat4) -> Result<(), GltfError> {
+        let lights = self
+            .root
+            .extensions
+            .as_ref()
+            .and_then(|e| e.khr_lights_punctual.as_ref())
+            .map_or(&[][..], |l| l.lights.as_slice());
+        let member = format!("nodes[{node}].extensions.KHR_lights_punctual.light");
+        let json = lights
+            .get(light)
+            .ok_or_else(|| self.dangling(member, light, "lights", lights.len()))?;
+        if self.lights.len() >= crate::MAX_LIGHTS {
+            self.lights_dropped += 1;
+            return Ok(());
+        }
+        let path = format!("extensions.KHR_lights_punctual.lights[{light}]");
+        let invalid = |problem: String| GltfError::Invalid {
+            file: self.file.to_path_buf(),
+            problems: format!("{path}{problem}"),
+        };
+        let position_world_m = world.transform_point3(Vec3::ZERO);
+        let direction_world = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
+        let range_m = json.range;
+        use ::gltf::json::extensions::scene::khr_lights_punctual::Type;
+        let kind = match json.type_ {
+            Checked::Valid(Type::Directional) => LightKind::Directional {
+                intensity_lux: json.intensity,
+                direction_world,
+            },
+            Checked::Valid(Type::Point) => LightKind::Point {
+                intensity_cd: json.intensity,
+                position_world_m,
+                range_m,
+            },
+            Checked::Valid(Type::Spot) => {
+                let spot = json
+                    .spot
+                    .as_ref()
+                    .ok_or_else(|| invalid(".spot is missing; a spot light needs it".into()))?;
+                LightKind::Spot {
+                    intensity_cd: json.intensity,
+                    position_world_m,
+                    direction_world,
+                    range_m,
+                    inner_cone_rad: spot.inner_cone_angle,
+                    outer_cone_rad: spot.outer_cone_angle,
+                }
+            }
+            Checked::Invalid => {
+                return Err(invalid(
+                    ".type is not one of directional, point, spot".into(),
+                ))
+            }
+        };
+        let light = Light {
+            name: json
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("light {light}")),
+            color_linear: json.color,
+            kind,
+        };
+        light
+            .validate()
+            .map_err(|e| invalid(format!(".{} is {}, expected {}", e.field, e.value, e.range)))?;
+        self.lights.push(light);
         Ok(())
     }
 

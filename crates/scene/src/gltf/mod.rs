@@ -10,7 +10,8 @@
 //! `KHR_materials_emissive_strength`, `KHR_materials_unlit`, `pbrMetallicRoughness`'s metallic
 //! and roughness factors (recorded for the reflector, see [`crate::Scene::floor_pbr`]), and
 //! perspective and orthographic cameras, which become views named `gltf:N` (N = the camera's
-//! index). Normals are generated flat when absent; missing texture coordinates read as (0, 0).
+//! index), and `KHR_lights_punctual` lights at their nodes' world transforms (the first
+//! [`crate::MAX_LIGHTS`]; a warning names the cap when a file places more). Normals are generated flat when absent; missing texture coordinates read as (0, 0).
 //! Vertices carry one UV set: the base colour texture's (or, without one, the emissive's).
 //!
 //! What is ignored is named in one warning per file (`not supported and ignored: ...`):
@@ -52,6 +53,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_unlit",
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
+    "KHR_lights_punctual",
 ];
 
 /// How to load a glTF file.
@@ -224,6 +226,14 @@ pub fn load_bytes(
     let meshes: Vec<_> = std::mem::take(&mut builder.meshes);
     let textures = std::mem::take(&mut builder.textures);
     let views = std::mem::take(&mut builder.views);
+    let lights = std::mem::take(&mut builder.lights);
+    if builder.lights_dropped > 0 {
+        warnings.push(format!(
+            "the file places {} lights; only the first {} (glossy's cap, MAX_LIGHTS) are drawn",
+            lights.len() + builder.lights_dropped,
+            crate::MAX_LIGHTS
+        ));
+    }
     warnings.extend(builder.into_warnings());
     let scene = Scene {
         name: file
@@ -238,6 +248,7 @@ pub fn load_bytes(
         textures,
         reflectors: Vec::new(),
         views,
+        lights,
     };
     if scene.triangle_count() == 0 && (!roots.is_empty() || loose_meshes) {
         warnings.push("the scene has no triangles to draw".into());
@@ -499,6 +510,108 @@ mod tests {
             r#"{"mesh":0}"#,
         );
         assert!(load_str(&unlit).is_ok());
+    }
+
+    /// `lights` as the root's KHR_lights_punctual, required, and `nodes` after the mesh node.
+    fn lights_gltf(lights: &str, nodes: &str) -> String {
+        let extra = format!(
+            r#""extensionsUsed":["KHR_lights_punctual"],"extensionsRequired":["KHR_lights_punctual"],
+            "extensions":{{"KHR_lights_punctual":{{"lights":[{lights}]}}}},"#
+        );
+        triangle_gltf(&extra, &format!(r#"{{"mesh":0}},{nodes}"#))
+            .replace(r#""nodes":[0]"#, r#""nodes":[0,1]"#)
+    }
+
+    #[test]
+    fn punctual_lights_are_placed_at_their_nodes() {
+        let lights = r#"{"type":"point","intensity":20,"range":5,"color":[1,0.5,0.25]},
+            {"type":"spot","intensity":7,"spot":{"innerConeAngle":0.1,"outerConeAngle":0.3}},
+            {"type":"directional","intensity":3}"#;
+        // Node 1 at (0, 4, 0) holds the point light and, turned to look down (-90 degrees
+        // about x turns -Z into -Y), a child with the spot; node 3 the directional light.
+        let nodes = r#"{"translation":[0,4,0],"extensions":{"KHR_lights_punctual":{"light":0}},"children":[2]},
+            {"rotation":[-0.70710678,0,0,0.70710678],"scale":[3,3,3],"extensions":{"KHR_lights_punctual":{"light":1}}},
+            {"extensions":{"KHR_lights_punctual":{"light":2}}}"#;
+        let json = lights_gltf(lights, nodes).replace(r#""nodes":[0,1]"#, r#""nodes":[0,1,3]"#);
+        let loaded = load_str(&json).unwrap();
+        assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);
+        let lights = &loaded.scene.lights;
+        assert_eq!(lights.len(), 3);
+        assert_eq!(lights[0].color_linear, [1.0, 0.5, 0.25]);
+        let crate::LightKind::Point {
+            intensity_cd,
+            position_world_m,
+            range_m,
+        } = lights[0].kind
+        else {
+            panic!("{:?}", lights[0]);
+        };
+        assert_eq!((intensity_cd, range_m), (20.0, Some(5.0)));
+        assert_eq!(position_world_m, glam::Vec3::new(0.0, 4.0, 0.0));
+        let crate::LightKind::Spot {
+            direction_world,
+            position_world_m,
+            inner_cone_rad,
+            outer_cone_rad,
+            range_m,
+            ..
+        } = lights[1].kind
+        else {
+            panic!("{:?}", lights[1]);
+        };
+        // The scale of 3 moves nothing and leaves the direction unit.
+        assert!(
+            (direction_world - glam::Vec3::NEG_Y).length() < 1e-5,
+            "{direction_world}"
+        );
+        assert_eq!(position_world_m, glam::Vec3::new(0.0, 4.0, 0.0));
+        assert_eq!((inner_cone_rad, outer_cone_rad, range_m), (0.1, 0.3, None));
+        assert!(matches!(
+            lights[2].kind,
+            crate::LightKind::Directional { intensity_lux, direction_world }
+                if intensity_lux == 3.0 && direction_world == glam::Vec3::NEG_Z
+        ));
+    }
+
+    #[test]
+    fn bad_lights_name_the_member_and_too_many_are_capped() {
+        let bad = lights_gltf(
+            r#"{"type":"spot","spot":{"innerConeAngle":0.5,"outerConeAngle":0.3}}"#,
+            r#"{"extensions":{"KHR_lights_punctual":{"light":0}}}"#,
+        );
+        let error = load_str(&bad).unwrap_err().to_string();
+        assert!(
+            error.contains("lights[0].spot.innerConeAngle is 0.5"),
+            "{error}"
+        );
+        let dangling = lights_gltf(
+            r#"{"type":"point"}"#,
+            r#"{"extensions":{"KHR_lights_punctual":{"light":3}}}"#,
+        );
+        let error = load_str(&dangling).unwrap_err().to_string();
+        assert!(error.contains("KHR_lights_punctual.light is 3"), "{error}");
+        let count = crate::MAX_LIGHTS + 2;
+        let children: Vec<String> = (2..2 + count).map(|n| n.to_string()).collect();
+        let placed: Vec<&str> = (0..count)
+            .map(|_| r#"{"extensions":{"KHR_lights_punctual":{"light":0}}}"#)
+            .collect();
+        let nodes = format!(
+            r#"{{"children":[{}]}},{}"#,
+            children.join(","),
+            placed.join(",")
+        );
+        let many = lights_gltf(r#"{"type":"point"}"#, &nodes);
+        let loaded = load_str(&many).unwrap();
+        assert_eq!(loaded.scene.lights.len(), crate::MAX_LIGHTS);
+        assert!(
+            loaded
+                .warnings
+                .iter()
+                .any(|w| w.contains(&format!("{count} lights"))
+                    && w.contains(&format!("first {}", crate::MAX_LIGHTS))),
+            "{:?}",
+            loaded.warnings
+        );
     }
 
     #[test]
