@@ -236,6 +236,8 @@ pub struct SceneEnvironment {
     pub map: EnvironmentMap,
     /// What the main pass draws behind the scene.
     pub background: Background,
+    /// The map's diffuse irradiance, which lights glTF materials (crate::ibl).
+    pub irradiance: crate::ibl::IrradianceSh,
 }
 
 impl SceneEnvironment {
@@ -249,7 +251,12 @@ impl SceneEnvironment {
         background: Background,
     ) -> Result<Self, RenderError> {
         let map = EnvironmentMap::new(device, queue, reflector, &texels.as_image(), settings)?;
-        Ok(Self { map, background })
+        let irradiance = crate::ibl::IrradianceSh::from_texels(texels);
+        Ok(Self {
+            map,
+            background,
+            irradiance,
+        })
     }
 }
 

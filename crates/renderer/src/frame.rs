@@ -362,7 +362,13 @@ impl Renderer {
             &ReflectorDescriptor::new(output_format, MAIN_DEPTH_FORMAT),
         )?;
         let reflection_format = reflector.reflection_color_format();
-        let pipelines = ScenePipelines::new(device, output_format, reflection_format, clip_method);
+        let pipelines = ScenePipelines::new(
+            device,
+            output_format,
+            reflection_format,
+            clip_method,
+            reflector.environment_layout(),
+        );
         // The default transparent background: scenes are closed or their sky is not reflected.
         let reflection = reflector.create_frame(device);
         let mask_pipeline = mask_pipeline(device, reflector.fullscreen(), output_format);
@@ -579,6 +585,7 @@ impl Renderer {
             prepared.sort_by_key(|(k, _)| *k);
         }
 
+        scene.prepare_lighting(queue);
         queue.write_buffer(
             &self.main_view.0,
             0,

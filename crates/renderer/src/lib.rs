@@ -14,6 +14,8 @@ pub mod driver;
 pub mod environment;
 mod frame;
 mod gpu;
+pub mod ibl;
+mod lighting;
 mod offscreen;
 mod scene_gpu;
 pub mod timing;
@@ -32,8 +34,8 @@ pub use offscreen::{
 };
 pub use peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
 pub use scene_gpu::{
-    scene_shader_with_clip_distances, DrawCounts, GpuScene, ScenePipelines, SceneReflector,
-    MAIN_DEPTH_FORMAT, SCENE_CLIP_SHADER, SCENE_SHADER,
+    scene_shader, scene_shader_with_clip_distances, DrawCounts, GpuScene, ScenePipelines,
+    SceneReflector, MAIN_DEPTH_FORMAT, SCENE_CLIP_SHADER,
 };
 pub use timing::{FrameTimings, GpuTimer, PassTime};
 pub use watchdog::{FrameWatch, DEFAULT_FRAME_TIMEOUT};

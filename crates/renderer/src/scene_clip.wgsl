@@ -10,6 +10,7 @@ struct ClippedVertexOut {
     @location(0) normal_world: vec3<f32>,
     @location(1) uv: vec2<f32>,
     @location(2) color: vec4<f32>,
+    @location(3) position_world: vec3<f32>,
 }
 
 @vertex
@@ -20,5 +21,6 @@ fn vs_clipped(in: VertexIn) -> ClippedVertexOut {
     out.normal_world = in.normal;
     out.uv = in.uv;
     out.color = in.color;
+    out.position_world = in.position;
     return out;
 }

@@ -23,14 +23,24 @@ use glossy_scene::{AlphaMode, Filter, Material, Sampler, Scene, UvTransform, Ver
 use std::collections::HashMap;
 use wgpu::util::DeviceExt;
 
-/// WGSL of the scene shader.
-pub const SCENE_SHADER: &str = include_str!("scene.wgsl");
-/// The clip-distance vertex entry point, appended to [`SCENE_SHADER`] where supported.
+/// scene.wgsl, which [`scene_shader`] puts after glossy-reflect's environment lookup.
+const SCENE_WGSL: &str = include_str!("scene.wgsl");
+/// The clip-distance vertex entry point, appended to [`scene_shader`] where supported.
 pub const SCENE_CLIP_SHADER: &str = include_str!("scene_clip.wgsl");
 
-/// The scene shader with the hardware clip-distance entry point (needs `CLIP_DISTANCES`).
+/// WGSL of the scene shader: environment.wgsl's lookup (the image-based lighting reads the
+/// scene's map through it), then scene.wgsl.
+pub fn scene_shader() -> String {
+    format!("{}\n{SCENE_WGSL}", glossy_reflect::shaders::ENVIRONMENT)
+}
+
+/// The scene shader with the hardware clip-distance entry point (needs `CLIP_DISTANCES`);
+/// the `enable` directive must come before everything else.
 pub fn scene_shader_with_clip_distances() -> String {
-    format!("enable clip_distances;\n{SCENE_SHADER}\n{SCENE_CLIP_SHADER}")
+    format!(
+        "enable clip_distances;\n{}\n{SCENE_CLIP_SHADER}",
+        scene_shader()
+    )
 }
 
 /// Keep in sync with `ViewUniforms` in scene.wgsl.
@@ -57,11 +67,14 @@ struct MaterialUniforms {
     flags: [f32; 4],
     base_uv_rows: [[f32; 4]; 2],
     emissive_uv_rows: [[f32; 4]; 2],
+    /// x: metallic; y: perceptual roughness; z: 1 for glTF metallic-roughness factors;
+    /// w: 1 drawn as a reflector (its glossy reflection is its environment specular).
+    pbr: [f32; 4],
 }
-const _: () = assert!(size_of::<MaterialUniforms>() == 112);
+const _: () = assert!(size_of::<MaterialUniforms>() == 128);
 
 impl MaterialUniforms {
-    fn new(material: &Material) -> Self {
+    fn new(material: &Material, reflector: bool) -> Self {
         let rows = |t: &UvTransform| t.rows.map(|[a, b, c]| [a, b, c, 0.0]);
         let (mode, cutoff) = match material.alpha_mode {
             AlphaMode::Opaque => (0.0, 0.0),
@@ -75,6 +88,15 @@ impl MaterialUniforms {
             flags: [if material.unlit { 1.0 } else { 0.0 }, mode, cutoff, 0.0],
             base_uv_rows: rows(&material.base_color_uv),
             emissive_uv_rows: rows(&material.emissive_uv),
+            pbr: match material.metallic_roughness {
+                Some(f) => [
+                    f.metallic,
+                    f.perceptual_roughness,
+                    1.0,
+                    f32::from(u8::from(reflector)),
+                ],
+                None => [0.0; 4],
+            },
         }
     }
 }
@@ -87,6 +109,12 @@ pub const MAIN_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24P
 pub struct ScenePipelines {
     view_layout: wgpu::BindGroupLayout,
     material_layout: wgpu::BindGroupLayout,
+    /// Group 2: a scene's [`LightingUniforms`] and the split-sum table.
+    lighting_layout: wgpu::BindGroupLayout,
+    /// The split-sum table ([`crate::ibl::brdf_lut`]), computed once per renderer.
+    brdf_lut: wgpu::Buffer,
+    /// Group 3 for scenes without an environment: a black map of intensity 0.
+    no_environment: wgpu::BindGroup,
     main: wgpu::RenderPipeline,
     reflected: wgpu::RenderPipeline,
     /// Alpha-blended variants: same shaders, blending "over", no depth write.
@@ -99,12 +127,15 @@ pub struct ScenePipelines {
 
 impl ScenePipelines {
     /// Pipelines rendering to `output_format`; the mirrored pass clips with clip distances when
-    /// the device has them and `clip_method` asks for them.
+    /// the device has them and `clip_method` asks for them. `environment_layout` is
+    /// glossy-reflect's ([`glossy_reflect::GlossyReflector::environment_layout`]): the scene's
+    /// map is group 3.
     pub fn new(
         device: &wgpu::Device,
         output_format: wgpu::TextureFormat,
         reflection_format: wgpu::TextureFormat,
         clip_method: ClipMethod,
+        environment_layout: &wgpu::BindGroupLayout,
     ) -> Self {
         let clip_method = if device.features().contains(wgpu::Features::CLIP_DISTANCES) {
             clip_method
@@ -173,14 +204,20 @@ impl ScenePipelines {
                 },
             ],
         });
+        let lighting_layout = crate::lighting::lighting_layout(device);
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("scene"),
-            bind_group_layouts: &[Some(&view_layout), Some(&material_layout)],
+            bind_group_layouts: &[
+                Some(&view_layout),
+                Some(&material_layout),
+                Some(&lighting_layout),
+                Some(environment_layout),
+            ],
             immediate_size: 0,
         });
         let plain = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("scene"),
-            source: wgpu::ShaderSource::Wgsl(SCENE_SHADER.into()),
+            source: wgpu::ShaderSource::Wgsl(scene_shader().into()),
         });
         let clipped = (clip_method == ClipMethod::ClipDistance).then(|| {
             device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -333,6 +370,9 @@ impl ScenePipelines {
         Self {
             view_layout,
             material_layout,
+            brdf_lut: crate::lighting::brdf_lut_buffer(device),
+            no_environment: crate::lighting::no_environment(device, environment_layout),
+            lighting_layout,
             main,
             reflected,
             main_blend,
@@ -345,6 +385,16 @@ impl ScenePipelines {
     /// The clip method the mirrored pipeline implements.
     pub fn clip_method(&self) -> ClipMethod {
         self.clip_method
+    }
+
+    /// Group 2's layout (a scene's lighting).
+    pub(crate) fn lighting_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.lighting_layout
+    }
+
+    /// The split-sum table every scene's group 2 binds.
+    pub(crate) fn brdf_lut(&self) -> &wgpu::Buffer {
+        &self.brdf_lut
     }
 
     /// A view uniform buffer and its bind group.
@@ -467,6 +517,12 @@ pub struct GpuScene {
     /// What the floors reflect where the mirrored scene is empty, and the background
     /// ([`GpuScene::set_environment`]).
     environment: Option<crate::environment::SceneEnvironment>,
+    /// The scene's lights, its lighting uniforms (rewritten each frame, as the environment
+    /// may change) and group 2.
+    lighting: crate::lighting::SceneLighting,
+    /// Reflector meshes' materials in the main pass, by material: without the environment
+    /// specular, which their glossy reflection supplies.
+    reflector_materials: HashMap<usize, wgpu::BindGroup>,
 }
 
 /// A coarser upload of the same scene that mirrored passes may draw instead.
@@ -623,7 +679,7 @@ impl GpuScene {
             queue,
             &glossy_scene::solid_color_texture("black", [0, 0, 0, 255]),
         );
-        let material_group = |material: &Material| {
+        let material_group = |material: &Material, reflector: bool| {
             let base = pick(&textures, material.base_color_texture, &white);
             // Without an emissive texture the emission is the factor alone (times white).
             let no_emissive_texture = if material.is_emissive() {
@@ -640,7 +696,7 @@ impl GpuScene {
                 .unwrap_or(&default_sampler);
             let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(&material.name),
-                contents: bytemuck::bytes_of(&MaterialUniforms::new(material)),
+                contents: bytemuck::bytes_of(&MaterialUniforms::new(material, reflector)),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
             device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -670,13 +726,29 @@ impl GpuScene {
                 ],
             })
         };
-        let materials = scene.materials.iter().map(material_group).collect();
-        let black_floor = material_group(&Material {
-            name: "floor without texture".into(),
-            base_color_factor: [0.0, 0.0, 0.0, 1.0],
-            unlit: true,
-            ..Material::default()
-        });
+        let materials = scene
+            .materials
+            .iter()
+            .map(|m| material_group(m, false))
+            .collect();
+        let mut reflector_materials = HashMap::new();
+        for draw in draws.iter().filter(|d| d.reflector.is_some()) {
+            if let Some(material) = scene.materials.get(draw.material) {
+                reflector_materials
+                    .entry(draw.material)
+                    .or_insert_with(|| material_group(material, true));
+            }
+        }
+        let black_floor = material_group(
+            &Material {
+                name: "floor without texture".into(),
+                base_color_factor: [0.0, 0.0, 0.0, 1.0],
+                unlit: true,
+                ..Material::default()
+            },
+            false,
+        );
+        let lighting = crate::lighting::SceneLighting::new(device, pipelines, &scene.lights);
         Ok(Self {
             vertices: vertex_buffer,
             indices: index_buffer,
@@ -687,7 +759,28 @@ impl GpuScene {
             reflectors,
             reflection_lod: None,
             environment: None,
+            lighting,
+            reflector_materials,
         })
+    }
+
+    /// Writes this frame's lighting uniforms (the lights, and the environment's irradiance
+    /// where it has one); the renderer calls it before recording a frame. A reflection LOD
+    /// has no environment of its own, so it is lit by its lights alone.
+    pub fn prepare_lighting(&self, queue: &wgpu::Queue) {
+        let irradiance = self.environment.as_ref().map(|e| &e.irradiance);
+        self.lighting.write(queue, irradiance);
+        if let Some(lod) = &self.reflection_lod {
+            lod.scene.prepare_lighting(queue);
+        }
+    }
+
+    /// Binds groups 2 and 3: the lighting and the environment map (a black stand-in without
+    /// one, which the lighting uniforms then say not to read).
+    fn bind_lighting(&self, pass: &mut wgpu::RenderPass<'_>, pipelines: &ScenePipelines) {
+        pass.set_bind_group(2, self.lighting.bind_group(), &[]);
+        let map = self.environment.as_ref().map(|e| e.map.bind_group());
+        pass.set_bind_group(3, map.unwrap_or(&pipelines.no_environment), &[]);
     }
 
     /// Triangles of the whole scene.
@@ -780,6 +873,7 @@ impl GpuScene {
     ) -> DrawCounts {
         pass.set_pipeline(&pipelines.main);
         pass.set_bind_group(0, view, &[]);
+        self.bind_lighting(pass, pipelines);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
         pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
         let mut counts = DrawCounts::default();
@@ -789,10 +883,13 @@ impl GpuScene {
                 pass.set_pipeline(&pipelines.main_blend);
                 blending = true;
             }
-            let material = if draw.reflector.is_some() && !floor_texture {
-                &self.black_floor
-            } else {
-                &self.materials[draw.material]
+            let material = match draw.reflector {
+                Some(_) if !floor_texture => &self.black_floor,
+                Some(_) => self
+                    .reflector_materials
+                    .get(&draw.material)
+                    .unwrap_or(&self.materials[draw.material]),
+                None => &self.materials[draw.material],
             };
             let reference = draw
                 .reflector
@@ -821,6 +918,7 @@ impl GpuScene {
         debug_assert_eq!(view.front_face, wgpu::FrontFace::Cw);
         pass.set_pipeline(&pipelines.reflected);
         pass.set_bind_group(0, view_bind_group, &[]);
+        self.bind_lighting(pass, pipelines);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
         pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
         // Drawing the unmirrored geometry through the mirrored camera is the same as seeing
@@ -939,4 +1037,30 @@ fn upload_texture(
         );
     }
     gpu.create_view(&wgpu::TextureViewDescriptor::default())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn material_uniforms_match_the_wgsl() {
+        let (span, offsets) = crate::lighting::wgsl_layout(&scene_shader(), "MaterialUniforms");
+        assert_eq!(span, size_of::<MaterialUniforms>());
+        let expected = [
+            ("base_color_factor", 0),
+            ("emissive_factor", 16),
+            ("flags", 32),
+            ("base_uv_row0", 48),
+            ("base_uv_row1", 64),
+            ("emissive_uv_row0", 80),
+            ("emissive_uv_row1", 96),
+            ("pbr", 112),
+        ];
+        let expected: Vec<(String, u32)> =
+            expected.iter().map(|(n, o)| (n.to_string(), *o)).collect();
+        assert_eq!(offsets, expected);
+        let (span, _) = crate::lighting::wgsl_layout(&scene_shader(), "ViewUniforms");
+        assert_eq!(span, size_of::<ViewUniforms>());
+    }
 }

@@ -14,7 +14,10 @@ fn validate(name: &str, source: &str) {
 
 #[test]
 fn every_shader_validates() {
-    validate("scene.wgsl", glossy_renderer::SCENE_SHADER);
+    validate(
+        "environment.wgsl + scene.wgsl",
+        &glossy_renderer::scene_shader(),
+    );
     validate(
         "scene.wgsl + scene_clip.wgsl",
         &glossy_renderer::scene_shader_with_clip_distances(),
@@ -31,7 +34,7 @@ fn the_clip_entry_point_needs_the_extension() {
     // shader really uses the builtin rather than passing vacuously.
     let source = format!(
         "{}\n{}",
-        glossy_renderer::SCENE_SHADER,
+        glossy_renderer::scene_shader(),
         glossy_renderer::SCENE_CLIP_SHADER
     );
     assert!(naga::front::wgsl::parse_str(&source).is_err());
