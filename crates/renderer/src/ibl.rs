@@ -47,6 +47,9 @@ fn sh_basis(d: Vec3) -> [f32; 9] {
     ]
 }
 
+/// Fewest samples (columns, rows) the SH projection takes of a map.
+const SH_MIN_SAMPLES: [usize; 2] = [256, 128];
+
 /// The band (0, 1 or 2) of each of the 9 basis functions.
 const SH_BAND: [usize; 9] = [0, 1, 1, 1, 2, 2, 2, 2, 2];
 
@@ -60,27 +63,36 @@ pub struct IrradianceSh {
 }
 
 impl IrradianceSh {
-    /// Projects every texel of `texels` (weighted by its solid angle, `sin(theta) dtheta
-    /// dphi`) and applies the cosine convolution. Non-finite texels count as black.
+    /// Projects every texel of `texels` (weighted by its solid angle) and applies the cosine
+    /// convolution. Non-finite texels count as black.
     pub fn from_texels(texels: &EquirectTexels) -> Self {
         let (w, h) = (texels.width_px as usize, texels.height_px as usize);
         let mut sum = [[0.0f64; 3]; 9];
         if w == 0 || h == 0 || texels.rgba_linear.len() < w * h * 4 {
             return Self::from_sums(&sum);
         }
-        let d_phi = std::f64::consts::TAU / w as f64;
-        let d_theta = std::f64::consts::PI / h as f64;
-        let azimuths: Vec<(f32, f32)> = (0..w)
+        // A small map (a constant colour is 4 x 2) is integrated at SH_MIN_SAMPLES, each
+        // texel sampled several times as the constant it stands for: at 2 rows the texel
+        // centres alone would alias band 2 by 15 %.
+        let (sub_x, sub_y) = (SH_MIN_SAMPLES[0].div_ceil(w), SH_MIN_SAMPLES[1].div_ceil(h));
+        let (columns, rows) = (w * sub_x, h * sub_y);
+        let d_phi = std::f64::consts::TAU / columns as f64;
+        let d_theta = std::f64::consts::PI / rows as f64;
+        let azimuths: Vec<(f32, f32)> = (0..columns)
             .map(|x| ((x as f64 + 0.5) * d_phi).sin_cos())
             .map(|(s, c)| (s as f32, c as f32))
             .collect();
-        for y in 0..h {
+        for y in 0..rows {
             let theta = (y as f64 + 0.5) * d_theta;
-            let solid_angle = (d_phi * d_theta * theta.sin()) as f32;
+            // The row's exact solid angle per sample, dphi (cos theta0 - cos theta1).
+            let band = (y as f64 * d_theta).cos() - ((y + 1) as f64 * d_theta).cos();
+            let solid_angle = (d_phi * band) as f32;
             let (sin_theta, cos_theta) = (theta.sin() as f32, theta.cos() as f32);
-            let row = &texels.rgba_linear[y * w * 4..(y + 1) * w * 4];
+            let texel_row = (y / sub_y) * w;
             let mut row_sum = [[0.0f32; 3]; 9];
-            for (texel, &(sin_phi, cos_phi)) in row.chunks_exact(4).zip(&azimuths) {
+            for (x, &(sin_phi, cos_phi)) in azimuths.iter().enumerate() {
+                let i = (texel_row + x / sub_x) * 4;
+                let texel = &texels.rgba_linear[i..i + 3];
                 // environment.wgsl's mapping: u = atan2(x, -z) / 2pi, v = acos(y) / pi.
                 let d = Vec3::new(sin_theta * sin_phi, cos_theta, -sin_theta * cos_phi);
                 let rgb =
@@ -118,9 +130,9 @@ impl IrradianceSh {
     pub fn radiance(&self, n: Vec3) -> [f32; 3] {
         let basis = sh_basis(n);
         let mut rgb = [0.0f32; 3];
-        for (k, b) in basis.iter().enumerate() {
-            for c in 0..3 {
-                rgb[c] += self.coefficients_rgb[k][c] * b;
+        for (coefficient, b) in self.coefficients_rgb.iter().zip(basis) {
+            for (out, c) in rgb.iter_mut().zip(coefficient) {
+                *out += c * b;
             }
         }
         rgb.map(|c| c.max(0.0))
@@ -362,11 +374,17 @@ mod tests {
 
     #[test]
     fn a_constant_environment_gives_its_radiance_for_every_normal() {
-        let sh = IrradianceSh::from_texels(&map(64, 32, |_| 0.7));
-        for n in [Vec3::X, Vec3::NEG_Y, Vec3::new(0.6, 0.0, 0.8)] {
-            let [r, g, b] = sh.radiance(n);
-            // Only band 0 is non-zero; the midpoint rule's error at 32 rows is ~1e-3.
-            assert!((r - 0.7).abs() < 2e-3 && r == g && g == b, "{n}: {r}");
+        // Also the 4 x 2 map of a constant colour. At 128 sample rows the midpoint rule
+        // leaves bands 1 and 2 below 1e-4 of band 0.
+        for (w, h) in [(64, 32), (4, 2)] {
+            let sh = IrradianceSh::from_texels(&map(w, h, |_| 0.7));
+            for n in [Vec3::X, Vec3::NEG_Y, Vec3::new(0.6, 0.0, 0.8)] {
+                let [r, g, b] = sh.radiance(n);
+                assert!(
+                    (r - 0.7).abs() < 1e-4 && r == g && g == b,
+                    "{w}x{h} {n}: {r}"
+                );
+            }
         }
     }
 
