@@ -161,6 +161,40 @@ def _radiance(export: Export, material: dict):
     }
 
 
+#: The mesh attribute holding a vertex-coloured emitter's radiance (see `vertex_radiance`).
+VERTEX_RADIANCE = "vertex_radiance"
+
+
+def _vertex_colored(export: Export, mesh: dict) -> bool:
+    """Whether `mesh`'s emitter radiance comes from its vertex colours: the PLY carries them
+    and its material is untextured. (Textured ones keep the texture alone: Mitsuba has no
+    product of a bitmap and a mesh attribute, see docs/export-format.md.)"""
+    material = export.doc["materials"][mesh["material"]]
+    return bool(mesh.get("vertex_colors")) and not material.get("texture")
+
+
+def vertex_radiance(export: Export, scene) -> None:
+    """Gives each vertex-coloured emitter of the loaded `scene` its radiance attribute: glossy's
+    `vertex colour x base_color_factor + emissive_factor` per vertex. Mitsuba's PLY loader reads
+    the export's `r g b a` as a 4-channel `vertex_color`, which an emitter cannot use directly
+    (mesh_attribute evaluates 1 or 3 channels); the product is linear in the colour, so baking
+    it per vertex is exact under the barycentric interpolation glossy's rasteriser also does."""
+    import mitsuba as mi
+
+    wanted = {f"mesh{i:03d}": m for i, m in enumerate(export.doc["meshes"]) if _vertex_colored(export, m)}
+    for shape in scene.shapes():
+        mesh = wanted.get(shape.id())
+        if mesh is None:
+            continue
+        material = export.doc["materials"][mesh["material"]]
+        colors = np.array(mi.traverse(shape)["vertex_color"], dtype=np.float32).reshape(-1, 4)
+        factor = np.array(material["base_color_factor"][:3], dtype=np.float32)
+        emissive = np.array(material.get("emissive_factor", [0.0, 0.0, 0.0]), dtype=np.float32)
+        radiance = (colors[:, :3] * factor + emissive).astype(np.float32).ravel()
+        buffer = radiance.tolist() if mi.Float is float else mi.Float(radiance)
+        shape.add_attribute(VERTEX_RADIANCE, 3, buffer)
+
+
 def scene_dict(export: Export, ggx_alpha: float, spp: int, seed: int) -> dict:
     """The Mitsuba scene for `export` with a floor of GGX roughness `ggx_alpha` (0: smooth)."""
     import mitsuba as mi
@@ -195,6 +229,10 @@ def scene_dict(export: Export, ggx_alpha: float, spp: int, seed: int) -> dict:
     black = {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.0, 0.0, 0.0]}}
     radiance_cache: dict[int, dict] = {}
     for i, m in enumerate(export.doc["meshes"]):
+        if m.get("triangles") == 0:
+            # Exports before the fix listed a mesh whose triangles all became the floor; a
+            # PLY without faces makes Mitsuba refuse the scene, and it draws nothing.
+            continue
         shape = {"type": "ply", "filename": str(export.root / m["file"]), "face_normals": False}
         if m.get("is_floor"):
             # A GGX dielectric interface over a perfect absorber. `roughplastic` with a black
@@ -218,6 +256,10 @@ def scene_dict(export: Export, ggx_alpha: float, spp: int, seed: int) -> dict:
                     "ext_ior": 1.0,
                     "diffuse_reflectance": black_substrate,
                 }
+        elif _vertex_colored(export, m):
+            # Filled in by `vertex_radiance` once the scene is loaded.
+            shape["bsdf"] = black
+            shape["emitter"] = {"type": "area", "radiance": {"type": "mesh_attribute", "name": VERTEX_RADIANCE}}
         else:
             mat = m["material"]
             if mat not in radiance_cache:
@@ -234,6 +276,7 @@ def render_linear(export: Export, ggx_alpha: float, spp: int, seed: int) -> np.n
 
     init_mitsuba()
     scene = mi.load_dict(scene_dict(export, ggx_alpha, spp, seed))
+    vertex_radiance(export, scene)
     img = mi.render(scene, spp=int(spp), seed=int(seed))
     return np.array(img, dtype=np.float32)[..., :3]
 
@@ -250,6 +293,10 @@ def cache_key(export: Export, ggx_alpha: float, spp: int, seed: int) -> str:
         "seed": int(seed),
         "integrator": "direct/bsdf-only/box/plastic-floor",
     }
+    if any(_vertex_colored(export, m) for m in export.doc["meshes"]):
+        # References of such exports rendered the colours white before; keys of the others
+        # stay as they were.
+        parts["vertex_colors"] = "emitter radiance multiplier"
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:24]
 
 

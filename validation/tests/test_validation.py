@@ -136,6 +136,52 @@ def test_mitsuba_reflects_the_wall_in_the_floor_and_roughness_spreads_it(tmp_pat
     assert not cached and cached2 and np.array_equal(img, img2)
 
 
+def test_mitsuba_multiplies_the_emission_by_vertex_colours(tmp_path):
+    pytest.importorskip("mitsuba")
+    from glossy_validation import reference
+
+    root = tmp_path / "e"
+    write_tiny_export(root)
+    # The wall again, its vertices red-orange (x y z nx ny nz u v r g b a, as glossy export
+    # writes a mesh with COLOR_0), under a base colour factor of 0.8.
+    head = (
+        "ply\nformat binary_little_endian 1.0\nelement vertex 4\n"
+        + "".join(f"property float {p}\n" for p in ("x", "y", "z", "nx", "ny", "nz", "u", "v", "r", "g", "b", "a"))
+        + "element face 2\nproperty list uchar int vertex_indices\nend_header\n"
+    )
+    corners = [(-2, 0, -10, 0, 1), (2, 0, -10, 1, 1), (2, 3, -10, 1, 0), (-2, 3, -10, 0, 0)]
+    body = b"".join(struct.pack("<12f", x, y, z, 0, 0, 1, u, v, 1.0, 0.5, 0.0, 1.0) for x, y, z, u, v in corners)
+    body += b"".join(struct.pack("<B3i", 3, *f) for f in [(0, 1, 2), (0, 2, 3)])
+    (root / "meshes/001-wall.ply").write_bytes(head.encode() + body)
+    doc = json.loads((root / "scene.json").read_text())
+    doc["meshes"][1]["vertex_colors"] = True
+    (root / "scene.json").write_text(json.dumps(doc))
+    e = export.load(root)
+    img = reference.render_linear(e, 0.0, spp=16, seed=1)
+    # The wall seen directly: colour x factor, (0.8, 0.4, 0); before, it emitted 0.8 white.
+    assert np.allclose(img[14, 24], [0.8, 0.4, 0.0], atol=0.05), img[14, 24]
+
+
+def test_meshes_without_triangles_are_left_out_of_the_reference(tmp_path):
+    pytest.importorskip("mitsuba")
+    from glossy_validation import reference
+
+    root = tmp_path / "e"
+    write_tiny_export(root)
+    doc = json.loads((root / "scene.json").read_text())
+    head = (
+        "ply\nformat binary_little_endian 1.0\nelement vertex 1\n"
+        + "".join(f"property float {p}\n" for p in ("x", "y", "z", "nx", "ny", "nz", "u", "v"))
+        + "element face 0\nproperty list uchar int vertex_indices\nend_header\n"
+    )
+    (root / "meshes/002-emptied.ply").write_bytes(head.encode() + struct.pack("<8f", 0, 0, 0, 0, 1, 0, 0, 0))
+    doc["meshes"].append({"name": "emptied", "file": "meshes/002-emptied.ply", "material": 1,
+                          "vertices": 1, "triangles": 0, "is_floor": False})
+    (root / "scene.json").write_text(json.dumps(doc))
+    img = reference.render_linear(export.load(root), 0.0, spp=4, seed=1)
+    assert abs(img[14, 24].mean() - 0.8) < 0.05
+
+
 def test_mean_luminance_decodes_srgb_over_the_mask():
     img = np.zeros((2, 2, 3), dtype=np.float32)
     img[0, 0] = 1.0

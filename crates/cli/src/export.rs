@@ -89,7 +89,7 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     }
     eprintln!(
         "exported {} meshes, {} textures, {} triangles, view `{}` at {}x{} to {}",
-        scene.meshes.len(),
+        exported_meshes(&scene).len(),
         scene.textures.len(),
         scene.triangle_count(),
         view.name,
@@ -185,9 +185,12 @@ pub fn write_export(
             .with_context(|| format!("writing texture `{}`", t.name))?;
         texture_files.push(file);
     }
-    let floor_mesh = scene.reflector().map(|r| r.mesh);
+    let exported = exported_meshes(scene);
+    let floor_mesh = scene
+        .reflector()
+        .and_then(|r| exported.iter().position(|&m| m == r.mesh));
     let mut meshes = Vec::new();
-    for (i, m) in scene.meshes.iter().enumerate() {
+    for (i, m) in exported.iter().map(|&m| &scene.meshes[m]).enumerate() {
         let file = format!("meshes/{i:03}-{}.ply", slug(&m.name));
         let uv = scene
             .materials
@@ -235,7 +238,7 @@ pub fn write_export(
         .collect();
     let floor = scene.reflector().map(|r| {
         json!({
-            "mesh": r.mesh,
+            "mesh": floor_mesh,
             "plane": { "normal": r.plane.normal.to_array(), "offset": r.plane.offset },
             "eye_height_m": r.plane.height_of(view.eye),
             "material": {
@@ -283,6 +286,16 @@ pub fn write_export(
     let text = serde_json::to_string_pretty(&doc)? + "\n";
     std::fs::write(dir.join("scene.json"), text)?;
     Ok(())
+}
+
+/// Indices of the meshes that are exported: those with triangles. A glTF material whose
+/// triangles all became the reflector keeps a mesh with vertices and no faces (see
+/// glossy_scene::floor), which draws nothing, and a PLY without faces makes Mitsuba refuse
+/// the whole scene.
+fn exported_meshes(scene: &Scene) -> Vec<usize> {
+    (0..scene.meshes.len())
+        .filter(|&m| scene.meshes[m].triangle_count() > 0)
+        .collect()
 }
 
 /// A texture as an sRGB RGBA8 PNG, bytes unchanged.
@@ -433,6 +446,91 @@ mod tests {
         let face = &bytes[end + 96..];
         assert_eq!(face[0], 3);
         assert_eq!(i32::from_le_bytes(face[9..13].try_into().unwrap()), 2);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A cube (material 0) on a floor quad of its own material 1: glossy_scene::floor moves
+    /// every triangle of the quad into the reflector, leaving material 1's mesh with vertices
+    /// and no faces.
+    fn cube_on_its_own_floor() -> Scene {
+        let mut floor = Mesh::new("floor quad", 1);
+        for (x, z) in [(-2.0, 2.0), (2.0, 2.0), (2.0, -2.0), (-2.0, -2.0)] {
+            floor.push_vertex(Vec3::new(x, 0.0, z), Vec3::Y, [0.0; 2]);
+        }
+        floor.push_triangle(0, 1, 2);
+        floor.push_triangle(0, 2, 3);
+        let mut scene = Scene {
+            name: "cube".into(),
+            meshes: vec![
+                glossy_scene::primitives::cuboid(Vec3::ZERO, Vec3::ONE, 0),
+                floor,
+            ],
+            materials: vec![Material::default(), Material::default()],
+            ..Scene::default()
+        };
+        glossy_scene::floor::prepare(&mut scene, &Default::default());
+        assert_eq!(scene.meshes[1].triangle_count(), 0, "the test's premise");
+        assert!(!scene.meshes[1].vertices.is_empty(), "the test's premise");
+        scene
+    }
+
+    fn export_of(scene: &Scene, name: &str) -> (PathBuf, serde_json::Value) {
+        let dir = std::env::temp_dir().join(format!("glossy-export-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let view = scene.views.first().cloned().unwrap_or(NamedView {
+            name: "v".into(),
+            eye: Vec3::new(0.0, 2.0, 6.0),
+            target: Vec3::ZERO,
+            fov_y_deg: 50.0,
+            ortho_half_height_m: None,
+        });
+        write_export(
+            &dir,
+            scene,
+            &view,
+            [32, 24],
+            &RenderOptions::default(),
+            "test",
+        )
+        .unwrap();
+        let doc = serde_json::from_str(&std::fs::read_to_string(dir.join("scene.json")).unwrap())
+            .unwrap();
+        (dir, doc)
+    }
+
+    /// Faces declared in a PLY's header.
+    fn ply_faces(path: &Path) -> usize {
+        let bytes = std::fs::read(path).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("element face "))
+            .unwrap();
+        line["element face ".len()..].parse().unwrap()
+    }
+
+    #[test]
+    fn meshes_left_without_triangles_are_not_exported() {
+        let scene = cube_on_its_own_floor();
+        let (dir, doc) = export_of(&scene, "emptied");
+        let meshes = doc["meshes"].as_array().unwrap();
+        // The cube and the reflector; not the emptied quad.
+        assert_eq!(meshes.len(), scene.meshes.len() - 1, "{meshes:?}");
+        for (i, m) in meshes.iter().enumerate() {
+            assert!(m["triangles"].as_u64().unwrap() > 0, "{m}");
+            assert!(ply_faces(&dir.join(m["file"].as_str().unwrap())) > 0, "{m}");
+            assert!(m["file"]
+                .as_str()
+                .unwrap()
+                .starts_with(&format!("meshes/{i:03}-")));
+        }
+        // The floor's index follows the renumbering.
+        let floor = doc["floor"]["mesh"].as_u64().unwrap() as usize;
+        assert_eq!(meshes[floor]["is_floor"], true);
+        assert_eq!(meshes.iter().filter(|m| m["is_floor"] == true).count(), 1);
+        let reflector = &scene.meshes[scene.reflectors[0].mesh];
+        assert_eq!(meshes[floor]["name"], reflector.name.as_str());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
