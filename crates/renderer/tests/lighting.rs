@@ -1,7 +1,9 @@
 //! The scene shader's physically based lighting of glTF materials on the GPU (issue 20): a
 //! glTF file that requires `KHR_lights_punctual` lights a floor with a point light within its
 //! range and not beyond, and a wall with a spot light inside its cone and not outside; a
-//! diffuse box under a constant environment of radiance L reflects about L times its albedo.
+//! diffuse box under a constant environment of radiance L reflects about L times its albedo;
+//! a polished wall shows its highlight where the eye, and in a mirror floor where the mirrored
+//! eye, sees the light reflected.
 
 mod common;
 
@@ -250,4 +252,122 @@ fn a_diffuse_box_under_a_constant_sky_reflects_radiance_times_albedo() {
             "{n} face: {measured}, L albedo {expected}"
         );
     }
+}
+
+/// The centroid of the pixels in `rows` and `columns` at least half as bright (linear red)
+/// as the brightest there.
+fn highlight(
+    image: &RgbaImage,
+    rows: std::ops::Range<u32>,
+    columns: std::ops::Range<u32>,
+) -> [f32; 2] {
+    let red = |x: u32, y: u32| srgb_to_linear(f32::from(image.get_pixel(x, y)[0]) / 255.0);
+    let peak = rows
+        .clone()
+        .flat_map(|y| columns.clone().map(move |x| (x, y)))
+        .map(|(x, y)| red(x, y))
+        .fold(0.0f32, f32::max);
+    assert!(peak > 0.05, "no highlight in rows {rows:?}");
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+    for y in rows {
+        for x in columns.clone() {
+            let w = red(x, y);
+            if w >= 0.5 * peak {
+                sx += w * (x as f32 + 0.5);
+                sy += w * (y as f32 + 0.5);
+                n += w;
+            }
+        }
+    }
+    [sx / n, sy / n]
+}
+
+fn pixel_of(view: &NamedView, p: Vec3) -> [f32; 2] {
+    let camera = camera_for_view(view, SIZE);
+    let clip = camera.clip_from_world() * p.extend(1.0);
+    let ndc = clip.truncate() / clip.w;
+    [
+        (ndc.x * 0.5 + 0.5) * SIZE[0] as f32,
+        (0.5 - ndc.y * 0.5) * SIZE[1] as f32,
+    ]
+}
+
+/// A polished metal wall (z = -4, facing the camera) above a mirror floor, lit by a point
+/// light 2 m in front of it. The wall's highlight sits where the light reflects towards the
+/// eye: seen directly at (0, 0.7, -4), and in the floor's reflection where it reflects towards
+/// the *mirrored* eye, at (0, 0.2, -4), which the floor shows at its mirror image
+/// (0, -0.2, -4). The mirrored pass draws with the same shader, and takes its eye from the
+/// mirrored camera; with the real eye its highlight would sit at the direct one's mirror
+/// image, (0, -0.7, -4), 6.6 pixels lower (measured: both highlights within 0.1 px of where
+/// they belong).
+#[test]
+fn the_mirrored_pass_lights_the_materials_from_the_mirrored_eye() {
+    let view = NamedView {
+        name: "wall".into(),
+        eye: Vec3::new(0.0, 1.0, 2.0),
+        target: Vec3::new(0.0, 0.3, -4.0),
+        fov_y_deg: 60.0,
+        ortho_half_height_m: None,
+    };
+    let mut scene = common::box_scene(&[], vec![view.clone()]);
+    scene.materials.push(Material {
+        name: "polished metal".into(),
+        metallic_roughness: Some(MetallicRoughness {
+            perceptual_roughness: 0.15,
+            metallic: 1.0,
+        }),
+        ..Material::default()
+    });
+    let metal = scene.materials.len() - 1;
+    scene.meshes.push(primitives::cuboid(
+        Vec3::new(-3.0, 0.0, -4.1),
+        Vec3::new(3.0, 3.0, -4.0),
+        metal,
+    ));
+    scene.lights.push(glossy_scene::Light {
+        name: "bulb".into(),
+        color_linear: [1.0; 3],
+        kind: glossy_scene::LightKind::Point {
+            intensity_cd: 0.02,
+            position_world_m: Vec3::new(0.0, 0.6, -2.0),
+            range_m: None,
+        },
+    });
+    let gpu = gpu();
+    let options = RenderOptions {
+        mode: Mode::Mirror,
+        lit: true,
+        floor_texture: false,
+        ..RenderOptions::default()
+    };
+    let mut renderer =
+        Renderer::new(&gpu.device, OFFSCREEN_FORMAT, options.clip_method).expect("renderer");
+    let gpu_scene =
+        GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), &scene).expect("upload");
+    let camera = camera_for_view(&view, SIZE);
+    let image = render_to_image(gpu, &mut renderer, &gpu_scene, &camera, SIZE, &options)
+        .expect("render")
+        .0;
+    // The wall meets the floor on this row: the wall above it, its reflection below. The
+    // windows keep to the wall (2 m up, 1.5 m either side) and its reflection, away from the
+    // background around them.
+    let row = |y: f32| pixel_of(&view, Vec3::new(0.0, y, -4.0))[1] as u32;
+    let columns = pixel_of(&view, Vec3::new(-1.5, 0.0, -4.0))[0] as u32
+        ..pixel_of(&view, Vec3::new(1.5, 0.0, -4.0))[0] as u32;
+    let horizon = row(0.0);
+    let direct = highlight(&image, row(2.0)..horizon, columns.clone());
+    let reflected = highlight(&image, horizon + 1..row(-2.0), columns);
+    eprintln!("direct highlight at {direct:?}, reflected at {reflected:?}");
+    let near = |found: [f32; 2], p: Vec3| {
+        let expected = pixel_of(&view, p);
+        let error = (found[0] - expected[0]).hypot(found[1] - expected[1]);
+        // The lobe (alpha 0.02) peaks within a pixel of the mirror point; the falloff
+        // 1 / d^2 and the cosines skew its centroid by well under 2 pixels here.
+        assert!(
+            error < 2.5,
+            "highlight at {found:?}, expected {expected:?} ({p})"
+        );
+    };
+    near(direct, Vec3::new(0.0, 0.7, -4.0));
+    near(reflected, Vec3::new(0.0, -0.2, -4.0));
 }
