@@ -352,9 +352,40 @@ pub fn normalize_units(scene: &mut Scene) -> Option<String> {
     for reflector in &mut scene.reflectors {
         reflector.plane.offset *= factor;
     }
+    for light in &mut scene.lights {
+        scale_light(light, factor);
+    }
     Some(format!(
         "the scene is {extent} units across, outside {MIN_EXTENT_M}..{MAX_EXTENT_M} m; scaled by {factor} (positions in flags are in the scaled units)"
     ))
+}
+
+/// Scales a point or spot light's position and range by `factor`, and its intensity by
+/// `factor^2`, so the scaled surfaces receive the illuminance the file gave them (a light
+/// 10 units from a wall lights it alike after the scene shrinks to 1 m). Directional lights
+/// are unchanged.
+fn scale_light(light: &mut crate::Light, factor: f32) {
+    use crate::LightKind;
+    match &mut light.kind {
+        LightKind::Directional { .. } => {}
+        LightKind::Point {
+            intensity_cd,
+            position_world_m,
+            range_m,
+        }
+        | LightKind::Spot {
+            intensity_cd,
+            position_world_m,
+            range_m,
+            ..
+        } => {
+            *intensity_cd *= factor * factor;
+            *position_world_m *= factor;
+            if let Some(range_m) = range_m {
+                *range_m *= factor;
+            }
+        }
+    }
 }
 
 /// An explicit plane: the scene's triangles in it, else a quad in it.
@@ -716,6 +747,35 @@ mod tests {
         assert!((scene.bounds().size().y - 0.6).abs() < 1e-5);
         let mut scene = cube_scene(0.0);
         assert_eq!(normalize_units(&mut scene), None);
+    }
+
+    #[test]
+    fn scaling_the_units_keeps_what_the_lights_give_each_surface() {
+        let mut scene = cube_scene(0.0);
+        for vertex in scene.meshes.iter_mut().flat_map(|m| m.vertices.iter_mut()) {
+            vertex.position = (vertex.position() * 1000.0).to_array();
+        }
+        scene.lights.push(crate::Light {
+            name: "bulb".into(),
+            color_linear: [1.0; 3],
+            kind: crate::LightKind::Point {
+                intensity_cd: 4.0e6,
+                position_world_m: Vec3::new(0.0, 2000.0, 0.0),
+                range_m: Some(5000.0),
+            },
+        });
+        let top = Vec3::new(0.0, 1000.0, 0.0);
+        let (before, _) = scene.lights[0].illuminance_at(top);
+        assert!(normalize_units(&mut scene).is_some());
+        let (after, _) = scene.lights[0].illuminance_at(top * 0.01);
+        assert!(
+            (after[0] / before[0] - 1.0).abs() < 1e-4,
+            "{before:?} {after:?}"
+        );
+        let crate::LightKind::Point { range_m, .. } = scene.lights[0].kind else {
+            panic!();
+        };
+        assert_eq!(range_m, Some(50.0));
     }
 
     #[test]
