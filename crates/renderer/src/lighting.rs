@@ -137,6 +137,11 @@ impl SceneLighting {
         queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(&uniforms));
     }
 
+    /// Whether the scene has punctual lights.
+    pub(crate) fn has_lights(&self) -> bool {
+        !self.lights.is_empty()
+    }
+
     pub(crate) fn bind_group(&self) -> &wgpu::BindGroup {
         &self.bind_group
     }
@@ -178,7 +183,7 @@ mod tests {
 
     #[test]
     fn lighting_uniforms_match_the_wgsl() {
-        let source = crate::scene_gpu::scene_shader();
+        let source = crate::scene_gpu::scene_shader(true);
         let (span, offsets) = wgsl_layout(&source, "LightingUniforms");
         assert_eq!(span, size_of::<LightingUniforms>());
         assert_eq!(

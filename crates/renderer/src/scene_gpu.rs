@@ -23,23 +23,38 @@ use glossy_scene::{AlphaMode, Filter, Material, Sampler, Scene, UvTransform, Ver
 use std::collections::HashMap;
 use wgpu::util::DeviceExt;
 
-/// scene.wgsl, which [`scene_shader`] puts after glossy-reflect's environment lookup.
+/// scene.wgsl, the shader's common half.
 const SCENE_WGSL: &str = include_str!("scene.wgsl");
+/// The glTF metallic-roughness model (scene_pbr.wgsl), after environment.wgsl's lookup.
+const SCENE_PBR_WGSL: &str = include_str!("scene_pbr.wgsl");
+/// Its stand-in for scenes lit by the renderer's own light (scene_basic.wgsl).
+const SCENE_BASIC_WGSL: &str = include_str!("scene_basic.wgsl");
 /// The clip-distance vertex entry point, appended to [`scene_shader`] where supported.
 pub const SCENE_CLIP_SHADER: &str = include_str!("scene_clip.wgsl");
 
-/// WGSL of the scene shader: environment.wgsl's lookup (the image-based lighting reads the
-/// scene's map through it), then scene.wgsl.
-pub fn scene_shader() -> String {
-    format!("{}\n{SCENE_WGSL}", glossy_reflect::shaders::ENVIRONMENT)
+/// WGSL of the scene shader. `physical`: with the metallic-roughness model of glTF materials
+/// (environment.wgsl's lookup, scene.wgsl, scene_pbr.wgsl), for scenes with lights or an
+/// environment; else scene.wgsl with scene_basic.wgsl's stand-in, which the cathedral and
+/// light-less scenes draw with. Two modules, not one with a branch: llvmpipe runs both sides
+/// of a branch (masked), so the model's code slowed the cathedral's frames tenfold and leaked
+/// about 20 MB a frame there even where no material took it (the viewer's soak test).
+pub fn scene_shader(physical: bool) -> String {
+    if physical {
+        format!(
+            "{}\n{SCENE_WGSL}\n{SCENE_PBR_WGSL}",
+            glossy_reflect::shaders::ENVIRONMENT
+        )
+    } else {
+        format!("{SCENE_WGSL}\n{SCENE_BASIC_WGSL}")
+    }
 }
 
 /// The scene shader with the hardware clip-distance entry point (needs `CLIP_DISTANCES`);
 /// the `enable` directive must come before everything else.
-pub fn scene_shader_with_clip_distances() -> String {
+pub fn scene_shader_with_clip_distances(physical: bool) -> String {
     format!(
         "enable clip_distances;\n{}\n{SCENE_CLIP_SHADER}",
-        scene_shader()
+        scene_shader(physical)
     )
 }
 
@@ -115,6 +130,18 @@ pub struct ScenePipelines {
     brdf_lut: wgpu::Buffer,
     /// Group 3 for scenes without an environment: a black map of intensity 0.
     no_environment: wgpu::BindGroup,
+    /// The pipelines of scenes lit by the renderer's own light.
+    basic: PipelineSet,
+    /// The pipelines with the metallic-roughness model, built when a scene first needs them.
+    physical: std::sync::OnceLock<PipelineSet>,
+    /// What building [`ScenePipelines::set`]'s physical pipelines takes.
+    targets: PipelineTargets,
+    clip_method: ClipMethod,
+}
+
+/// The pipelines of one scene shader variant ([`scene_shader`]).
+#[derive(Debug)]
+struct PipelineSet {
     main: wgpu::RenderPipeline,
     reflected: wgpu::RenderPipeline,
     /// Alpha-blended variants: same shaders, blending "over", no depth write.
@@ -122,7 +149,16 @@ pub struct ScenePipelines {
     /// The mirrored pass's blended meshes mark their pixels covered with this first.
     reflected_coverage: wgpu::RenderPipeline,
     reflected_blend: wgpu::RenderPipeline,
-    clip_method: ClipMethod,
+}
+
+/// The device, layout and formats a [`PipelineSet`] is built for.
+#[derive(Debug)]
+struct PipelineTargets {
+    device: wgpu::Device,
+    layout: wgpu::PipelineLayout,
+    output_format: wgpu::TextureFormat,
+    reflection_format: wgpu::TextureFormat,
+    clip_distances: bool,
 }
 
 impl ScenePipelines {
@@ -215,14 +251,100 @@ impl ScenePipelines {
             ],
             immediate_size: 0,
         });
-        let plain = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("scene"),
-            source: wgpu::ShaderSource::Wgsl(scene_shader().into()),
+        let targets = PipelineTargets {
+            device: device.clone(),
+            layout,
+            output_format,
+            reflection_format,
+            clip_distances: clip_method == ClipMethod::ClipDistance,
+        };
+        Self {
+            view_layout,
+            material_layout,
+            brdf_lut: crate::lighting::brdf_lut_buffer(device),
+            no_environment: crate::lighting::no_environment(device, environment_layout),
+            lighting_layout,
+            basic: PipelineSet::new(&targets, false),
+            physical: std::sync::OnceLock::new(),
+            targets,
+            clip_method,
+        }
+    }
+
+    /// The pipelines of a scene drawn with (`physical`) or without the metallic-roughness
+    /// model.
+    fn set(&self, physical: bool) -> &PipelineSet {
+        if physical {
+            self.physical
+                .get_or_init(|| PipelineSet::new(&self.targets, true))
+        } else {
+            &self.basic
+        }
+    }
+
+    /// The clip method the mirrored pipeline implements.
+    pub fn clip_method(&self) -> ClipMethod {
+        self.clip_method
+    }
+
+    /// Group 2's layout (a scene's lighting).
+    pub(crate) fn lighting_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.lighting_layout
+    }
+
+    /// The split-sum table every scene's group 2 binds.
+    pub(crate) fn brdf_lut(&self) -> &wgpu::Buffer {
+        &self.brdf_lut
+    }
+
+    /// A view uniform buffer and its bind group.
+    pub fn create_view(
+        &self,
+        device: &wgpu::Device,
+        label: &str,
+    ) -> (wgpu::Buffer, wgpu::BindGroup) {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size_of::<ViewUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
         });
-        let clipped = (clip_method == ClipMethod::ClipDistance).then(|| {
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout: &self.view_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: buffer.as_entire_binding(),
+            }],
+        });
+        (buffer, bind_group)
+    }
+}
+
+impl PipelineSet {
+    /// The main and mirrored pipelines, opaque and blended, of one shader variant.
+    fn new(targets: &PipelineTargets, physical: bool) -> Self {
+        let PipelineTargets {
+            device,
+            layout,
+            output_format,
+            reflection_format,
+            clip_distances,
+        } = targets;
+        let (output_format, reflection_format) = (*output_format, *reflection_format);
+        let name = if physical {
+            "scene (physical)"
+        } else {
+            "scene"
+        };
+        let plain = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(name),
+            source: wgpu::ShaderSource::Wgsl(scene_shader(physical).into()),
+        });
+        let clipped = clip_distances.then(|| {
             device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("scene with clip distances"),
-                source: wgpu::ShaderSource::Wgsl(scene_shader_with_clip_distances().into()),
+                label: Some(&format!("{name} with clip distances")),
+                source: wgpu::ShaderSource::Wgsl(scene_shader_with_clip_distances(physical).into()),
             })
         });
         let vertex_layout = wgpu::VertexBufferLayout {
@@ -243,7 +365,7 @@ impl ScenePipelines {
                         write_mask: wgpu::ColorWrites| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
-                layout: Some(&layout),
+                layout: Some(layout),
                 vertex: wgpu::VertexState {
                     module,
                     entry_point: Some(entry),
@@ -368,56 +490,12 @@ impl ScenePipelines {
             wgpu::ColorWrites::ALL,
         );
         Self {
-            view_layout,
-            material_layout,
-            brdf_lut: crate::lighting::brdf_lut_buffer(device),
-            no_environment: crate::lighting::no_environment(device, environment_layout),
-            lighting_layout,
             main,
             reflected,
             main_blend,
             reflected_coverage,
             reflected_blend,
-            clip_method,
         }
-    }
-
-    /// The clip method the mirrored pipeline implements.
-    pub fn clip_method(&self) -> ClipMethod {
-        self.clip_method
-    }
-
-    /// Group 2's layout (a scene's lighting).
-    pub(crate) fn lighting_layout(&self) -> &wgpu::BindGroupLayout {
-        &self.lighting_layout
-    }
-
-    /// The split-sum table every scene's group 2 binds.
-    pub(crate) fn brdf_lut(&self) -> &wgpu::Buffer {
-        &self.brdf_lut
-    }
-
-    /// A view uniform buffer and its bind group.
-    pub fn create_view(
-        &self,
-        device: &wgpu::Device,
-        label: &str,
-    ) -> (wgpu::Buffer, wgpu::BindGroup) {
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: size_of::<ViewUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(label),
-            layout: &self.view_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: buffer.as_entire_binding(),
-            }],
-        });
-        (buffer, bind_group)
     }
 }
 
@@ -523,6 +601,8 @@ pub struct GpuScene {
     /// Reflector meshes' materials in the main pass, by material: without the environment
     /// specular, which their glossy reflection supplies.
     reflector_materials: HashMap<usize, wgpu::BindGroup>,
+    /// Whether any material has glTF metallic-roughness factors.
+    gltf_materials: bool,
 }
 
 /// A coarser upload of the same scene that mirrored passes may draw instead.
@@ -761,6 +841,10 @@ impl GpuScene {
             environment: None,
             lighting,
             reflector_materials,
+            gltf_materials: scene
+                .materials
+                .iter()
+                .any(|m| m.metallic_roughness.is_some()),
         })
     }
 
@@ -773,6 +857,12 @@ impl GpuScene {
         if let Some(lod) = &self.reflection_lod {
             lod.scene.prepare_lighting(queue);
         }
+    }
+
+    /// Whether the scene draws with the metallic-roughness model: it has glTF materials and
+    /// lights or an environment.
+    fn physical(&self) -> bool {
+        self.gltf_materials && (self.lighting.has_lights() || self.environment.is_some())
     }
 
     /// Binds groups 2 and 3: the lighting and the environment map (a black stand-in without
@@ -871,7 +961,8 @@ impl GpuScene {
         stencil_references: &[u32],
         frustum: Option<&Frustum>,
     ) -> DrawCounts {
-        pass.set_pipeline(&pipelines.main);
+        let set = pipelines.set(self.physical());
+        pass.set_pipeline(&set.main);
         pass.set_bind_group(0, view, &[]);
         self.bind_lighting(pass, pipelines);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
@@ -880,7 +971,7 @@ impl GpuScene {
         let mut blending = false;
         for draw in self.ordered(eye_world) {
             if draw.blended && !blending {
-                pass.set_pipeline(&pipelines.main_blend);
+                pass.set_pipeline(&set.main_blend);
                 blending = true;
             }
             let material = match draw.reflector {
@@ -916,7 +1007,8 @@ impl GpuScene {
         frustum: Option<&Frustum>,
     ) -> DrawCounts {
         debug_assert_eq!(view.front_face, wgpu::FrontFace::Cw);
-        pass.set_pipeline(&pipelines.reflected);
+        let set = pipelines.set(self.physical());
+        pass.set_pipeline(&set.reflected);
         pass.set_bind_group(0, view_bind_group, &[]);
         self.bind_lighting(pass, pipelines);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
@@ -931,13 +1023,13 @@ impl GpuScene {
             if draw.blended && !blending {
                 // Coverage of every blended mesh first (see `reflected_coverage`); not
                 // counted, it draws the blended objects a second time.
-                pass.set_pipeline(&pipelines.reflected_coverage);
+                pass.set_pipeline(&set.reflected_coverage);
                 let mut coverage = DrawCounts::default();
                 for d in self.draws.iter().filter(|d| d.blended).filter(drawn) {
                     pass.set_bind_group(1, &self.materials[d.material], &[]);
                     draw_culled(pass, d, frustum, &mut coverage);
                 }
-                pass.set_pipeline(&pipelines.reflected_blend);
+                pass.set_pipeline(&set.reflected_blend);
                 blending = true;
             }
             pass.set_bind_group(1, &self.materials[draw.material], &[]);
@@ -1045,7 +1137,7 @@ mod tests {
 
     #[test]
     fn material_uniforms_match_the_wgsl() {
-        let (span, offsets) = crate::lighting::wgsl_layout(&scene_shader(), "MaterialUniforms");
+        let (span, offsets) = crate::lighting::wgsl_layout(&scene_shader(true), "MaterialUniforms");
         assert_eq!(span, size_of::<MaterialUniforms>());
         let expected = [
             ("base_color_factor", 0),
@@ -1060,7 +1152,7 @@ mod tests {
         let expected: Vec<(String, u32)> =
             expected.iter().map(|(n, o)| (n.to_string(), *o)).collect();
         assert_eq!(offsets, expected);
-        let (span, _) = crate::lighting::wgsl_layout(&scene_shader(), "ViewUniforms");
+        let (span, _) = crate::lighting::wgsl_layout(&scene_shader(false), "ViewUniforms");
         assert_eq!(span, size_of::<ViewUniforms>());
     }
 }

@@ -14,14 +14,16 @@ fn validate(name: &str, source: &str) {
 
 #[test]
 fn every_shader_validates() {
-    validate(
-        "environment.wgsl + scene.wgsl",
-        &glossy_renderer::scene_shader(),
-    );
-    validate(
-        "scene.wgsl + scene_clip.wgsl",
-        &glossy_renderer::scene_shader_with_clip_distances(),
-    );
+    for physical in [false, true] {
+        validate(
+            &format!("scene.wgsl, physical {physical}"),
+            &glossy_renderer::scene_shader(physical),
+        );
+        validate(
+            &format!("scene.wgsl + scene_clip.wgsl, physical {physical}"),
+            &glossy_renderer::scene_shader_with_clip_distances(physical),
+        );
+    }
     validate("mask.wgsl", glossy_renderer::MASK_SHADER);
     for (name, source) in glossy_renderer::peers::PEER_SHADERS {
         validate(name, source);
@@ -34,7 +36,7 @@ fn the_clip_entry_point_needs_the_extension() {
     // shader really uses the builtin rather than passing vacuously.
     let source = format!(
         "{}\n{}",
-        glossy_renderer::scene_shader(),
+        glossy_renderer::scene_shader(false),
         glossy_renderer::SCENE_CLIP_SHADER
     );
     assert!(naga::front::wgsl::parse_str(&source).is_err());
