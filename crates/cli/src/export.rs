@@ -416,6 +416,52 @@ pub fn write_ply(path: &Path, m: &Mesh, uv: &UvTransform) -> Result<()> {
     Ok(())
 }
 
+/// The scene's environment for the path tracer (docs/export-format.md): `environment.json`
+/// says what it is, a constant radiance or an equirectangular map, which is written beside it
+/// (`environment.hdr`: the file's texels, or the built-in studio's), with the intensity and the
+/// rotation. Nothing is written for `none`: the background colour is then the environment.
+fn write_environment(dir: &Path, args: &crate::args::SceneArgs) -> Result<()> {
+    use glossy_renderer::environment::{self, EnvironmentSource};
+    let source = scene_args::environment_source(args);
+    let doc = match &source {
+        EnvironmentSource::None => return Ok(()),
+        EnvironmentSource::Color(rgb) => serde_json::json!({
+            "type": "constant",
+            "radiance_linear_rgb": rgb.map(|c| c * args.environment_intensity),
+        }),
+        EnvironmentSource::Studio | EnvironmentSource::File(_) => {
+            let texels = environment::load(&source)?.context("an environment map has texels")?;
+            write_hdr(&dir.join("environment.hdr"), &texels)?;
+            serde_json::json!({
+                "type": "envmap",
+                "file": "environment.hdr",
+                "source": source.to_string(),
+                "intensity": args.environment_intensity,
+                "rotation_deg": args.environment_rotation_deg,
+                "mapping": "u = atan2(x, -z) / 2pi, v = acos(y) / pi (Mitsuba envmap), +Y up",
+            })
+        }
+    };
+    let text = serde_json::to_string_pretty(&doc)? + "\n";
+    std::fs::write(dir.join("environment.json"), text)?;
+    Ok(())
+}
+
+/// Linear texels as a Radiance RGBE file.
+fn write_hdr(path: &Path, texels: &glossy_renderer::environment::EquirectTexels) -> Result<()> {
+    let pixels: Vec<image::Rgb<f32>> = texels
+        .rgba_linear
+        .chunks_exact(4)
+        .map(|t| image::Rgb([t[0], t[1], t[2]]))
+        .collect();
+    let file = std::fs::File::create(path)
+        .with_context(|| format!("cannot write `{}`", path.display()))?;
+    image::codecs::hdr::HdrEncoder::new(std::io::BufWriter::new(file))
+        .encode(&pixels, texels.width_px as usize, texels.height_px as usize)
+        .with_context(|| format!("cannot write `{}`", path.display()))?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -540,50 +586,4 @@ mod tests {
         assert_eq!(slug(""), "unnamed");
         assert_eq!(slug("../x"), "___x");
     }
-}
-
-/// The scene's environment for the path tracer (docs/export-format.md): `environment.json`
-/// says what it is, a constant radiance or an equirectangular map, which is written beside it
-/// (`environment.hdr`: the file's texels, or the built-in studio's), with the intensity and the
-/// rotation. Nothing is written for `none`: the background colour is then the environment.
-fn write_environment(dir: &Path, args: &crate::args::SceneArgs) -> Result<()> {
-    use glossy_renderer::environment::{self, EnvironmentSource};
-    let source = scene_args::environment_source(args);
-    let doc = match &source {
-        EnvironmentSource::None => return Ok(()),
-        EnvironmentSource::Color(rgb) => serde_json::json!({
-            "type": "constant",
-            "radiance_linear_rgb": rgb.map(|c| c * args.environment_intensity),
-        }),
-        EnvironmentSource::Studio | EnvironmentSource::File(_) => {
-            let texels = environment::load(&source)?.context("an environment map has texels")?;
-            write_hdr(&dir.join("environment.hdr"), &texels)?;
-            serde_json::json!({
-                "type": "envmap",
-                "file": "environment.hdr",
-                "source": source.to_string(),
-                "intensity": args.environment_intensity,
-                "rotation_deg": args.environment_rotation_deg,
-                "mapping": "u = atan2(x, -z) / 2pi, v = acos(y) / pi (Mitsuba envmap), +Y up",
-            })
-        }
-    };
-    let text = serde_json::to_string_pretty(&doc)? + "\n";
-    std::fs::write(dir.join("environment.json"), text)?;
-    Ok(())
-}
-
-/// Linear texels as a Radiance RGBE file.
-fn write_hdr(path: &Path, texels: &glossy_renderer::environment::EquirectTexels) -> Result<()> {
-    let pixels: Vec<image::Rgb<f32>> = texels
-        .rgba_linear
-        .chunks_exact(4)
-        .map(|t| image::Rgb([t[0], t[1], t[2]]))
-        .collect();
-    let file = std::fs::File::create(path)
-        .with_context(|| format!("cannot write `{}`", path.display()))?;
-    image::codecs::hdr::HdrEncoder::new(std::io::BufWriter::new(file))
-        .encode(&pixels, texels.width_px as usize, texels.height_px as usize)
-        .with_context(|| format!("cannot write `{}`", path.display()))?;
-    Ok(())
 }
