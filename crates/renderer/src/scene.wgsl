@@ -1,5 +1,10 @@
-// The reference renderer's scene shader: textured, optionally Lambert-lit triangles with vertex
-// colours, alpha mask/blend and emission. Used for the main pass and, with the mirrored camera,
+// The reference renderer's scene shader: textured, lit triangles with vertex colours, alpha
+// mask/blend and emission. Lit two ways: the renderer's own light (one direction plus
+// ambient, Lambert) for the cathedral, materials without glTF factors and glTF scenes without
+// lights or environment; and, for glTF materials where the scene has `KHR_lights_punctual`
+// lights or an environment, the glTF Sample Viewer's metallic-roughness model: scene_pbr.wgsl
+// (after glossy-reflect's environment.wgsl), or its stand-in scene_basic.wgsl, follows this
+// file (scene_shader() in scene_gpu.rs says why two modules). Used for the main pass and, with the mirrored camera,
 // for the reflected pass, so every material feature looks the same in the mirror;
 // `scene_clip.wgsl` adds the vertex entry point that clips below the reflector with hardware clip
 // distances (keep its outputs in sync with `VertexOut` here).
@@ -27,6 +32,9 @@ struct MaterialUniforms {
     base_uv_row1: vec4<f32>,
     emissive_uv_row0: vec4<f32>,
     emissive_uv_row1: vec4<f32>,
+    // x: metallic, y: perceptual roughness, z: 1 for a glTF metallic-roughness material,
+    // w: 1 when drawn as a reflector (its glossy reflection is its environment specular).
+    pbr: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> view: ViewUniforms;
@@ -49,6 +57,7 @@ struct VertexOut {
     @location(0) normal_world: vec3<f32>,
     @location(1) uv: vec2<f32>,
     @location(2) color: vec4<f32>,
+    @location(3) position_world: vec3<f32>,
 }
 
 @vertex
@@ -58,6 +67,7 @@ fn vs_main(in: VertexIn) -> VertexOut {
     out.normal_world = in.normal;
     out.uv = in.uv;
     out.color = in.color;
+    out.position_world = in.position;
     return out;
 }
 
@@ -87,8 +97,12 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     if view.light_dir.w > 0.5 && material.flags.x < 0.5 {
         // Lit in world space, so a mirrored object is lit exactly like the object itself.
         let n = normalize(in.normal_world);
-        let diffuse = max(dot(n, view.light_dir.xyz), 0.0);
-        color = color * (AMBIENT + (1.0 - AMBIENT) * diffuse);
+        if physical_material() {
+            color = shade_metallic_roughness(color, n, in.position_world);
+        } else {
+            let diffuse = max(dot(n, view.light_dir.xyz), 0.0);
+            color = color * (AMBIENT + (1.0 - AMBIENT) * diffuse);
+        }
     }
     // Emission is added unlit (glTF: emissive is not affected by lighting).
     color = color + emissive_texel.rgb * material.emissive_factor.rgb;

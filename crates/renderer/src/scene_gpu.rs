@@ -23,14 +23,39 @@ use glossy_scene::{AlphaMode, Filter, Material, Sampler, Scene, UvTransform, Ver
 use std::collections::HashMap;
 use wgpu::util::DeviceExt;
 
-/// WGSL of the scene shader.
-pub const SCENE_SHADER: &str = include_str!("scene.wgsl");
-/// The clip-distance vertex entry point, appended to [`SCENE_SHADER`] where supported.
+/// scene.wgsl, the shader's common half.
+const SCENE_WGSL: &str = include_str!("scene.wgsl");
+/// The glTF metallic-roughness model (scene_pbr.wgsl), after environment.wgsl's lookup.
+const SCENE_PBR_WGSL: &str = include_str!("scene_pbr.wgsl");
+/// Its stand-in for scenes lit by the renderer's own light (scene_basic.wgsl).
+const SCENE_BASIC_WGSL: &str = include_str!("scene_basic.wgsl");
+/// The clip-distance vertex entry point, appended to [`scene_shader`] where supported.
 pub const SCENE_CLIP_SHADER: &str = include_str!("scene_clip.wgsl");
 
-/// The scene shader with the hardware clip-distance entry point (needs `CLIP_DISTANCES`).
-pub fn scene_shader_with_clip_distances() -> String {
-    format!("enable clip_distances;\n{SCENE_SHADER}\n{SCENE_CLIP_SHADER}")
+/// WGSL of the scene shader. `physical`: with the metallic-roughness model of glTF materials
+/// (environment.wgsl's lookup, scene.wgsl, scene_pbr.wgsl), for scenes with lights or an
+/// environment; else scene.wgsl with scene_basic.wgsl's stand-in, which the cathedral and
+/// light-less scenes draw with. Two modules, not one with a branch: llvmpipe runs both sides
+/// of a branch (masked), so the model's code slowed the cathedral's frames tenfold and leaked
+/// about 20 MB a frame there even where no material took it (the viewer's soak test).
+pub fn scene_shader(physical: bool) -> String {
+    if physical {
+        format!(
+            "{}\n{SCENE_WGSL}\n{SCENE_PBR_WGSL}",
+            glossy_reflect::shaders::ENVIRONMENT
+        )
+    } else {
+        format!("{SCENE_WGSL}\n{SCENE_BASIC_WGSL}")
+    }
+}
+
+/// The scene shader with the hardware clip-distance entry point (needs `CLIP_DISTANCES`);
+/// the `enable` directive must come before everything else.
+pub fn scene_shader_with_clip_distances(physical: bool) -> String {
+    format!(
+        "enable clip_distances;\n{}\n{SCENE_CLIP_SHADER}",
+        scene_shader(physical)
+    )
 }
 
 /// Keep in sync with `ViewUniforms` in scene.wgsl.
@@ -57,11 +82,14 @@ struct MaterialUniforms {
     flags: [f32; 4],
     base_uv_rows: [[f32; 4]; 2],
     emissive_uv_rows: [[f32; 4]; 2],
+    /// x: metallic; y: perceptual roughness; z: 1 for glTF metallic-roughness factors;
+    /// w: 1 drawn as a reflector (its glossy reflection is its environment specular).
+    pbr: [f32; 4],
 }
-const _: () = assert!(size_of::<MaterialUniforms>() == 112);
+const _: () = assert!(size_of::<MaterialUniforms>() == 128);
 
 impl MaterialUniforms {
-    fn new(material: &Material) -> Self {
+    fn new(material: &Material, reflector: bool) -> Self {
         let rows = |t: &UvTransform| t.rows.map(|[a, b, c]| [a, b, c, 0.0]);
         let (mode, cutoff) = match material.alpha_mode {
             AlphaMode::Opaque => (0.0, 0.0),
@@ -75,6 +103,15 @@ impl MaterialUniforms {
             flags: [if material.unlit { 1.0 } else { 0.0 }, mode, cutoff, 0.0],
             base_uv_rows: rows(&material.base_color_uv),
             emissive_uv_rows: rows(&material.emissive_uv),
+            pbr: match material.metallic_roughness {
+                Some(f) => [
+                    f.metallic,
+                    f.perceptual_roughness,
+                    1.0,
+                    f32::from(u8::from(reflector)),
+                ],
+                None => [0.0; 4],
+            },
         }
     }
 }
@@ -87,6 +124,24 @@ pub const MAIN_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24P
 pub struct ScenePipelines {
     view_layout: wgpu::BindGroupLayout,
     material_layout: wgpu::BindGroupLayout,
+    /// Group 2: a scene's [`LightingUniforms`] and the split-sum table.
+    lighting_layout: wgpu::BindGroupLayout,
+    /// The split-sum table ([`crate::ibl::brdf_lut`]), computed once per renderer.
+    brdf_lut: wgpu::Buffer,
+    /// Group 3 for scenes without an environment: a black map of intensity 0.
+    no_environment: wgpu::BindGroup,
+    /// The pipelines of scenes lit by the renderer's own light.
+    basic: PipelineSet,
+    /// The pipelines with the metallic-roughness model, built when a scene first needs them.
+    physical: std::sync::OnceLock<PipelineSet>,
+    /// What building [`ScenePipelines::set`]'s physical pipelines takes.
+    targets: PipelineTargets,
+    clip_method: ClipMethod,
+}
+
+/// The pipelines of one scene shader variant ([`scene_shader`]).
+#[derive(Debug)]
+struct PipelineSet {
     main: wgpu::RenderPipeline,
     reflected: wgpu::RenderPipeline,
     /// Alpha-blended variants: same shaders, blending "over", no depth write.
@@ -94,17 +149,29 @@ pub struct ScenePipelines {
     /// The mirrored pass's blended meshes mark their pixels covered with this first.
     reflected_coverage: wgpu::RenderPipeline,
     reflected_blend: wgpu::RenderPipeline,
-    clip_method: ClipMethod,
+}
+
+/// The device, layout and formats a [`PipelineSet`] is built for.
+#[derive(Debug)]
+struct PipelineTargets {
+    device: wgpu::Device,
+    layout: wgpu::PipelineLayout,
+    output_format: wgpu::TextureFormat,
+    reflection_format: wgpu::TextureFormat,
+    clip_distances: bool,
 }
 
 impl ScenePipelines {
     /// Pipelines rendering to `output_format`; the mirrored pass clips with clip distances when
-    /// the device has them and `clip_method` asks for them.
+    /// the device has them and `clip_method` asks for them. `environment_layout` is
+    /// glossy-reflect's ([`glossy_reflect::GlossyReflector::environment_layout`]): the scene's
+    /// map is group 3.
     pub fn new(
         device: &wgpu::Device,
         output_format: wgpu::TextureFormat,
         reflection_format: wgpu::TextureFormat,
         clip_method: ClipMethod,
+        environment_layout: &wgpu::BindGroupLayout,
     ) -> Self {
         let clip_method = if device.features().contains(wgpu::Features::CLIP_DISTANCES) {
             clip_method
@@ -173,19 +240,111 @@ impl ScenePipelines {
                 },
             ],
         });
+        let lighting_layout = crate::lighting::lighting_layout(device);
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("scene"),
-            bind_group_layouts: &[Some(&view_layout), Some(&material_layout)],
+            bind_group_layouts: &[
+                Some(&view_layout),
+                Some(&material_layout),
+                Some(&lighting_layout),
+                Some(environment_layout),
+            ],
             immediate_size: 0,
         });
-        let plain = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("scene"),
-            source: wgpu::ShaderSource::Wgsl(SCENE_SHADER.into()),
+        let targets = PipelineTargets {
+            device: device.clone(),
+            layout,
+            output_format,
+            reflection_format,
+            clip_distances: clip_method == ClipMethod::ClipDistance,
+        };
+        Self {
+            view_layout,
+            material_layout,
+            brdf_lut: crate::lighting::brdf_lut_buffer(device),
+            no_environment: crate::lighting::no_environment(device, environment_layout),
+            lighting_layout,
+            basic: PipelineSet::new(&targets, false),
+            physical: std::sync::OnceLock::new(),
+            targets,
+            clip_method,
+        }
+    }
+
+    /// The pipelines of a scene drawn with (`physical`) or without the metallic-roughness
+    /// model.
+    fn set(&self, physical: bool) -> &PipelineSet {
+        if physical {
+            self.physical
+                .get_or_init(|| PipelineSet::new(&self.targets, true))
+        } else {
+            &self.basic
+        }
+    }
+
+    /// The clip method the mirrored pipeline implements.
+    pub fn clip_method(&self) -> ClipMethod {
+        self.clip_method
+    }
+
+    /// Group 2's layout (a scene's lighting).
+    pub(crate) fn lighting_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.lighting_layout
+    }
+
+    /// The split-sum table every scene's group 2 binds.
+    pub(crate) fn brdf_lut(&self) -> &wgpu::Buffer {
+        &self.brdf_lut
+    }
+
+    /// A view uniform buffer and its bind group.
+    pub fn create_view(
+        &self,
+        device: &wgpu::Device,
+        label: &str,
+    ) -> (wgpu::Buffer, wgpu::BindGroup) {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size_of::<ViewUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
         });
-        let clipped = (clip_method == ClipMethod::ClipDistance).then(|| {
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout: &self.view_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: buffer.as_entire_binding(),
+            }],
+        });
+        (buffer, bind_group)
+    }
+}
+
+impl PipelineSet {
+    /// The main and mirrored pipelines, opaque and blended, of one shader variant.
+    fn new(targets: &PipelineTargets, physical: bool) -> Self {
+        let PipelineTargets {
+            device,
+            layout,
+            output_format,
+            reflection_format,
+            clip_distances,
+        } = targets;
+        let (output_format, reflection_format) = (*output_format, *reflection_format);
+        let name = if physical {
+            "scene (physical)"
+        } else {
+            "scene"
+        };
+        let plain = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(name),
+            source: wgpu::ShaderSource::Wgsl(scene_shader(physical).into()),
+        });
+        let clipped = clip_distances.then(|| {
             device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("scene with clip distances"),
-                source: wgpu::ShaderSource::Wgsl(scene_shader_with_clip_distances().into()),
+                label: Some(&format!("{name} with clip distances")),
+                source: wgpu::ShaderSource::Wgsl(scene_shader_with_clip_distances(physical).into()),
             })
         });
         let vertex_layout = wgpu::VertexBufferLayout {
@@ -206,7 +365,7 @@ impl ScenePipelines {
                         write_mask: wgpu::ColorWrites| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
-                layout: Some(&layout),
+                layout: Some(layout),
                 vertex: wgpu::VertexState {
                     module,
                     entry_point: Some(entry),
@@ -331,43 +490,12 @@ impl ScenePipelines {
             wgpu::ColorWrites::ALL,
         );
         Self {
-            view_layout,
-            material_layout,
             main,
             reflected,
             main_blend,
             reflected_coverage,
             reflected_blend,
-            clip_method,
         }
-    }
-
-    /// The clip method the mirrored pipeline implements.
-    pub fn clip_method(&self) -> ClipMethod {
-        self.clip_method
-    }
-
-    /// A view uniform buffer and its bind group.
-    pub fn create_view(
-        &self,
-        device: &wgpu::Device,
-        label: &str,
-    ) -> (wgpu::Buffer, wgpu::BindGroup) {
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: size_of::<ViewUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(label),
-            layout: &self.view_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: buffer.as_entire_binding(),
-            }],
-        });
-        (buffer, bind_group)
     }
 }
 
@@ -467,6 +595,14 @@ pub struct GpuScene {
     /// What the floors reflect where the mirrored scene is empty, and the background
     /// ([`GpuScene::set_environment`]).
     environment: Option<crate::environment::SceneEnvironment>,
+    /// The scene's lights, its lighting uniforms (rewritten each frame, as the environment
+    /// may change) and group 2.
+    lighting: crate::lighting::SceneLighting,
+    /// Reflector meshes' materials in the main pass, by material: without the environment
+    /// specular, which their glossy reflection supplies.
+    reflector_materials: HashMap<usize, wgpu::BindGroup>,
+    /// Whether any material has glTF metallic-roughness factors.
+    gltf_materials: bool,
 }
 
 /// A coarser upload of the same scene that mirrored passes may draw instead.
@@ -623,7 +759,7 @@ impl GpuScene {
             queue,
             &glossy_scene::solid_color_texture("black", [0, 0, 0, 255]),
         );
-        let material_group = |material: &Material| {
+        let material_group = |material: &Material, reflector: bool| {
             let base = pick(&textures, material.base_color_texture, &white);
             // Without an emissive texture the emission is the factor alone (times white).
             let no_emissive_texture = if material.is_emissive() {
@@ -640,7 +776,7 @@ impl GpuScene {
                 .unwrap_or(&default_sampler);
             let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(&material.name),
-                contents: bytemuck::bytes_of(&MaterialUniforms::new(material)),
+                contents: bytemuck::bytes_of(&MaterialUniforms::new(material, reflector)),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
             device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -670,13 +806,29 @@ impl GpuScene {
                 ],
             })
         };
-        let materials = scene.materials.iter().map(material_group).collect();
-        let black_floor = material_group(&Material {
-            name: "floor without texture".into(),
-            base_color_factor: [0.0, 0.0, 0.0, 1.0],
-            unlit: true,
-            ..Material::default()
-        });
+        let materials = scene
+            .materials
+            .iter()
+            .map(|m| material_group(m, false))
+            .collect();
+        let mut reflector_materials = HashMap::new();
+        for draw in draws.iter().filter(|d| d.reflector.is_some()) {
+            if let Some(material) = scene.materials.get(draw.material) {
+                reflector_materials
+                    .entry(draw.material)
+                    .or_insert_with(|| material_group(material, true));
+            }
+        }
+        let black_floor = material_group(
+            &Material {
+                name: "floor without texture".into(),
+                base_color_factor: [0.0, 0.0, 0.0, 1.0],
+                unlit: true,
+                ..Material::default()
+            },
+            false,
+        );
+        let lighting = crate::lighting::SceneLighting::new(device, pipelines, &scene.lights);
         Ok(Self {
             vertices: vertex_buffer,
             indices: index_buffer,
@@ -687,7 +839,38 @@ impl GpuScene {
             reflectors,
             reflection_lod: None,
             environment: None,
+            lighting,
+            reflector_materials,
+            gltf_materials: scene
+                .materials
+                .iter()
+                .any(|m| m.metallic_roughness.is_some()),
         })
+    }
+
+    /// Writes this frame's lighting uniforms (the lights, and the environment's irradiance
+    /// where it has one); the renderer calls it before recording a frame. A reflection LOD
+    /// has no environment of its own, so it is lit by its lights alone.
+    pub fn prepare_lighting(&self, queue: &wgpu::Queue) {
+        let irradiance = self.environment.as_ref().map(|e| &e.irradiance);
+        self.lighting.write(queue, irradiance);
+        if let Some(lod) = &self.reflection_lod {
+            lod.scene.prepare_lighting(queue);
+        }
+    }
+
+    /// Whether the scene draws with the metallic-roughness model: it has glTF materials and
+    /// lights or an environment.
+    fn physical(&self) -> bool {
+        self.gltf_materials && (self.lighting.has_lights() || self.environment.is_some())
+    }
+
+    /// Binds groups 2 and 3: the lighting and the environment map (a black stand-in without
+    /// one, which the lighting uniforms then say not to read).
+    fn bind_lighting(&self, pass: &mut wgpu::RenderPass<'_>, pipelines: &ScenePipelines) {
+        pass.set_bind_group(2, self.lighting.bind_group(), &[]);
+        let map = self.environment.as_ref().map(|e| e.map.bind_group());
+        pass.set_bind_group(3, map.unwrap_or(&pipelines.no_environment), &[]);
     }
 
     /// Triangles of the whole scene.
@@ -778,21 +961,26 @@ impl GpuScene {
         stencil_references: &[u32],
         frustum: Option<&Frustum>,
     ) -> DrawCounts {
-        pass.set_pipeline(&pipelines.main);
+        let set = pipelines.set(self.physical());
+        pass.set_pipeline(&set.main);
         pass.set_bind_group(0, view, &[]);
+        self.bind_lighting(pass, pipelines);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
         pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
         let mut counts = DrawCounts::default();
         let mut blending = false;
         for draw in self.ordered(eye_world) {
             if draw.blended && !blending {
-                pass.set_pipeline(&pipelines.main_blend);
+                pass.set_pipeline(&set.main_blend);
                 blending = true;
             }
-            let material = if draw.reflector.is_some() && !floor_texture {
-                &self.black_floor
-            } else {
-                &self.materials[draw.material]
+            let material = match draw.reflector {
+                Some(_) if !floor_texture => &self.black_floor,
+                Some(_) => self
+                    .reflector_materials
+                    .get(&draw.material)
+                    .unwrap_or(&self.materials[draw.material]),
+                None => &self.materials[draw.material],
             };
             let reference = draw
                 .reflector
@@ -819,8 +1007,10 @@ impl GpuScene {
         frustum: Option<&Frustum>,
     ) -> DrawCounts {
         debug_assert_eq!(view.front_face, wgpu::FrontFace::Cw);
-        pass.set_pipeline(&pipelines.reflected);
+        let set = pipelines.set(self.physical());
+        pass.set_pipeline(&set.reflected);
         pass.set_bind_group(0, view_bind_group, &[]);
+        self.bind_lighting(pass, pipelines);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
         pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
         // Drawing the unmirrored geometry through the mirrored camera is the same as seeing
@@ -833,13 +1023,13 @@ impl GpuScene {
             if draw.blended && !blending {
                 // Coverage of every blended mesh first (see `reflected_coverage`); not
                 // counted, it draws the blended objects a second time.
-                pass.set_pipeline(&pipelines.reflected_coverage);
+                pass.set_pipeline(&set.reflected_coverage);
                 let mut coverage = DrawCounts::default();
                 for d in self.draws.iter().filter(|d| d.blended).filter(drawn) {
                     pass.set_bind_group(1, &self.materials[d.material], &[]);
                     draw_culled(pass, d, frustum, &mut coverage);
                 }
-                pass.set_pipeline(&pipelines.reflected_blend);
+                pass.set_pipeline(&set.reflected_blend);
                 blending = true;
             }
             pass.set_bind_group(1, &self.materials[draw.material], &[]);
@@ -939,4 +1129,30 @@ fn upload_texture(
         );
     }
     gpu.create_view(&wgpu::TextureViewDescriptor::default())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn material_uniforms_match_the_wgsl() {
+        let (span, offsets) = crate::lighting::wgsl_layout(&scene_shader(true), "MaterialUniforms");
+        assert_eq!(span, size_of::<MaterialUniforms>());
+        let expected = [
+            ("base_color_factor", 0),
+            ("emissive_factor", 16),
+            ("flags", 32),
+            ("base_uv_row0", 48),
+            ("base_uv_row1", 64),
+            ("emissive_uv_row0", 80),
+            ("emissive_uv_row1", 96),
+            ("pbr", 112),
+        ];
+        let expected: Vec<(String, u32)> =
+            expected.iter().map(|(n, o)| (n.to_string(), *o)).collect();
+        assert_eq!(offsets, expected);
+        let (span, _) = crate::lighting::wgsl_layout(&scene_shader(false), "ViewUniforms");
+        assert_eq!(span, size_of::<ViewUniforms>());
+    }
 }

@@ -1335,6 +1335,7 @@ fn empty_scene() -> Scene {
         textures: Vec::new(),
         reflectors: Vec::new(),
         views: Vec::new(),
+        lights: Vec::new(),
     }
 }
 
