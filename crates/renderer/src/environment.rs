@@ -401,25 +401,9 @@ mod tests {
 
     #[test]
     fn background_uniforms_match_the_wgsl() {
-        let module = naga::front::wgsl::parse_str(&background_shader()).expect("parses");
-        let mut validator = naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::all(),
-        );
-        validator.validate(&module).expect("validates");
-        let (_, ty) = module
-            .types
-            .iter()
-            .find(|(_, t)| t.name.as_deref() == Some("BackgroundUniforms"))
-            .expect("BackgroundUniforms");
-        let naga::TypeInner::Struct { members, span } = &ty.inner else {
-            panic!("not a struct");
-        };
-        assert_eq!(*span as usize, size_of::<BackgroundUniforms>());
-        let offsets: Vec<(String, u32)> = members
-            .iter()
-            .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
-            .collect();
+        let (size, offsets) =
+            crate::lighting::wgsl_layout(&background_shader(), "BackgroundUniforms");
+        assert_eq!(size, size_of::<BackgroundUniforms>());
         assert_eq!(
             offsets,
             [
