@@ -25,6 +25,9 @@ pub enum Command {
     /// attenuation planes for a view, and the plane-fit error against the plane count, as PNG + CSV.
     ///
     /// Example: glossy figures --out-dir figures --view paper --planes 32
+    ///
+    /// With --readme, every README picture from today's defaults instead:
+    ///   glossy figures --readme --out-dir docs/images
     Figures(FiguresArgs),
     /// Re-render the paper's image figures 10 to 15 (no reflection, mirror, textured floor,
     /// parallel planes without Fresnel, tilted planes, another view) as PNGs, with a progress bar.
@@ -415,6 +418,15 @@ pub struct FiguresArgs {
     /// Folder for the PNG charts and CSV tables (created if missing; files in it are replaced).
     #[arg(long)]
     pub out_dir: std::path::PathBuf,
+    /// Instead of the plots: render every picture of the README from today's defaults into
+    /// --out-dir (`--out-dir docs/images` refreshes them; scripts/figures adds the Bevy, viewer
+    /// and web pictures). Takes no scene, view or model flag.
+    #[arg(long)]
+    pub readme: bool,
+    /// With --readme: the shared assets folder (glTF models, HDR maps); pictures that need a
+    /// file absent there are skipped with a note.
+    #[arg(long, requires = "readme", default_value = "../shared")]
+    pub shared: std::path::PathBuf,
     /// Scene and view (for figure 7 and the fit error: the view's eye height above the floor) and
     /// the model: --alpha-deg, --ior (figures 5 and 6 too), --fade-rate, --fresnel, --planes,
     /// --orientation. Rendering flags (--mode, --shading, --backend, ...) are ignored.

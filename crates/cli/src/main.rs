@@ -5,6 +5,7 @@ mod bench;
 mod export;
 mod figures;
 mod paper_figures;
+mod readme_pictures;
 mod render;
 mod scene_args;
 mod view;
@@ -15,6 +16,7 @@ fn main() -> std::process::ExitCode {
     let cli = args::Cli::parse();
     let result = match cli.command {
         args::Command::Render(args) => render::run(&args),
+        args::Command::Figures(args) if args.readme => readme_pictures::run(&args),
         args::Command::Figures(args) => figures::run(&args),
         args::Command::Export(args) => export::run(&args),
         args::Command::PaperFigures(args) => paper_figures::run(&args),
