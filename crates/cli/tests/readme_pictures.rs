@@ -6,6 +6,7 @@
 //! The pictures that read `../shared` are skipped with a message where it is absent.
 
 mod common;
+#[allow(dead_code)]
 #[path = "../../reflect/tests/support/golden.rs"]
 mod golden;
 
