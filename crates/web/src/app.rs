@@ -9,7 +9,7 @@
 //! may change a setting while a frame is in flight.
 
 use crate::config::{BackendPref, PageConfig};
-use crate::scene::{self, LoadedScene};
+use crate::scene::{self, LoadedScene, PageFile};
 use glossy_renderer::blit::{Blit, BlitParams};
 use glossy_renderer::camera::{fly_speed_mps, Camera};
 use glossy_renderer::{camera_for_view, Gpu, GpuScene, Mode, Readback, Renderer, OFFSCREEN_FORMAT};
@@ -288,6 +288,40 @@ impl State {
     fn set_view(&mut self, view: &NamedView) {
         self.camera = Camera::from_view(view);
     }
+
+    /// Uploads a loaded glTF scene and makes it the page's, at its first view with its floor's
+    /// material; returns its notes, one per line. On an error the scene stays as it was.
+    fn show(&mut self, loaded: LoadedScene) -> Result<String, String> {
+        let pipelines = self.renderer.pipelines();
+        let mut gpu_scene =
+            GpuScene::new(&self.gpu.device, &self.gpu.queue, pipelines, &loaded.scene)
+                .map_err(|e| e.to_string())?;
+        // An open glTF scene reflects and shows the built-in studio, as `glossy render` does
+        // by default (docs/environment.md); the cathedral, closed, has none.
+        let studio = glossy_renderer::environment::studio();
+        let environment = glossy_renderer::environment::SceneEnvironment::new(
+            &self.gpu.device,
+            &self.gpu.queue,
+            self.renderer.glossy_reflector(),
+            &studio,
+            glossy_renderer::EnvironmentSettings::default(),
+            glossy_renderer::environment::Background::Environment,
+        )
+        .map_err(|e| e.to_string())?;
+        gpu_scene.set_environment(Some(environment));
+        let view = loaded
+            .scene
+            .views
+            .first()
+            .cloned()
+            .ok_or_else(|| format!("{}: the scene has no view", loaded.scene.name))?;
+        self.config.glossy = scene::with_floor_material(self.config.glossy, &loaded.scene);
+        self.config.view = view.name.clone();
+        self.set_view(&view);
+        self.scene = loaded.scene;
+        self.gpu_scene = gpu_scene;
+        Ok(loaded.notes.join("\n"))
+    }
 }
 
 /// Waits, yielding to the browser, until `done` holds a value; polls the device between
@@ -479,46 +513,36 @@ impl App {
         Ok(())
     }
 
-    /// Replaces the scene by the glTF or GLB file `name` with `bytes`; returns its notes, one
-    /// per line. On an error (which names the file and the problem) the scene stays as it was.
-    #[wasm_bindgen(js_name = loadGltf)]
-    pub fn load_gltf(&self, name: &str, bytes: &[u8]) -> Result<String, JsValue> {
+    /// Replaces the scene by the glTF or GLB file among the files opened or dropped together
+    /// (`paths[i]` relative to the folder dropped, or the file's name; `contents[i]` its bytes
+    /// as a `Uint8Array`), a `.gltf`'s buffers and images taken from the others; returns its
+    /// notes, one per line. On an error (which names the file and the problem) the scene stays
+    /// as it was.
+    #[wasm_bindgen(js_name = loadFiles)]
+    pub fn load_files(
+        &self,
+        paths: Vec<String>,
+        contents: js_sys::Array,
+    ) -> Result<String, JsValue> {
+        if paths.len() != contents.length() as usize {
+            return Err(js_error(format!(
+                "loadFiles: {} paths for {} contents",
+                paths.len(),
+                contents.length()
+            )));
+        }
+        let files: Vec<PageFile> = paths
+            .into_iter()
+            .zip(contents.iter())
+            .map(|(path, bytes)| PageFile {
+                path,
+                bytes: js_sys::Uint8Array::new(&bytes).to_vec(),
+            })
+            .collect();
         let mut state = self.state.borrow_mut();
         let limits = adapter_limits(&state.gpu);
-        let loaded = scene::gltf_from_bytes(name, bytes, &limits).map_err(js_error)?;
-        let mut gpu_scene = GpuScene::new(
-            &state.gpu.device,
-            &state.gpu.queue,
-            state.renderer.pipelines(),
-            &loaded.scene,
-        )
-        .map_err(js_error)?;
-        // An open glTF scene reflects and shows the built-in studio, as `glossy render` does
-        // by default (docs/environment.md); the cathedral, closed, has none.
-        let studio = glossy_renderer::environment::studio();
-        let environment = glossy_renderer::environment::SceneEnvironment::new(
-            &state.gpu.device,
-            &state.gpu.queue,
-            state.renderer.glossy_reflector(),
-            &studio,
-            glossy_renderer::EnvironmentSettings::default(),
-            glossy_renderer::environment::Background::Environment,
-        )
-        .map_err(js_error)?;
-        gpu_scene.set_environment(Some(environment));
-        let view = loaded
-            .scene
-            .views
-            .first()
-            .cloned()
-            .ok_or_else(|| js_error(format!("{name}: the scene has no view")))?;
-        let glossy = scene::with_floor_material(state.config.glossy, &loaded.scene);
-        state.config.glossy = glossy;
-        state.config.view = view.name.clone();
-        state.set_view(&view);
-        state.scene = loaded.scene;
-        state.gpu_scene = gpu_scene;
-        Ok(loaded.notes.join("\n"))
+        let loaded = scene::gltf_from_files(&files, &limits).map_err(js_error)?;
+        state.show(loaded).map_err(js_error)
     }
 
     /// Renders one frame onto the canvas: a `Promise` of its time in milliseconds, from the

@@ -13,6 +13,9 @@
 //   bad-gltf    a broken .gltf given to the file input: the error is shown in the page, and the
 //               next frame renders (its picture written for comparison with the one before).
 //   good-gltf   a valid embedded .gltf: loaded, its notes shown, a different picture rendered.
+//   three-file-gltf  a .gltf with its .bin and a green PNG texture as separate files, given to
+//               the file input together: loaded, and the picture (judged by scripts/web-test)
+//               shows the green textured panel.
 //   modes-webgpu, modes-webgl2: every mode (and the paper model, and another view) at 160x128
 //               renders one frame on each API (one browser each, a page per setting).
 //   bench       (--bench N) N frames on WebGPU for the frame time (not a pass/fail check).
@@ -21,6 +24,7 @@
 // "glossy: done". Writes OUT/CASE.png, OUT/CASE-after.png, OUT/browser.json.
 import { createRequire } from 'node:module';
 import { createServer } from 'node:http';
+import { deflateSync } from 'node:zlib';
 import { readFile, writeFile, mkdir } from 'node:fs/promises';
 import { extname, join, normalize } from 'node:path';
 
@@ -134,6 +138,86 @@ function goodGltf() {
   });
 }
 
+// A PNG of `width` x `height` pixels of one RGBA colour (node has zlib but no image encoder).
+function solidPng(width, height, rgba) {
+  const crcTable = Array.from({ length: 256 }, (_, n) => {
+    let c = n;
+    for (let k = 0; k < 8; k++) c = c & 1 ? 0xedb88320 ^ (c >>> 1) : c >>> 1;
+    return c >>> 0;
+  });
+  const crc32 = (bytes) => {
+    let c = 0xffffffff;
+    for (const b of bytes) c = crcTable[(c ^ b) & 0xff] ^ (c >>> 8);
+    return (c ^ 0xffffffff) >>> 0;
+  };
+  const chunk = (type, data) => {
+    const body = Buffer.concat([Buffer.from(type, 'ascii'), data]);
+    const length = Buffer.alloc(4);
+    length.writeUInt32BE(data.length);
+    const crc = Buffer.alloc(4);
+    crc.writeUInt32BE(crc32(body));
+    return Buffer.concat([length, body, crc]);
+  };
+  const header = Buffer.alloc(13);
+  header.writeUInt32BE(width, 0);
+  header.writeUInt32BE(height, 4);
+  header.set([8, 6, 0, 0, 0], 8); // 8-bit RGBA, no interlace
+  const row = Buffer.concat([Buffer.from([0]), Buffer.from(Array(width).fill(rgba).flat())]);
+  const pixels = Buffer.concat(Array(height).fill(row));
+  return Buffer.concat([
+    Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]),
+    chunk('IHDR', header), chunk('IDAT', deflateSync(pixels)), chunk('IEND', Buffer.alloc(0)),
+  ]);
+}
+
+// A .gltf in three files: a 4 m floor quad (grey) and a 1.6 m panel standing on it, textured
+// with a separate green PNG; positions, UVs and indices in a separate .bin. The URIs are
+// relative, the image's percent-encoded, as exporters write them.
+function threeFileGltf() {
+  const positions = new Float32Array([
+    -2, 0, -2, 2, 0, -2, 2, 0, 2, -2, 0, 2, // floor
+    -0.8, 0, 0, 0.8, 0, 0, 0.8, 1.6, 0, -0.8, 1.6, 0, // panel
+  ]);
+  const uvs = new Float32Array([0, 0, 1, 0, 1, 1, 0, 1, 0, 1, 1, 1, 1, 0, 0, 0]);
+  const indices = new Uint16Array([0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7]);
+  const bin = Buffer.concat([Buffer.from(positions.buffer), Buffer.from(uvs.buffer), Buffer.from(indices.buffer)]);
+  const json = JSON.stringify({
+    asset: { version: '2.0' },
+    buffers: [{ byteLength: bin.length, uri: 'three.bin' }],
+    bufferViews: [
+      { buffer: 0, byteOffset: 0, byteLength: positions.byteLength },
+      { buffer: 0, byteOffset: positions.byteLength, byteLength: uvs.byteLength },
+      { buffer: 0, byteOffset: positions.byteLength + uvs.byteLength, byteLength: indices.byteLength },
+    ],
+    accessors: [
+      { bufferView: 0, componentType: 5126, count: 4, type: 'VEC3', min: [-2, 0, -2], max: [2, 0, 2] },
+      { bufferView: 0, byteOffset: 48, componentType: 5126, count: 4, type: 'VEC3', min: [-0.8, 0, 0], max: [0.8, 1.6, 0] },
+      { bufferView: 1, componentType: 5126, count: 4, type: 'VEC2' },
+      { bufferView: 1, byteOffset: 32, componentType: 5126, count: 4, type: 'VEC2' },
+      { bufferView: 2, componentType: 5123, count: 6, type: 'SCALAR' },
+      { bufferView: 2, byteOffset: 12, componentType: 5123, count: 6, type: 'SCALAR' },
+    ],
+    images: [{ uri: 'green%20panel.png' }],
+    textures: [{ source: 0 }],
+    materials: [
+      { pbrMetallicRoughness: { baseColorFactor: [0.5, 0.5, 0.5, 1], roughnessFactor: 0.3 } },
+      { pbrMetallicRoughness: { baseColorTexture: { index: 0 }, metallicFactor: 0, roughnessFactor: 0.8 }, doubleSided: true },
+    ],
+    meshes: [
+      { primitives: [{ attributes: { POSITION: 0, TEXCOORD_0: 2 }, indices: 4, material: 0 }] },
+      { primitives: [{ attributes: { POSITION: 1, TEXCOORD_0: 3 }, indices: 5, material: 1 }] },
+    ],
+    nodes: [{ mesh: 0 }, { mesh: 1 }],
+    scenes: [{ nodes: [0, 1] }],
+    scene: 0,
+  });
+  return [
+    { name: 'three.gltf', mimeType: 'model/gltf+json', buffer: Buffer.from(json) },
+    { name: 'three.bin', mimeType: 'application/octet-stream', buffer: bin },
+    { name: 'green panel.png', mimeType: 'image/png', buffer: solidPng(4, 4, [20, 220, 40, 255]) },
+  ];
+}
+
 async function runCase(options, origin, spec) {
   const browser = await launch(options, spec.webgpu);
   const problems = [];
@@ -157,7 +241,9 @@ async function runCase(options, origin, spec) {
       problems.push(`rendered with ${stats.api}, expected ${spec.expectApi}`);
     }
     if (spec.file) {
-      await page.setInputFiles('#file', spec.file);
+      const files = Array.isArray(spec.file) ? spec.file : [spec.file];
+      const fileName = files[0].name;
+      await page.setInputFiles('#file', files);
       await page.waitForFunction(
         () => document.getElementById('message').textContent !== '' && document.title !== 'glossy: loading',
         null,
@@ -168,9 +254,9 @@ async function runCase(options, origin, spec) {
       report.messageIsError = await page.$eval('#message', (e) => e.classList.contains('error'));
       await savePng(page, join(options.out, `${spec.name}-after.png`));
       const ok = spec.expectError
-        ? report.messageIsError && report.message.includes(spec.file.name)
-        : !report.messageIsError && report.message.startsWith(`loaded ${spec.file.name}`);
-      if (!ok) problems.push(`unexpected message after loading ${spec.file.name}: ${report.message}`);
+        ? report.messageIsError && report.message.includes(fileName)
+        : !report.messageIsError && report.message.startsWith(`loaded ${fileName}`);
+      if (!ok) problems.push(`unexpected message after loading ${fileName}: ${report.message}`);
     }
     return report;
   } catch (error) {
@@ -234,6 +320,7 @@ async function main() {
       name: 'good-gltf', query: small, webgpu: true, timeoutMs, expectError: false,
       file: { name: 'good.gltf', mimeType: 'model/gltf+json', buffer: Buffer.from(goodGltf()) },
     },
+    { name: 'three-file-gltf', query: small, webgpu: true, timeoutMs, expectError: false, file: threeFileGltf() },
   ];
   if (options.bench > 0) {
     cases.push({ name: 'bench', query: `view=paper&mode=glossy&size=640x512&frames=${options.bench}`, webgpu: true, expectApi: 'webgpu', timeoutMs: 600_000 });

@@ -43,22 +43,55 @@ async function drawFrame(app) {
   throw new Error('the canvas gave no texture to draw into');
 }
 
-// A glTF or GLB file from the file input or a drop: an error is shown, and the scene stays.
-async function loadFile(app, file) {
+// The model among files opened together: the .gltf or .glb (else the first, for the error).
+function modelName(files) {
+  const model = files.find(({ path }) => /\.(gltf|glb)$/i.test(path)) || files[0];
+  return model ? model.path : 'nothing';
+}
+
+// Files from the file inputs or a drop, each { path, file }: a .gltf or .glb, and the .bin
+// and images a .gltf names (several files, or a folder). An error is shown, and the scene stays.
+async function loadFiles(app, files) {
   if (testMode) document.title = 'glossy: loading';
+  const name = modelName(files);
   try {
-    const bytes = new Uint8Array(await file.arrayBuffer());
-    const notes = app.loadGltf(file.name, bytes);
-    show(notes ? `loaded ${file.name}\n${notes}` : `loaded ${file.name}`, false);
+    const contents = await Promise.all(files.map(async ({ file }) => new Uint8Array(await file.arrayBuffer())));
+    const notes = app.loadFiles(files.map(({ path }) => path), contents);
+    show(notes ? `loaded ${name}\n${notes}` : `loaded ${name}`, false);
     fillPanel(app);
   } catch (error) {
-    show(`cannot load ${file.name}: ${text(error)}`, true);
+    show(`cannot load ${name}: ${text(error)}`, true);
   }
   if (testMode) {
     await drawFrame(app);
     result.textContent = await app.capture();
     if (!failed) document.title = 'glossy: done';
   }
+}
+
+// A dropped file or folder, recursively: { path, file } with the path under the drop.
+async function entryFiles(entry, out) {
+  if (entry.isFile) {
+    const file = await new Promise((resolve, reject) => entry.file(resolve, reject));
+    out.push({ path: entry.fullPath.replace(/^\//, ''), file });
+  } else if (entry.isDirectory) {
+    const reader = entry.createReader();
+    for (;;) {
+      const batch = await new Promise((resolve, reject) => reader.readEntries(resolve, reject));
+      if (batch.length === 0) break;
+      for (const child of batch) await entryFiles(child, out);
+    }
+  }
+}
+
+async function droppedFiles(transfer) {
+  const entries = [...transfer.items].map((item) => item.webkitGetAsEntry && item.webkitGetAsEntry());
+  if (entries.length === 0 || entries.some((entry) => !entry)) {
+    return [...transfer.files].map((file) => ({ path: file.name, file }));
+  }
+  const out = [];
+  for (const entry of entries) await entryFiles(entry, out);
+  return out;
 }
 
 function fillPanel(app) {
@@ -96,11 +129,15 @@ function setUpPanel(app) {
 }
 
 function setUpFiles(app) {
-  const input = document.getElementById('file');
-  input.addEventListener('change', () => {
-    if (input.files.length > 0) loadFile(app, input.files[0]);
-    input.value = '';
-  });
+  for (const id of ['file', 'folder']) {
+    const input = document.getElementById(id);
+    input.addEventListener('change', () => {
+      // A folder's files carry their path under it; single files only their name.
+      const files = [...input.files].map((file) => ({ path: file.webkitRelativePath || file.name, file }));
+      if (files.length > 0) loadFiles(app, files);
+      input.value = '';
+    });
+  }
   window.addEventListener('dragover', (event) => {
     event.preventDefault();
     document.body.classList.add('dragging');
@@ -109,8 +146,9 @@ function setUpFiles(app) {
   window.addEventListener('drop', (event) => {
     event.preventDefault();
     document.body.classList.remove('dragging');
-    const file = event.dataTransfer.files[0];
-    if (file) loadFile(app, file);
+    droppedFiles(event.dataTransfer).then((files) => {
+      if (files.length > 0) loadFiles(app, files);
+    }, (error) => show(`cannot read the dropped files: ${text(error)}`, true));
   });
 }
 
