@@ -14,7 +14,7 @@ use common::{errors, glossy, temp_dir};
 use golden::{failure_dir, flip_map};
 use std::path::{Path, PathBuf};
 
-/// Largest mean FLIP between a render and the committed picture. docs/ci.md has the
+/// Largest mean FLIP between a render and the committed picture. docs/figures.md has the
 /// measurements behind it (lavapipe): a rerun is byte-identical (0.0000), while the smallest
 /// default change measured, the GGX roughness 0.05 to 0.06, gives 0.0100 on the cathedral
 /// (0.04: 0.0105; the glTF environment's intensity 1 to 0.9: 0.127 on the Duck). Renders at
