@@ -7,6 +7,15 @@
 //! polls of the device (which the WebGL2 backend needs to run its callbacks; WebGPU's come by
 //! themselves). State sits behind `Rc<RefCell<_>>` borrowed only between awaits, so the panel
 //! may change a setting while a frame is in flight.
+//!
+//! A lost device (wgpu's device-lost callback, recorded by [`Gpu`]) is recovered as the viewer
+//! recovers it: the next frame drops everything made on the old device, the canvas's surface
+//! first, opens a new one of the same API on the same canvas and rebuilds the surface,
+//! pipelines, scene upload (and a glTF scene's studio environment) and frame target, keeping the
+//! scene, camera and every setting; the note `device lost at frame N (reason), recreated` goes to
+//! the page and the console. A device lost again within [`LOST_AGAIN_FRAMES`] frames of being
+//! recreated ends the page with an error. `loseDevice()` (and `lose=N` in the test mode) calls
+//! `GPUDevice.destroy()` for the tests.
 
 use crate::config::{BackendPref, PageConfig};
 use crate::scene::{self, LoadedScene, PageFile};
@@ -22,6 +31,13 @@ use wasm_bindgen_futures::{future_to_promise, JsFuture};
 
 /// Radians of orbit per pixel dragged.
 const ORBIT_RAD_PER_PX: f32 = 0.005;
+
+/// A device lost again within this many frames of being recreated is not usable: the page
+/// stops with an error instead of recreating it forever (the viewer's rule).
+const LOST_AGAIN_FRAMES: u32 = 3;
+
+/// How long [`App::lose_device`] waits for wgpu to report the destroyed device lost.
+const LOSS_REPORT_TIMEOUT_MS: f64 = 10_000.0;
 
 fn js_error(message: impl std::fmt::Display) -> JsValue {
     JsError::new(&message.to_string()).into()
@@ -56,25 +72,43 @@ pub fn open(canvas: web_sys::HtmlCanvasElement, query: String) -> js_sys::Promis
 #[wasm_bindgen]
 pub struct App {
     state: Rc<RefCell<State>>,
-    device: wgpu::Device,
     /// `webgpu` or `webgl2`.
     api: &'static str,
 }
 
+/// What outlives a device: the canvas, the scene, the camera and the settings.
 struct State {
-    gpu: Gpu,
+    /// Everything made on the device; `None` only while a lost one is replaced (or after it
+    /// could not be).
+    gfx: Option<Gfx>,
+    canvas: web_sys::HtmlCanvasElement,
+    /// The API the page opened, which a recreated device keeps.
+    backend: BackendPref,
+    scene: Scene,
+    /// Whether the scene is lit by and reflects the studio environment (glTF files).
+    environment: bool,
+    config: PageConfig,
+    camera: Camera,
+    /// Frames completed on the GPU since the page opened.
+    frames_drawn: u32,
+    /// The frame at which the device was last recreated.
+    recreated_at: Option<u32>,
+    /// One note per recovered loss.
+    losses: Vec<String>,
+}
+
+/// Everything made on one device. Fields drop in order: the canvas's surface first, the device
+/// (in `gpu`) last.
+struct Gfx {
     surface: wgpu::Surface<'static>,
     surface_format: wgpu::TextureFormat,
     surface_size: [u32; 2],
-    canvas: web_sys::HtmlCanvasElement,
     renderer: Renderer,
     blit: Blit,
-    scene: Scene,
     gpu_scene: GpuScene,
-    config: PageConfig,
-    camera: Camera,
     /// The off-screen frame (as `glossy render` draws it) and its size.
     frame: Option<([u32; 2], wgpu::Texture, wgpu::TextureView)>,
+    gpu: Gpu,
 }
 
 /// Opens a device: WebGPU where the browser has an adapter (and the page did not ask for
@@ -122,6 +156,44 @@ impl App {
     async fn open(canvas: web_sys::HtmlCanvasElement, query: &str) -> Result<Self, String> {
         let config = PageConfig::from_query(query).map_err(|e| format!("URL: {e}"))?;
         let (gpu, surface, api) = open_gpu(&canvas, config.backend).await?;
+        let LoadedScene { mut scene, .. } = scene::cathedral().map_err(|e| e.to_string())?;
+        scene::fit(&mut scene, &adapter_limits(&gpu)).map_err(|e| e.to_string())?;
+        let gfx = Gfx::new(gpu, surface, &config, &scene, false)?;
+        let view = scene.view(&config.view).map_err(|e| e.to_string())?;
+        let camera = Camera::from_view(view);
+        let backend = match api {
+            "webgpu" => BackendPref::WebGpu,
+            _ => BackendPref::WebGl2,
+        };
+        let state = State {
+            gfx: Some(gfx),
+            canvas,
+            backend,
+            scene,
+            environment: false,
+            config,
+            camera,
+            frames_drawn: 0,
+            recreated_at: None,
+            losses: Vec::new(),
+        };
+        Ok(Self {
+            state: Rc::new(RefCell::new(state)),
+            api,
+        })
+    }
+}
+
+impl Gfx {
+    /// The pipelines, the canvas's format, and `scene` uploaded (with the studio environment
+    /// where `environment`), on a device just opened.
+    fn new(
+        gpu: Gpu,
+        surface: wgpu::Surface<'static>,
+        config: &PageConfig,
+        scene: &Scene,
+        environment: bool,
+    ) -> Result<Self, String> {
         let caps = surface.get_capabilities(&gpu.adapter);
         // An sRGB format where there is one, else the blit encodes sRGB itself.
         let surface_format = caps
@@ -138,33 +210,45 @@ impl App {
         )
         .map_err(|e| e.to_string())?;
         let blit = Blit::new(&gpu.device, surface_format, "frame to canvas");
-        let LoadedScene { mut scene, .. } = scene::cathedral().map_err(|e| e.to_string())?;
-        scene::fit(&mut scene, &adapter_limits(&gpu)).map_err(|e| e.to_string())?;
-        let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), &scene)
-            .map_err(|e| e.to_string())?;
-        let view = scene.view(&config.view).map_err(|e| e.to_string())?;
-        let camera = Camera::from_view(view);
-        let device = gpu.device.clone();
-        let state = State {
-            gpu,
+        let gpu_scene = upload(&gpu, &renderer, scene, environment)?;
+        Ok(Self {
             surface,
             surface_format,
             surface_size: [0, 0],
-            canvas,
             renderer,
             blit,
-            scene,
             gpu_scene,
-            config,
-            camera,
             frame: None,
-        };
-        Ok(Self {
-            state: Rc::new(RefCell::new(state)),
-            device,
-            api,
+            gpu,
         })
     }
+}
+
+/// `scene` on the device; an open glTF scene (`environment`) reflects and shows the built-in
+/// studio, as `glossy render` does by default (docs/environment.md); the cathedral, closed,
+/// has none.
+fn upload(
+    gpu: &Gpu,
+    renderer: &Renderer,
+    scene: &Scene,
+    environment: bool,
+) -> Result<GpuScene, String> {
+    let mut gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), scene)
+        .map_err(|e| e.to_string())?;
+    if environment {
+        let studio = glossy_renderer::environment::studio();
+        let environment = glossy_renderer::environment::SceneEnvironment::new(
+            &gpu.device,
+            &gpu.queue,
+            renderer.glossy_reflector(),
+            &studio,
+            glossy_renderer::EnvironmentSettings::default(),
+            glossy_renderer::environment::Background::Environment,
+        )
+        .map_err(|e| e.to_string())?;
+        gpu_scene.set_environment(Some(environment));
+    }
+    Ok(gpu_scene)
 }
 
 fn adapter_limits(gpu: &Gpu) -> SceneLimits {
@@ -176,24 +260,24 @@ fn adapter_limits(gpu: &Gpu) -> SceneLimits {
     }
 }
 
-impl State {
+impl Gfx {
     /// The frame's size: the test mode's, else the canvas's on-screen size in device pixels.
-    fn frame_size(&self) -> [u32; 2] {
-        if let Some(size) = self.config.size_px {
+    fn frame_size(&self, config: &PageConfig, canvas: &web_sys::HtmlCanvasElement) -> [u32; 2] {
+        if let Some(size) = config.size_px {
             return size;
         }
         let ratio = web_sys::window().map_or(1.0, |w| w.device_pixel_ratio());
         let side = |css: i32| ((css.max(1) as f64 * ratio).round() as u32).max(1);
         let max = self.gpu.max_texture_side();
         [
-            side(self.canvas.client_width()).min(max),
-            side(self.canvas.client_height()).min(max),
+            side(canvas.client_width()).min(max),
+            side(canvas.client_height()).min(max),
         ]
     }
 
-    fn configure(&mut self, size: [u32; 2]) {
-        self.canvas.set_width(size[0]);
-        self.canvas.set_height(size[1]);
+    fn configure(&mut self, canvas: &web_sys::HtmlCanvasElement, size: [u32; 2]) {
+        canvas.set_width(size[0]);
+        canvas.set_height(size[1]);
         self.surface.configure(
             &self.gpu.device,
             &wgpu::SurfaceConfiguration {
@@ -222,43 +306,70 @@ impl State {
         self.frame = Some((size, texture, view.clone()));
         view
     }
+}
+
+impl State {
+    /// The device's objects, or the error that they are gone (a loss not recovered from).
+    fn gfx(&self) -> Result<&Gfx, String> {
+        self.gfx
+            .as_ref()
+            .ok_or_else(|| "the GPU device was lost and could not be recreated".to_owned())
+    }
+
+    /// Why the device was lost, once wgpu has said so.
+    fn lost(&self) -> Option<String> {
+        self.gfx.as_ref().and_then(|gfx| gfx.gpu.lost())
+    }
 
     /// Records and submits one frame onto the canvas; `false` where the canvas had no texture
-    /// to give this time (the frame is skipped, as a hidden tab's are).
+    /// to give this time (the frame is skipped, as a hidden tab's are) or the device is lost
+    /// (the next frame recreates it).
     fn render(&mut self) -> Result<bool, String> {
-        self.gpu.check_lost().map_err(|e| e.to_string())?;
-        let size = self.frame_size();
-        if size != self.surface_size {
-            self.configure(size);
+        let Self {
+            gfx,
+            canvas,
+            config,
+            camera,
+            ..
+        } = self;
+        let gfx = gfx
+            .as_mut()
+            .ok_or("the GPU device was lost and could not be recreated")?;
+        if gfx.gpu.lost().is_some() {
+            return Ok(false);
         }
-        let surface_texture = match self.surface.get_current_texture() {
+        let size = gfx.frame_size(config, canvas);
+        if size != gfx.surface_size {
+            gfx.configure(canvas, size);
+        }
+        let surface_texture = match gfx.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t)
             | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
             wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
                 return Ok(false)
             }
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.configure(size);
+                gfx.configure(canvas, size);
                 return Ok(false);
             }
             wgpu::CurrentSurfaceTexture::Validation => {
                 return Err("validation error while acquiring the canvas texture".into())
             }
         };
-        let frame_view = self.frame_target(size);
-        let camera = camera_for_view(&self.camera.to_view(), size);
-        let options = self.config.render_options();
-        let device = &self.gpu.device;
-        let queue = &self.gpu.queue;
+        let frame_view = gfx.frame_target(size);
+        let camera = camera_for_view(&camera.to_view(), size);
+        let options = config.render_options();
+        let device = &gfx.gpu.device;
+        let queue = &gfx.gpu.queue;
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("page frame"),
         });
-        self.renderer
+        gfx.renderer
             .render(
                 device,
                 queue,
                 &mut encoder,
-                &self.gpu_scene,
+                &gfx.gpu_scene,
                 &camera,
                 &frame_view,
                 size,
@@ -269,7 +380,7 @@ impl State {
         let canvas_view = surface_texture
             .texture
             .create_view(&wgpu::TextureViewDescriptor::default());
-        self.blit.record(
+        gfx.blit.record(
             device,
             queue,
             &mut encoder,
@@ -292,23 +403,8 @@ impl State {
     /// Uploads a loaded glTF scene and makes it the page's, at its first view with its floor's
     /// material; returns its notes, one per line. On an error the scene stays as it was.
     fn show(&mut self, loaded: LoadedScene) -> Result<String, String> {
-        let pipelines = self.renderer.pipelines();
-        let mut gpu_scene =
-            GpuScene::new(&self.gpu.device, &self.gpu.queue, pipelines, &loaded.scene)
-                .map_err(|e| e.to_string())?;
-        // An open glTF scene reflects and shows the built-in studio, as `glossy render` does
-        // by default (docs/environment.md); the cathedral, closed, has none.
-        let studio = glossy_renderer::environment::studio();
-        let environment = glossy_renderer::environment::SceneEnvironment::new(
-            &self.gpu.device,
-            &self.gpu.queue,
-            self.renderer.glossy_reflector(),
-            &studio,
-            glossy_renderer::EnvironmentSettings::default(),
-            glossy_renderer::environment::Background::Environment,
-        )
-        .map_err(|e| e.to_string())?;
-        gpu_scene.set_environment(Some(environment));
+        let gfx = self.gfx()?;
+        let gpu_scene = upload(&gfx.gpu, &gfx.renderer, &loaded.scene, true)?;
         let view = loaded
             .scene
             .views
@@ -319,18 +415,66 @@ impl State {
         self.config.view = view.name.clone();
         self.set_view(&view);
         self.scene = loaded.scene;
-        self.gpu_scene = gpu_scene;
+        self.environment = true;
+        if let Some(gfx) = self.gfx.as_mut() {
+            gfx.gpu_scene = gpu_scene;
+        }
         Ok(loaded.notes.join("\n"))
     }
 }
 
-/// Waits, yielding to the browser, until `done` holds a value; polls the device between
-/// yields (the WebGL2 backend runs its callbacks there; on WebGPU it does nothing).
-async fn wait_for<T>(device: &wgpu::Device, done: &Arc<Mutex<Option<T>>>) -> Result<T, String> {
+/// Replaces everything made on the lost device, keeping the canvas, scene, camera and
+/// settings (see the module's docs); an error where it is lost again too soon or cannot be
+/// recreated.
+async fn recover(state: &Rc<RefCell<State>>, reason: &str) -> Result<(), String> {
+    let (canvas, backend, frame) = {
+        let mut state = state.borrow_mut();
+        let frame = state.frames_drawn;
+        if let Some(at) = state.recreated_at {
+            if frame - at < LOST_AGAIN_FRAMES {
+                return Err(format!(
+                    "the GPU device was lost again at frame {frame} ({reason}), {} frame(s) \
+                     after being recreated",
+                    frame - at
+                ));
+            }
+        }
+        // Everything made on the old device goes first, the canvas's surface before the device.
+        state.gfx = None;
+        (state.canvas.clone(), state.backend, frame)
+    };
+    let cannot = |e: String| {
+        format!(
+            "the GPU device was lost at frame {frame} ({reason}) and could not be recreated: {e}"
+        )
+    };
+    let (gpu, surface, _) = open_gpu(&canvas, backend).await.map_err(cannot)?;
+    let mut state = state.borrow_mut();
+    let gfx =
+        Gfx::new(gpu, surface, &state.config, &state.scene, state.environment).map_err(cannot)?;
+    state.gfx = Some(gfx);
+    state.recreated_at = Some(frame);
+    let note = format!("device lost at frame {frame} ({reason}), recreated");
+    web_sys::console::warn_1(&note.clone().into());
+    state.losses.push(note);
+    Ok(())
+}
+
+/// Waits, yielding to the browser, until `done` holds a value (`None` if the device is lost
+/// first); polls the device between yields (the WebGL2 backend runs its callbacks there; on
+/// WebGPU it does nothing).
+async fn wait_for<T>(
+    state: &Rc<RefCell<State>>,
+    device: &wgpu::Device,
+    done: &Arc<Mutex<Option<T>>>,
+) -> Result<Option<T>, String> {
     loop {
         let _ = device.poll(wgpu::PollType::Poll);
         if let Some(value) = done.lock().map_err(|e| e.to_string())?.take() {
-            return Ok(value);
+            return Ok(Some(value));
+        }
+        if state.borrow().lost().is_some() {
+            return Ok(None);
         }
         yield_to_browser().await?;
     }
@@ -367,7 +511,10 @@ impl App {
     #[wasm_bindgen(getter)]
     pub fn adapter(&self) -> String {
         let state = self.state.borrow();
-        let info = &state.gpu.info;
+        let Ok(gfx) = state.gfx() else {
+            return String::new();
+        };
+        let info = &gfx.gpu.info;
         // Browsers may withhold the adapter's name (WebGPU's adapter info is opt-in).
         let name = match info.name.trim() {
             "" => "unnamed adapter",
@@ -382,9 +529,11 @@ impl App {
     /// How the mirrored pass clips below the floor: `clip-distances` or `oblique-near-plane`.
     #[wasm_bindgen(getter, js_name = clipMethod)]
     pub fn clip_method(&self) -> String {
-        match self.state.borrow().renderer.pipelines().clip_method() {
-            glossy_reflect::ClipMethod::ClipDistance => "clip-distances".into(),
-            glossy_reflect::ClipMethod::ObliqueNearPlane => "oblique-near-plane".into(),
+        let state = self.state.borrow();
+        match state.gfx().map(|g| g.renderer.pipelines().clip_method()) {
+            Ok(glossy_reflect::ClipMethod::ClipDistance) => "clip-distances".into(),
+            Ok(glossy_reflect::ClipMethod::ObliqueNearPlane) => "oblique-near-plane".into(),
+            Err(_) => String::new(),
         }
     }
 
@@ -392,18 +541,22 @@ impl App {
     /// blending and filtering).
     #[wasm_bindgen(getter, js_name = reflectionFormat)]
     pub fn reflection_format(&self) -> String {
-        format!(
-            "{:?}",
-            self.state.borrow().renderer.reflection_color_format()
-        )
+        let state = self.state.borrow();
+        state.gfx().map_or(String::new(), |g| {
+            format!("{:?}", g.renderer.reflection_color_format())
+        })
     }
 
     /// Whether the device has timestamp queries.
     #[wasm_bindgen(getter)]
     pub fn timestamps(&self) -> bool {
-        self.device
-            .features()
-            .contains(wgpu::Features::TIMESTAMP_QUERY)
+        let state = self.state.borrow();
+        state.gfx().is_ok_and(|g| {
+            g.gpu
+                .device
+                .features()
+                .contains(wgpu::Features::TIMESTAMP_QUERY)
+        })
     }
 
     /// Test mode: the frame count of the URL (0 outside the test mode).
@@ -540,23 +693,29 @@ impl App {
             })
             .collect();
         let mut state = self.state.borrow_mut();
-        let limits = adapter_limits(&state.gpu);
+        let limits = adapter_limits(&state.gfx().map_err(js_error)?.gpu);
         let loaded = scene::gltf_from_files(&files, &limits).map_err(js_error)?;
         state.show(loaded).map_err(js_error)
     }
 
     /// Renders one frame onto the canvas: a `Promise` of its time in milliseconds, from the
-    /// start of recording to the GPU's completion (`null` where the canvas skipped it).
+    /// start of recording to the GPU's completion (`null` where the canvas skipped it or the
+    /// device was lost during it). A device lost before is recreated first (the module's docs).
     pub fn frame(&self) -> js_sys::Promise {
         let state = self.state.clone();
-        let device = self.device.clone();
         future_to_promise(async move {
+            let lost = state.borrow().lost();
+            if let Some(reason) = lost {
+                recover(&state, &reason).await.map_err(js_error)?;
+            }
             let start = now_ms();
-            let (drawn, queue) = {
+            let (drawn, gpu) = {
                 let mut state = state.borrow_mut();
                 let drawn = state.render().map_err(js_error)?;
-                (drawn, state.gpu.queue.clone())
+                let gpu = state.gfx().map_err(js_error)?;
+                (drawn, (gpu.gpu.device.clone(), gpu.gpu.queue.clone()))
             };
+            let (device, queue) = gpu;
             if !drawn {
                 return Ok(JsValue::NULL);
             }
@@ -567,8 +726,14 @@ impl App {
                     *slot = Some(());
                 }
             });
-            wait_for(&device, &done).await.map_err(js_error)?;
-            state.borrow().gpu.check_lost().map_err(js_error)?;
+            if wait_for(&state, &device, &done)
+                .await
+                .map_err(js_error)?
+                .is_none()
+            {
+                return Ok(JsValue::NULL);
+            }
+            state.borrow_mut().frames_drawn += 1;
             Ok(JsValue::from_f64(now_ms() - start))
         })
     }
@@ -576,24 +741,21 @@ impl App {
     /// The last frame as a `data:image/png;base64,...` URL: a `Promise` of the string.
     pub fn capture(&self) -> js_sys::Promise {
         let state = self.state.clone();
-        let device = self.device.clone();
         future_to_promise(async move {
-            let readback = {
+            let (readback, device) = {
                 let state = state.borrow();
-                let (size, texture, _) = state
+                let gfx = state.gfx().map_err(js_error)?;
+                let (size, texture, _) = gfx
                     .frame
                     .as_ref()
                     .ok_or_else(|| js_error("no frame has been rendered yet"))?;
-                let mut encoder =
-                    state
-                        .gpu
-                        .device
-                        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                            label: Some("page capture"),
-                        });
-                let readback = Readback::record(&state.gpu.device, &mut encoder, texture, *size);
-                state.gpu.queue.submit([encoder.finish()]);
-                readback
+                let device = &gfx.gpu.device;
+                let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("page capture"),
+                });
+                let readback = Readback::record(device, &mut encoder, texture, *size);
+                gfx.gpu.queue.submit([encoder.finish()]);
+                (readback, device.clone())
             };
             let done = Arc::new(Mutex::new(None));
             let signal = done.clone();
@@ -604,13 +766,50 @@ impl App {
                         *slot = Some(result);
                     }
                 });
-            wait_for(&device, &done)
+            wait_for(&state, &device, &done)
                 .await
                 .map_err(js_error)?
+                .ok_or_else(|| js_error("the GPU device was lost before the frame was read"))?
                 .map_err(js_error)?;
             let image = readback.to_image().map_err(js_error)?;
             let url = crate::png_data_url(&image).map_err(js_error)?;
             Ok(JsValue::from_str(&url))
         })
+    }
+
+    /// For tests: destroys the device (`GPUDevice.destroy()`), as a driver reset would lose
+    /// it; a `Promise` resolved once wgpu has reported the loss, so that the next frame
+    /// recreates everything.
+    #[wasm_bindgen(js_name = loseDevice)]
+    pub fn lose_device(&self) -> js_sys::Promise {
+        let state = self.state.clone();
+        future_to_promise(async move {
+            let device = state.borrow().gfx().map_err(js_error)?.gpu.device.clone();
+            device.destroy();
+            let deadline = now_ms() + LOSS_REPORT_TIMEOUT_MS;
+            while state.borrow().lost().is_none() {
+                if now_ms() > deadline {
+                    return Err(js_error(format!(
+                        "the destroyed device was not reported lost within {} s",
+                        LOSS_REPORT_TIMEOUT_MS / 1000.0
+                    )));
+                }
+                let _ = device.poll(wgpu::PollType::Poll);
+                yield_to_browser().await.map_err(js_error)?;
+            }
+            Ok(JsValue::UNDEFINED)
+        })
+    }
+
+    /// One note per lost device recovered from (`device lost at frame N (reason), recreated`).
+    #[wasm_bindgen(getter)]
+    pub fn losses(&self) -> Vec<String> {
+        self.state.borrow().losses.clone()
+    }
+
+    /// Test mode: destroy the device after this many frames (`lose` in the URL; 0: never).
+    #[wasm_bindgen(getter, js_name = loseAfter)]
+    pub fn lose_after(&self) -> u32 {
+        self.state.borrow().config.lose_after.unwrap_or(0)
     }
 }

@@ -66,7 +66,7 @@ impl BackendPref {
 }
 
 /// The keys the page knows, in the order of the docs.
-pub const KEYS: [&str; 10] = [
+pub const KEYS: [&str; 11] = [
     "view",
     "mode",
     "model",
@@ -77,6 +77,7 @@ pub const KEYS: [&str; 10] = [
     "scale",
     "size",
     "frames",
+    "lose",
 ];
 
 /// The key that picks the backend; read once, when the page opens its device.
@@ -95,6 +96,9 @@ pub struct PageConfig {
     pub size_px: Option<[u32; 2]>,
     /// Test mode: render this many frames, then publish the last (else render continuously).
     pub frames: Option<u32>,
+    /// Test mode: destroy the GPU device after this many frames (fewer than `frames`), so
+    /// that the next frame recovers from the loss.
+    pub lose_after: Option<u32>,
     /// Which browser API to render with.
     pub backend: BackendPref,
 }
@@ -110,6 +114,7 @@ impl Default for PageConfig {
             },
             size_px: None,
             frames: None,
+            lose_after: None,
             backend: BackendPref::Auto,
         }
     }
@@ -125,6 +130,15 @@ impl PageConfig {
             }
             let (key, value) = pair.split_once('=').unwrap_or((pair, ""));
             config.apply(&percent_decode(key), &percent_decode(value))?;
+        }
+        if let Some(lose) = config.lose_after {
+            // The loss must leave a frame to recover in.
+            if config.frames.is_none_or(|frames| lose >= frames) {
+                return Err(bad(
+                    "lose",
+                    format!("`{lose}` must be below `frames` (the test mode's frame count)"),
+                ));
+            }
         }
         Ok(config)
     }
@@ -183,6 +197,14 @@ impl PageConfig {
                         bad("frames", format!("`{value}` is not in 1..={MAX_FRAMES}"))
                     })?;
                 self.frames = Some(frames);
+            }
+            "lose" => {
+                let lose = value
+                    .parse::<u32>()
+                    .ok()
+                    .filter(|n| (1..MAX_FRAMES).contains(n))
+                    .ok_or_else(|| bad("lose", format!("`{value}` is not in 1..{MAX_FRAMES}")))?;
+                self.lose_after = Some(lose);
             }
             BACKEND_KEY => {
                 self.backend = BackendPref::ALL
@@ -347,6 +369,8 @@ mod tests {
             ("size", "640"),
             ("size", "0x10"),
             ("frames", "0"),
+            ("lose", "0"),
+            ("lose", "soon"),
             ("mode", "shiny"),
             ("model", "phong"),
             ("backend", "vulkan"),
@@ -360,6 +384,16 @@ mod tests {
             PageConfig::from_query("colour=red"),
             Err(ConfigError::UnknownKey { .. })
         ));
+    }
+
+    #[test]
+    fn a_device_loss_needs_a_frame_after_it() {
+        let config = PageConfig::from_query("frames=3&lose=1").unwrap();
+        assert_eq!(config.lose_after, Some(1));
+        for query in ["frames=3&lose=3", "lose=1", "lose=2&frames=2"] {
+            let error = PageConfig::from_query(query).unwrap_err();
+            assert!(error.to_string().contains("lose"), "{query}: {error}");
+        }
     }
 
     #[test]

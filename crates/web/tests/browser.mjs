@@ -16,6 +16,9 @@
 //   three-file-gltf  a .gltf with its .bin and a green PNG texture as separate files, given to
 //               the file input together: loaded, and the picture (judged by scripts/web-test)
 //               shows the green textured panel.
+//   device-loss  WebGPU's device destroyed after the first frame (lose=1): the page recreates it,
+//               says so once, and its last frame (judged by scripts/web-test) equals the frame of
+//               a page that lost nothing.
 //   modes-webgpu, modes-webgl2: every mode (and the paper model, and another view) at 160x128
 //               renders one frame on each API (one browser each, a page per setting).
 //   bench       (--bench N) N frames on WebGPU for the frame time (not a pass/fail check).
@@ -179,7 +182,8 @@ function threeFileGltf() {
     -0.8, 0, 0, 0.8, 0, 0, 0.8, 1.6, 0, -0.8, 1.6, 0, // panel
   ]);
   const uvs = new Float32Array([0, 0, 1, 0, 1, 1, 0, 1, 0, 1, 1, 1, 1, 0, 0, 0]);
-  const indices = new Uint16Array([0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7]);
+  // Each mesh's indices count from its own accessor's first vertex.
+  const indices = new Uint16Array([0, 2, 1, 0, 3, 2, 0, 1, 2, 0, 2, 3]);
   const bin = Buffer.concat([Buffer.from(positions.buffer), Buffer.from(uvs.buffer), Buffer.from(indices.buffer)]);
   const json = JSON.stringify({
     asset: { version: '2.0' },
@@ -239,6 +243,12 @@ async function runCase(options, origin, spec) {
     const report = { name: spec.name, query: spec.query, wallMs, stats, warnings, problems };
     if (spec.expectApi && stats.api !== spec.expectApi) {
       problems.push(`rendered with ${stats.api}, expected ${spec.expectApi}`);
+    }
+    // One note per expected loss, each matching its pattern; none elsewhere.
+    const expected = spec.expectLosses || [];
+    const notes = stats.deviceLosses || [];
+    if (notes.length !== expected.length || !expected.every((pattern, i) => pattern.test(notes[i]))) {
+      problems.push(`device losses ${JSON.stringify(notes)}, expected ${expected.map(String).join(', ') || 'none'}`);
     }
     if (spec.file) {
       const files = Array.isArray(spec.file) ? spec.file : [spec.file];
@@ -321,6 +331,10 @@ async function main() {
       file: { name: 'good.gltf', mimeType: 'model/gltf+json', buffer: Buffer.from(goodGltf()) },
     },
     { name: 'three-file-gltf', query: small, webgpu: true, timeoutMs, expectError: false, file: threeFileGltf() },
+    {
+      name: 'device-loss', query: 'view=paper&mode=glossy&size=320x256&frames=3&lose=1', webgpu: true,
+      expectApi: 'webgpu', timeoutMs, expectLosses: [/^device lost at frame 1 \(destroyed\b.*\), recreated$/],
+    },
   ];
   if (options.bench > 0) {
     cases.push({ name: 'bench', query: `view=paper&mode=glossy&size=640x512&frames=${options.bench}`, webgpu: true, expectApi: 'webgpu', timeoutMs: 600_000 });

@@ -194,12 +194,20 @@ async function interactive(app) {
   const time = document.getElementById('time');
   let last = performance.now();
   let smoothed = null;
+  let losses = 0;
   while (!failed) {
     await new Promise(requestAnimationFrame);
     const now = performance.now();
     fly((now - last) / 1000);
     last = now;
     const ms = await app.frame();
+    // A lost device was recreated: say so (the wasm has kept the scene and settings).
+    const notes = app.losses;
+    if (notes.length > losses) {
+      losses = notes.length;
+      show(notes[notes.length - 1], false);
+      fillPanel(app);
+    }
     if (ms === null) continue;
     smoothed = smoothed === null ? ms : 0.9 * smoothed + 0.1 * ms;
     time.textContent = `frame ${smoothed.toFixed(1)} ms (recording to GPU done)`;
@@ -217,6 +225,8 @@ async function test(app) {
     frameMs.push(await drawFrame(app));
     // performance.now() counts from the navigation's start: load to first frame.
     if (firstFrameMs === null) firstFrameMs = performance.now();
+    // lose=N: the device is destroyed after frame N; the next frame must recover.
+    if (app.loseAfter === i + 1) await app.loseDevice();
   }
   result.textContent = await app.capture();
   stats.textContent = JSON.stringify({
@@ -229,6 +239,7 @@ async function test(app) {
     height,
     loadToFirstFrameMs: firstFrameMs,
     frameMs,
+    deviceLosses: app.losses,
   });
   if (!failed) document.title = 'glossy: done';
 }
