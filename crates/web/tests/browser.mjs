@@ -16,6 +16,8 @@
 //   three-file-gltf  a .gltf with its .bin and a green PNG texture as separate files, given to
 //               the file input together: loaded, and the picture (judged by scripts/web-test)
 //               shows the green textured panel.
+//   folder-gltf  the same three files in a folder (the .bin and the PNG in subfolders), given to
+//               the folder input: the paths under the folder resolve the URIs; drawn the same.
 //   device-loss  WebGPU's device destroyed after the first frame (lose=1): the page recreates it,
 //               says so once, and its last frame (judged by scripts/web-test) equals the frame of
 //               a page that lost nothing.
@@ -28,7 +30,7 @@
 import { createRequire } from 'node:module';
 import { createServer } from 'node:http';
 import { deflateSync } from 'node:zlib';
-import { readFile, writeFile, mkdir } from 'node:fs/promises';
+import { readFile, writeFile, mkdir, rm } from 'node:fs/promises';
 import { extname, join, normalize } from 'node:path';
 
 function args() {
@@ -176,7 +178,7 @@ function solidPng(width, height, rgba) {
 // A .gltf in three files: a 4 m floor quad (grey) and a 1.6 m panel standing on it, textured
 // with a separate green PNG; positions, UVs and indices in a separate .bin. The URIs are
 // relative, the image's percent-encoded, as exporters write them.
-function threeFileGltf() {
+function threeFileGltf(binUri = 'three.bin', pngUri = 'green%20panel.png') {
   const positions = new Float32Array([
     -2, 0, -2, 2, 0, -2, 2, 0, 2, -2, 0, 2, // floor
     -0.8, 0, 0, 0.8, 0, 0, 0.8, 1.6, 0, -0.8, 1.6, 0, // panel
@@ -187,7 +189,7 @@ function threeFileGltf() {
   const bin = Buffer.concat([Buffer.from(positions.buffer), Buffer.from(uvs.buffer), Buffer.from(indices.buffer)]);
   const json = JSON.stringify({
     asset: { version: '2.0' },
-    buffers: [{ byteLength: bin.length, uri: 'three.bin' }],
+    buffers: [{ byteLength: bin.length, uri: binUri }],
     bufferViews: [
       { buffer: 0, byteOffset: 0, byteLength: positions.byteLength },
       { buffer: 0, byteOffset: positions.byteLength, byteLength: uvs.byteLength },
@@ -201,7 +203,7 @@ function threeFileGltf() {
       { bufferView: 2, componentType: 5123, count: 6, type: 'SCALAR' },
       { bufferView: 2, byteOffset: 12, componentType: 5123, count: 6, type: 'SCALAR' },
     ],
-    images: [{ uri: 'green%20panel.png' }],
+    images: [{ uri: pngUri }],
     textures: [{ source: 0 }],
     materials: [
       { pbrMetallicRoughness: { baseColorFactor: [0.5, 0.5, 0.5, 1], roughnessFactor: 0.3 } },
@@ -220,6 +222,19 @@ function threeFileGltf() {
     { name: 'three.bin', mimeType: 'application/octet-stream', buffer: bin },
     { name: 'green panel.png', mimeType: 'image/png', buffer: solidPng(4, 4, [20, 220, 40, 255]) },
   ];
+}
+
+// threeFileGltf's files as a folder on disk, `Model/` with the .bin and the image in subfolders
+// (the folder input takes a folder, not buffers); returns the folder.
+async function gltfFolder(out) {
+  const folder = join(out, 'folder-gltf', 'Model');
+  await rm(join(out, 'folder-gltf'), { recursive: true, force: true });
+  const [gltf, bin, png] = threeFileGltf('buffers/three.bin', './textures/green%20panel.png');
+  for (const [path, file] of [['three.gltf', gltf], ['buffers/three.bin', bin], ['textures/green panel.png', png]]) {
+    await mkdir(join(folder, path, '..'), { recursive: true });
+    await writeFile(join(folder, path), file.buffer);
+  }
+  return folder;
 }
 
 async function runCase(options, origin, spec) {
@@ -250,10 +265,11 @@ async function runCase(options, origin, spec) {
     if (notes.length !== expected.length || !expected.every((pattern, i) => pattern.test(notes[i]))) {
       problems.push(`device losses ${JSON.stringify(notes)}, expected ${expected.map(String).join(', ') || 'none'}`);
     }
-    if (spec.file) {
-      const files = Array.isArray(spec.file) ? spec.file : [spec.file];
-      const fileName = files[0].name;
-      await page.setInputFiles('#file', files);
+    if (spec.file || spec.folder) {
+      const files = spec.folder ? [] : [spec.file].flat();
+      const fileName = spec.folder ? spec.modelPath : files[0].name;
+      if (spec.folder) await page.setInputFiles('#folder', await gltfFolder(options.out));
+      else await page.setInputFiles('#file', files);
       await page.waitForFunction(
         () => document.getElementById('message').textContent !== '' && document.title !== 'glossy: loading',
         null,
@@ -331,6 +347,10 @@ async function main() {
       file: { name: 'good.gltf', mimeType: 'model/gltf+json', buffer: Buffer.from(goodGltf()) },
     },
     { name: 'three-file-gltf', query: small, webgpu: true, timeoutMs, expectError: false, file: threeFileGltf() },
+    {
+      name: 'folder-gltf', query: small, webgpu: true, timeoutMs, expectError: false, folder: true,
+      modelPath: 'Model/three.gltf',
+    },
     {
       name: 'device-loss', query: 'view=paper&mode=glossy&size=320x256&frames=3&lose=1', webgpu: true,
       expectApi: 'webgpu', timeoutMs, expectLosses: [/^device lost at frame 1 \(destroyed\b.*\), recreated$/],
