@@ -158,14 +158,17 @@
 //! # let _ = instance; }
 //! ```
 
+pub mod culling;
 mod environment;
 mod frame;
 pub mod fullscreen;
 mod ggx;
 mod reflector;
+mod selection;
 mod settings;
 mod view;
 
+pub use culling::{Frustum, NdcRect, WorldBounds};
 pub use environment::{
     EnvironmentMap, EnvironmentSettings, EquirectImage, ENVIRONMENT_FORMAT, ENVIRONMENT_LEVELS,
     MAX_ENVIRONMENT_SIDE, PREFILTER_SAMPLES,
@@ -180,6 +183,10 @@ pub use glossy_optics::{FitDomain, PlaneOrientation};
 pub use reflector::{
     debug_groups_crash, DebugGroups, FloorMask, GlossyReflector, ReflectorDescriptor, StencilMask,
     REFLECTION_DEPTH_FORMAT,
+};
+pub use selection::{
+    mirrored_frustum, reach_rect, ChosenReflector, MirrorSurface, MirroredCulling, ReflectorSet,
+    ReflectorSkips, SelectionOptions, MAX_REFLECTORS,
 };
 pub use settings::{
     ggx_reflection_scale, Attenuation, GgxMaterial, GlossySettings, ReflectionModel,
@@ -232,6 +239,16 @@ pub enum ReflectError {
     /// A setting is out of its documented range (the message names it and the range).
     #[error("invalid setting: {0}")]
     InvalidSettings(String),
+    /// An input is outside its allowed range.
+    #[error("{field} is {value}, outside {range}")]
+    OutOfRange {
+        /// The input, as `Type::field`.
+        field: &'static str,
+        /// Its value, as given.
+        value: String,
+        /// What it may be.
+        range: String,
+    },
     /// The optics model rejected its parameters (eye height, alpha, ior, plane count, ...).
     #[error(transparent)]
     Optics(#[from] glossy_optics::OpticsError),

@@ -22,12 +22,14 @@ pub mod timing;
 pub mod watchdog;
 
 pub use frame::{
-    DebugView, FrameReport, Mode, ReflectorReport, ReflectorSkips, RenderOptions, Renderer,
-    SceneMaterials, BACKGROUND, DEFAULT_MAX_REFLECTORS, MASK_SHADER, MAX_REFLECTORS,
+    DebugView, FrameReport, Mode, ReflectorReport, RenderOptions, Renderer, SceneMaterials,
+    BACKGROUND, DEFAULT_MAX_REFLECTORS, MASK_SHADER,
 };
 /// The peer techniques (the glossy-peers crate), which the renderer draws in its peer modes.
 pub use glossy_peers as peers;
 pub use glossy_reflect::EnvironmentSettings;
+/// The reflector set's cap and skip counters, which [`FrameReport`] carries.
+pub use glossy_reflect::{ReflectorSkips, MAX_REFLECTORS};
 pub use gpu::{BackendChoice, Gpu};
 pub use offscreen::{
     create_frame_texture, read_texture, render_to_image, Readback, OFFSCREEN_FORMAT,
