@@ -32,7 +32,7 @@
 //! ([`PerspectiveProjection::near_clip_plane`]), no tone mapping and the camera's [`Msaa`] (so
 //! the reflected objects' own edges are antialiased as the camera's are), rendering the scene
 //! with Bevy's own pipelines and materials into an `Rgba16Float` image of the reflection's
-//! resolution ([`glossy_reflect::GlossySettings::reflection_size`]). It is ordered before the
+//! resolution ([`glossy_reflect::ReflectionModel::reflection_size`]). It is ordered before the
 //! camera it mirrors. In the render world, right after the camera's main opaque pass
 //! (before transparent objects, and before tone mapping, so in linear HDR), a system of Bevy's
 //! [`Core3d`](bevy::core_pipeline::schedule::Core3d) schedule copies that image and its depth
@@ -67,7 +67,7 @@ use bevy::render::render_resource::{TextureFormat, TextureUsages};
 use bevy::render::view::Msaa;
 use bevy::transform::TransformSystems;
 pub use glossy_reflect;
-use glossy_reflect::{GlossySettings, ReflectorPlane, DEFAULT_ROUGHNESS};
+use glossy_reflect::{GgxMaterial, ReflectionModel, ReflectorPlane, Resolution, DEFAULT_ALPHA};
 
 /// The render layer floors are moved onto unless the plugin is told another.
 pub const DEFAULT_FLOOR_LAYER: Layer = 30;
@@ -96,7 +96,7 @@ impl Default for GlossyReflectionPlugin {
 /// A reflecting plane: put it on the entity with the floor's mesh. The plane goes through the
 /// entity's translation with its local +Y as normal (as Bevy's `Plane3d` meshes lie).
 ///
-/// The parameters are those of glossy-reflect's GGX model ([`GlossySettings::ggx`]).
+/// The parameters are those of glossy-reflect's GGX model ([`GgxMaterial`]).
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct GlossyFloor {
     /// GGX alpha of the floor's coating, in [0, 1]: 0 is a sharp mirror.
@@ -111,20 +111,22 @@ pub struct GlossyFloor {
 impl Default for GlossyFloor {
     fn default() -> Self {
         Self {
-            roughness: DEFAULT_ROUGHNESS,
-            ior: GlossySettings::default().ior,
+            roughness: DEFAULT_ALPHA,
+            ior: GgxMaterial::default().ior,
             resolution: None,
         }
     }
 }
 
 impl GlossyFloor {
-    /// The glossy-reflect settings of this floor.
-    pub fn settings(&self) -> GlossySettings {
-        let mut settings = GlossySettings::ggx(self.roughness);
-        settings.ior = self.ior;
-        settings.ggx.reflection_scale = self.resolution;
-        settings
+    /// The glossy-reflect model of this floor: GGX with its alpha, ior and resolution.
+    pub fn model(&self) -> ReflectionModel {
+        ReflectionModel::Ggx(GgxMaterial {
+            alpha: self.roughness,
+            ior: self.ior,
+            resolution: self.resolution.map_or(Resolution::Auto, Resolution::Scale),
+            ..GgxMaterial::default()
+        })
     }
 }
 
@@ -285,7 +287,7 @@ fn sync_mirror_cameras(
         });
         let mirror_layers = layers.cloned().unwrap_or_default().without(layer.0);
         for (floor, glossy, floor_transform) in &floors {
-            let size = glossy.settings().reflection_size(target_size.to_array());
+            let size = glossy.model().reflection_size(target_size.to_array());
             let size = UVec2::from_array(size);
             let plane = floor_plane(floor_transform);
             let eye = camera_transform.translation();

@@ -15,10 +15,11 @@ use bevy::render::sync_world::RenderEntity;
 use bevy::render::texture::GpuImage;
 use bevy::render::view::{ExtractedView, ViewDepthStencilTexture, ViewTarget};
 use bevy::render::{Extract, ExtractSchedule, RenderApp};
-use glossy_reflect::fullscreen::{color_pass, ColorTarget, FullscreenPipeline};
+use glossy_reflect::fullscreen::FullscreenPipeline;
 use glossy_reflect::{
-    CameraView, ClipMethod, CompositeTarget, FloorMask, FrameInputs, GlossyReflector,
-    GlossySettings, ReflectionFrame, ReflectorDescriptor, ReflectorPlane, REFLECTION_DEPTH_FORMAT,
+    CameraView, ClipMethod, CompositeTarget, DepthConvention, FloorDepth, FloorMask, FrameInputs,
+    GlossyReflector, ReflectionFrame, ReflectionModel, ReflectorDescriptor, ReflectorPlane,
+    REFLECTION_DEPTH_FORMAT,
 };
 use wgpu::util::DeviceExt;
 
@@ -42,7 +43,7 @@ type PairKey = (Entity, Entity);
 #[derive(Clone, Debug)]
 struct ExtractedFloor {
     key: PairKey,
-    settings: GlossySettings,
+    model: ReflectionModel,
     plane: ReflectorPlane,
     /// The render-world entity of the mirrored camera's view.
     mirror_view: Entity,
@@ -52,10 +53,10 @@ struct ExtractedFloor {
 /// The floors of a managed camera's view, with the camera in glossy-reflect's conventions.
 #[derive(Component, Clone, Debug)]
 struct GlossyViewFloors {
-    /// The camera with a [0, 1] finite projection of the same x and y rows as Bevy's.
+    /// The camera with a [0, 1] finite projection of the same x and y rows and near plane as
+    /// Bevy's, whose own (reversed z, infinite far plane: [`DepthConvention::ReverseZInfinite`])
+    /// wrote the depth buffer.
     camera: CameraView,
-    /// Bevy's projection (reversed z, infinite far plane), which wrote the depth buffer.
-    depth_clip_from_view: glam::Mat4,
     floors: Vec<ExtractedFloor>,
 }
 
@@ -137,7 +138,7 @@ fn extract_floors(
                 live.insert(key);
                 Some(ExtractedFloor {
                     key,
-                    settings: glossy.settings(),
+                    model: glossy.model(),
                     plane: floor_plane(floor_transform),
                     mirror_view,
                     mirror_image: link.image.id(),
@@ -158,7 +159,6 @@ fn extract_floors(
         };
         commands.entity(render_entity).insert(GlossyViewFloors {
             camera: camera_view,
-            depth_clip_from_view: to_glam_mat4(camera.clip_from_view()),
             floors,
         });
     }
@@ -320,18 +320,22 @@ fn glossy_reflections(
             *entry = (reflector_key, reflector.create_frame(device));
         }
         let frame = &mut entry.1;
-        frame.set_depth_clip_from_view(Some(view_floors.depth_clip_from_view));
         let prepared = match frame.prepare(
             device,
             queue,
             reflector,
             &FrameInputs {
                 camera: view_floors.camera,
+                // Bevy's perspective projections are all reversed z with an infinite far plane.
+                depth: DepthConvention::ReverseZInfinite,
                 plane: floor.plane,
                 output_size: [size.width, size.height],
-                settings: &floor.settings,
+                model: floor.model,
                 clip_method: ClipMethod::ObliqueNearPlane,
                 environment: None,
+                // The depth mask: no stencil.
+                stencil_reference: 0,
+                background: FrameInputs::NO_BACKGROUND,
             },
         ) {
             Ok(prepared) => prepared,
@@ -349,7 +353,7 @@ fn glossy_reflections(
             mirror_view.world_from_view.to_matrix() * mirror_view.clip_from_view.inverse(),
         );
         let source_size = mirror_image.texture.size();
-        let reflection_size = prepared.targets().size();
+        let reflection_size = prepared.reflection_size();
         let uniforms = MirrorUniforms {
             bevy_world_from_clip: bevy_world_from_clip.to_cols_array_2d(),
             reflect_clip_from_world: prepared.view().clip_from_world.to_cols_array_2d(),
@@ -390,39 +394,31 @@ fn glossy_reflections(
             ],
         });
         let encoder = ctx.command_encoder();
-        {
-            let targets = prepared.targets();
-            let mut pass = color_pass(
-                encoder,
-                "glossy-bevy mirrored image",
-                ColorTarget::clear(targets.color_view(), wgpu::Color::TRANSPARENT),
-                Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: targets.depth_view(),
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
-                None,
-            );
+        let composite = frame.recorder(reflector, &prepared).and_then(|recorder| {
+            // The mirrored pass (cleared to the transparent background, depth 1) is the copy of
+            // the mirrored camera's image.
+            let mut pass = recorder.begin_reflected_pass(encoder, None);
             pass.set_pipeline(&mirror.pipeline);
             pass.set_bind_group(0, &bind_group, &[]);
             pass.draw(0..3, 0..1);
+            pass.finish().filter(encoder, None).composite(
+                device,
+                encoder,
+                &CompositeTarget {
+                    color,
+                    resolve_target,
+                    floor: FloorDepth::Sampled(&main_depth),
+                },
+                None,
+            )
+        });
+        if let Err(error) = composite {
+            if warned.insert(floor.key) {
+                warn!(
+                    "glossy-bevy: no reflection for floor {}: {error}",
+                    floor.key.1
+                );
+            }
         }
-        prepared.record_attenuation(encoder, None);
-        prepared.record_blur(encoder, None);
-        prepared.record_mip_chain(encoder, None);
-        prepared.record_filter(encoder, None);
-        prepared.record_composite(
-            device,
-            encoder,
-            &CompositeTarget {
-                color,
-                resolve_target,
-                depth: &main_depth,
-            },
-            None,
-        );
     }
 }

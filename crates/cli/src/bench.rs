@@ -14,7 +14,7 @@ use crate::render::PendingFile;
 use crate::scene_args;
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
-use glossy_reflect::{Attenuation, PlaneOrientation, ReflectionModel};
+use glossy_reflect::{Attenuation, ModelKind, PlaneOrientation};
 use glossy_renderer::{
     camera_for_view, Gpu, GpuScene, GpuTimer, Mode, RenderError, RenderOptions, Renderer,
     OFFSCREEN_FORMAT,
@@ -33,7 +33,7 @@ pub struct BenchMode {
     pub description: &'static str,
     mode: Mode,
     /// The reflection model of a glossy mode.
-    model: Option<ReflectionModel>,
+    model: Option<ModelKind>,
     attenuation: Option<Attenuation>,
 }
 
@@ -57,7 +57,7 @@ pub const MODES: &[BenchMode] = &[
         name: "glossy-64",
         description: "the paper's glossy reflection, 64 attenuation planes",
         mode: Mode::Glossy,
-        model: Some(ReflectionModel::Paper),
+        model: Some(ModelKind::Paper),
         attenuation: Some(Attenuation::Planes {
             count: 64,
             orientation: PlaneOrientation::Tilted,
@@ -67,7 +67,7 @@ pub const MODES: &[BenchMode] = &[
         name: "glossy-128",
         description: "the paper's glossy reflection, 128 attenuation planes",
         mode: Mode::Glossy,
-        model: Some(ReflectionModel::Paper),
+        model: Some(ModelKind::Paper),
         attenuation: Some(Attenuation::Planes {
             count: 128,
             orientation: PlaneOrientation::Tilted,
@@ -77,14 +77,14 @@ pub const MODES: &[BenchMode] = &[
         name: "glossy-analytic",
         description: "glossy reflection, exact per-pixel attenuation instead of planes",
         mode: Mode::Glossy,
-        model: Some(ReflectionModel::Paper),
+        model: Some(ModelKind::Paper),
         attenuation: Some(Attenuation::Analytic),
     },
     BenchMode {
         name: "ggx",
         description: "GGX model: lobe energy per pixel, depth-gated anisotropic filter (--roughness)",
         mode: Mode::Glossy,
-        model: Some(ReflectionModel::Ggx),
+        model: Some(ModelKind::Ggx),
         attenuation: None,
     },
     BenchMode {
@@ -134,10 +134,10 @@ impl BenchMode {
         let mut options = *base;
         options.mode = self.mode;
         if let Some(model) = self.model {
-            options.glossy.model = model;
+            options.model = model;
         }
         if let Some(attenuation) = self.attenuation {
-            options.glossy.attenuation = attenuation;
+            options.paper.attenuation = attenuation;
         }
         options
     }
@@ -384,7 +384,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         bail!("--frames must be at least 1");
     }
     let base_options = scene_args::options(&args.scene);
-    base_options.glossy.validate()?;
+    base_options.validate()?;
     let is_cathedral = args.scene.scene == "cathedral";
     if args.sweep == Some(SweepArg::Triangles) && !is_cathedral {
         bail!("--sweep triangles regenerates the cathedral; it needs --scene cathedral");
@@ -504,7 +504,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         if let Some(case) = reflectors {
             scene_options.max_reflectors = case.asked + case.behind_camera;
         }
-        scene_options.glossy.validate()?;
+        scene_options.validate()?;
         let options: Vec<RenderOptions> = modes.iter().map(|m| m.options(&scene_options)).collect();
         // Frame by frame, every mode in turn: a change in the machine's load (other processes,
         // clocks) then touches all modes alike instead of whichever ran at the time.

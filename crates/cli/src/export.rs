@@ -29,12 +29,12 @@ pub const FORMAT_VERSION: u32 = 1;
 /// Runs `glossy export`.
 pub fn run(args: &ExportArgs) -> Result<()> {
     let options = scene_args::options(&args.scene);
-    options.glossy.validate()?;
+    options.validate()?;
     let scene = scene_args::load_scene(&args.scene)?;
     scene.validate().context("the scene is not valid")?;
     let view = scene_args::view(&args.scene, &scene)?;
     let options = scene_args::with_floor_pbr(options, &args.scene, &scene);
-    options.glossy.validate()?;
+    options.validate()?;
     let out = &args.out_dir;
     if out.exists() && !args.overwrite {
         bail!(
@@ -136,7 +136,7 @@ fn mode_name(mode: Mode) -> &'static str {
 }
 
 fn options_json(o: &RenderOptions) -> serde_json::Value {
-    let (attenuation, planes, orientation) = match o.glossy.attenuation {
+    let (attenuation, planes, orientation) = match o.paper.attenuation {
         Attenuation::Off => ("off", 0, None),
         Attenuation::Analytic => ("analytic", 0, None),
         Attenuation::Planes { count, orientation } => (
@@ -150,18 +150,18 @@ fn options_json(o: &RenderOptions) -> serde_json::Value {
     };
     json!({
         "mode": mode_name(o.mode),
-        "model": o.glossy.model.name(),
-        "roughness": o.glossy.ggx.roughness,
-        "metallic": o.glossy.ggx.metallic,
+        "model": o.model.name(),
+        "roughness": o.ggx.alpha,
+        "metallic": o.ggx.metallic,
         "attenuation": attenuation,
         "planes": planes,
         "orientation": orientation,
-        "alpha_deg": o.glossy.alpha_deg,
-        "ior": o.glossy.ior,
-        "fade_rate": o.glossy.fade_rate,
-        "fresnel": o.glossy.fresnel,
-        "blur": o.glossy.blur,
-        "reflection_scale": o.glossy.reflection_scale,
+        "alpha_deg": o.paper.alpha_deg,
+        "ior": o.paper.ior,
+        "fade_rate": o.paper.fade_rate,
+        "fresnel": o.paper.fresnel,
+        "blur": o.paper.blur,
+        "reflection_scale": o.paper.resolution.scale_or(glossy_reflect::PAPER_REFLECTION_SCALE),
         "floor_texture": o.floor_texture,
         "shading": if o.lit { "lit" } else { "unlit" },
     })
@@ -243,10 +243,10 @@ pub fn write_export(
             "eye_height_m": r.plane.height_of(view.eye),
             "material": {
                 "model": "smooth or rough dielectric coating over a perfect absorber",
-                "ior": options.glossy.ior,
-                "alpha_deg": options.glossy.alpha_deg,
-                "fade_rate": options.glossy.fade_rate,
-                "fresnel": options.glossy.fresnel,
+                "ior": options.paper.ior,
+                "alpha_deg": options.paper.alpha_deg,
+                "fade_rate": options.paper.fade_rate,
+                "fresnel": options.paper.fresnel,
             },
             "texture_shown": options.floor_texture,
             "pbr": scene.floor_pbr().map(|p| json!({

@@ -37,8 +37,8 @@ const CHART_SIZE: (u32, u32) = (960, 640);
 /// Runs `glossy figures`.
 pub fn run(args: &FiguresArgs) -> Result<()> {
     let options = scene_args::options(&args.scene);
-    options.glossy.validate()?;
-    let settings = options.glossy;
+    options.validate()?;
+    let settings = options.paper;
     let scene = scene_args::load_scene(&args.scene)?;
     let view = scene_args::view(&args.scene, &scene)?;
     let plane = glossy_renderer::reflector_plane(&scene)

@@ -18,7 +18,7 @@ use crate::args::PaperFiguresArgs;
 use crate::render::PendingFile;
 use crate::scene_args;
 use anyhow::{bail, Context, Result};
-use glossy_reflect::{Attenuation, GlossySettings, PlaneOrientation, ReflectionModel};
+use glossy_reflect::{Attenuation, ModelKind, PaperModel, PlaneOrientation};
 use glossy_renderer::{
     camera_for_view, render_to_image, Gpu, GpuScene, Mode, RenderError, RenderOptions, Renderer,
 };
@@ -106,20 +106,17 @@ impl PaperFigure {
         let mut o = *base;
         o.mode = self.mode;
         // The paper's figures show the paper's model, whatever the default model is.
-        o.glossy.model = ReflectionModel::Paper;
+        o.model = ModelKind::Paper;
         o.floor_texture = self.floor_texture;
-        o.glossy.fresnel = self.fresnel;
+        o.paper.fresnel = self.fresnel;
         // Planes are the paper's technique; keep --planes, force the figure's orientation.
-        let count = match (
-            base.glossy.attenuation,
-            GlossySettings::default().attenuation,
-        ) {
+        let count = match (base.paper.attenuation, PaperModel::default().attenuation) {
             (Attenuation::Planes { count, .. }, _) | (_, Attenuation::Planes { count, .. }) => {
                 count
             }
             _ => 64,
         };
-        o.glossy.attenuation = Attenuation::Planes {
+        o.paper.attenuation = Attenuation::Planes {
             count,
             orientation: self.orientation,
         };
@@ -130,7 +127,7 @@ impl PaperFigure {
 /// Runs `glossy paper-figures`.
 pub fn run(args: &PaperFiguresArgs) -> Result<()> {
     let base = scene_args::options(&args.scene);
-    base.glossy.validate()?;
+    base.validate()?;
     let mut scene = scene_args::load_scene(&args.scene)?;
     let views = FIGURES
         .iter()
@@ -247,16 +244,16 @@ mod tests {
         assert_eq!(by("fig10").options(&base).mode, Mode::None);
         assert_eq!(by("fig11").options(&base).mode, Mode::Mirror);
         let f13 = by("fig13").options(&base);
-        assert!(!f13.glossy.fresnel && !f13.floor_texture);
+        assert!(!f13.paper.fresnel && !f13.floor_texture);
         assert!(matches!(
-            f13.glossy.attenuation,
+            f13.paper.attenuation,
             Attenuation::Planes {
                 orientation: PlaneOrientation::Parallel,
                 ..
             }
         ));
         let f14 = by("fig14").options(&base);
-        assert!(f14.glossy.fresnel && !f14.floor_texture);
+        assert!(f14.paper.fresnel && !f14.floor_texture);
         assert!(by("fig12").options(&base).floor_texture);
         assert_eq!(by("fig15").view, Some("overview"));
     }

@@ -3,7 +3,7 @@
 use crate::args::RenderArgs;
 use crate::scene_args;
 use anyhow::{bail, Context, Result};
-use glossy_reflect::{Attenuation, ClipMethod, ReflectionModel};
+use glossy_reflect::{Attenuation, ClipMethod, ModelKind};
 use glossy_renderer::{camera_for_view, render_to_image, Gpu, RenderError, Renderer};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -85,11 +85,11 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         bail!("output `{}` must be a .png file", args.out.display());
     }
     let options = scene_args::options(&args.scene);
-    options.glossy.validate()?;
+    options.validate()?;
     let mut scene = scene_args::load_scene(&args.scene)?;
     let view = scene_args::view(&args.scene, &scene)?;
     let options = scene_args::with_floor_pbr(options, &args.scene, &scene);
-    options.glossy.validate()?;
+    options.validate()?;
     let image_file = PendingFile::create(&args.out)?;
     let stats_file = args.stats.as_deref().map(PendingFile::create).transpose()?;
 
@@ -148,12 +148,12 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if let Some(stats_file) = stats_file {
         let reflection = report.reflection.unwrap_or_default();
         let glossy = options.mode == glossy_renderer::Mode::Glossy;
-        let paper = glossy && options.glossy.model == ReflectionModel::Paper;
-        let planes = match options.glossy.attenuation {
+        let paper = glossy && options.model == ModelKind::Paper;
+        let planes = match options.paper.attenuation {
             Attenuation::Planes { count, .. } if paper => count,
             _ => 0,
         };
-        let attenuation = match options.glossy.attenuation {
+        let attenuation = match options.paper.attenuation {
             Attenuation::Off => "off",
             Attenuation::Planes { .. } => "planes",
             Attenuation::Analytic => "analytic",
@@ -172,14 +172,14 @@ pub fn run(args: &RenderArgs) -> Result<()> {
                 "fov_y_deg": view.fov_y_deg,
             },
             "mode": options.mode.name(),
-            "model": if glossy { Some(options.glossy.model.name()) } else { None },
-            "roughness": if glossy && !paper { Some(options.glossy.ggx.roughness) } else { None },
-            "metallic": if glossy && !paper { Some(options.glossy.ggx.metallic) } else { None },
+            "model": if glossy { Some(options.model.name()) } else { None },
+            "roughness": if glossy && !paper { Some(options.ggx.alpha) } else { None },
+            "metallic": if glossy && !paper { Some(options.ggx.metallic) } else { None },
             "attenuation": if paper { attenuation } else { "off" },
             "planes": planes,
-            "alpha_deg": options.glossy.alpha_deg,
-            "ior": options.glossy.ior,
-            "fade_rate": options.glossy.fade_rate,
+            "alpha_deg": options.paper.alpha_deg,
+            "ior": options.paper.ior,
+            "fade_rate": options.paper.fade_rate,
             "reflection_size": reflection.reflection_size,
             "triangles_scene": report.triangles_scene,
             "triangles_drawn": report.triangles_drawn,

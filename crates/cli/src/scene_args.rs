@@ -7,8 +7,8 @@ use crate::args::{
 };
 use anyhow::{bail, Context, Result};
 use glossy_reflect::{
-    Attenuation, ClipMethod, GgxMaterial, GlossySettings, PlaneOrientation, ReflectionModel,
-    DEFAULT_ROUGHNESS,
+    Attenuation, ClipMethod, GgxMaterial, ModelKind, PaperModel, PlaneOrientation, Resolution,
+    DEFAULT_ALPHA,
 };
 use glossy_renderer::{BackendChoice, DebugView, Mode, RenderOptions, DEFAULT_MAX_REFLECTORS};
 use glossy_scene::floor::{self, FloorOptions};
@@ -256,6 +256,9 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
         AttenuationArg::Analytic => Attenuation::Analytic,
         AttenuationArg::Off => Attenuation::Off,
     };
+    let resolution = args
+        .reflection_scale
+        .map_or(Resolution::Auto, Resolution::Scale);
     RenderOptions {
         mode: match args.mode {
             ModeArg::None => Mode::None,
@@ -266,28 +269,27 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
             ModeArg::KawaseDepth => Mode::KawaseDepth,
             ModeArg::Accum16 => Mode::Accum16,
         },
-        glossy: GlossySettings {
-            model: match args.model {
-                ModelArg::Ggx => ReflectionModel::Ggx,
-                ModelArg::Paper => ReflectionModel::Paper,
-            },
-            ggx: GgxMaterial {
-                roughness: args.roughness.unwrap_or(DEFAULT_ROUGHNESS),
-                metallic: args.metallic.unwrap_or(0.0),
-                reflection_scale: args.reflection_scale,
-                debug_footprint: args.debug_view == DebugViewArg::Footprint,
-                ..GgxMaterial::default()
-            },
+        model: match args.model {
+            ModelArg::Ggx => ModelKind::Ggx,
+            ModelArg::Paper => ModelKind::Paper,
+        },
+        ggx: GgxMaterial {
+            alpha: args.roughness.unwrap_or(DEFAULT_ALPHA),
+            ior: args.ior,
+            metallic: args.metallic.unwrap_or(0.0),
+            resolution,
+            debug_footprint: args.debug_view == DebugViewArg::Footprint,
+            ..GgxMaterial::default()
+        },
+        paper: PaperModel {
             attenuation,
             alpha_deg: args.alpha_deg,
             ior: args.ior,
             fade_rate: args.fade_rate,
             fresnel: args.fresnel.on(),
             blur: args.blur.on(),
-            reflection_scale: args
-                .reflection_scale
-                .unwrap_or(GlossySettings::default().reflection_scale),
-            ..GlossySettings::default()
+            resolution,
+            ..PaperModel::default()
         },
         floor_texture: args.floor_texture.on(),
         lit: args.shading == ShadingArg::Lit,
@@ -325,9 +327,9 @@ pub fn with_floor_pbr(
         roughness: args.roughness.is_none(),
         metallic: args.metallic.is_none(),
     };
-    options.glossy = options
+    options.ggx = options
         .scene_materials
-        .apply(&options.glossy, scene.floor_pbr());
+        .apply(&options.ggx, scene.floor_pbr());
     options
 }
 

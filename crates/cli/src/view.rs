@@ -140,11 +140,11 @@ pub fn run(args: &ViewArgs) -> Result<()> {
         );
     }
     let options = scene_args::options(&args.scene);
-    options.glossy.validate()?;
+    options.validate()?;
     let scene = scene_args::load_scene(&args.scene)?;
     let view = scene_args::view(&args.scene, &scene)?;
     let options = scene_args::with_floor_pbr(options, &args.scene, &scene);
-    options.glossy.validate()?;
+    options.validate()?;
     let view_name = view.name.clone();
     let scene_name = if args.scene.scene == "cathedral" {
         "cathedral".to_string()

@@ -21,8 +21,8 @@ use glossy_reflect::fullscreen::{
     color_pass, read_only_depth_stencil, ColorTarget, Fullscreen, FullscreenPipeline,
 };
 use glossy_reflect::{
-    CameraView, ClipMethod, GlossySettings, ReflectError, ReflectedView, ReflectorPlane,
-    StencilMask, REFLECTION_DEPTH_FORMAT,
+    CameraView, ClipMethod, PaperModel, ReflectError, ReflectedView, ReflectorPlane, StencilMask,
+    REFLECTION_DEPTH_FORMAT,
 };
 
 /// Where a pass's GPU timestamps go: the renderer's timer, or anything that hands out timestamp
@@ -200,7 +200,7 @@ pub struct PeerInputs<'a> {
     pub output_size: [u32; 2],
     /// The material: `alpha_deg`, `ior` and `fresnel` are used; the paper's attenuation, fade
     /// rate, blur and reflection scale belong to its technique and are ignored.
-    pub settings: &'a GlossySettings,
+    pub settings: &'a PaperModel,
     /// How the caller's mirrored pipeline clips below the plane.
     pub clip_method: ClipMethod,
 }

@@ -6,7 +6,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::Vec3;
 use glossy_reflect::{
-    Attenuation, CameraView, ClipMethod, FrameInputs, GlossyReflector, GlossySettings,
+    Attenuation, CameraView, ClipMethod, FrameInputs, GlossyReflector, PaperModel,
     PlaneOrientation, ReflectorDescriptor, ReflectorPlane,
 };
 
@@ -66,17 +66,20 @@ fn prepare(c: &mut Criterion) {
         ),
         ("analytic", Attenuation::Analytic),
     ] {
-        let settings = GlossySettings {
+        let settings = PaperModel {
             attenuation,
-            ..GlossySettings::default()
+            ..PaperModel::default()
         };
         let inputs = |eye_height_m: f32| FrameInputs {
             camera: camera(eye_height_m),
+            depth: glossy_reflect::DepthConvention::Standard,
             plane,
             output_size: [1280, 1024],
-            settings: &settings,
+            model: glossy_reflect::ReflectionModel::Paper(settings),
             clip_method: ClipMethod::ClipDistance,
             environment: None,
+            stencil_reference: 1,
+            background: FrameInputs::NO_BACKGROUND,
         };
         c.bench_function(&format!("prepare/{name}, walking (fit cached)"), |b| {
             b.iter(|| {

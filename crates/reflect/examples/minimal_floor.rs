@@ -16,7 +16,7 @@
 //!    the composite finds the floor in the depth buffer);
 //! 2. [`ReflectionFrame::prepare`], which returns the prepared frame with the mirrored camera
 //!    ([`PreparedFrame::view`]);
-//! 3. [`PreparedFrame::record`], whose closure draws the boxes (not the floor) once more with
+//! 3. [`ReflectionRecorder::record`] (from [`ReflectionFrame::recorder`]), whose closure draws the boxes (not the floor) once more with
 //!    that camera, into the reflector's reduced-resolution buffer; the crate then filters it
 //!    and composites it into the mask (resolving the multisampled target with `--msaa 4`);
 //! 4. a read-back of the colour target into a PNG (default `minimal_floor.png`, 960x540).
@@ -38,9 +38,9 @@
 use anyhow::{anyhow, bail, Context};
 use glam::Vec3;
 use glossy_reflect::{
-    CameraView, ClipMethod, CompositeTarget, FloorMask, FrameInputs, GlossyReflector,
-    GlossySettings, ReflectionFrame, ReflectorDescriptor, ReflectorPlane, StencilMask,
-    REFLECTION_DEPTH_FORMAT,
+    CameraView, ClipMethod, CompositeTarget, DepthConvention, FloorDepth, FloorMask, FrameInputs,
+    GlossyReflector, PaperModel, ReflectionFrame, ReflectionModel, ReflectorDescriptor,
+    ReflectorPlane, StencilMask, REFLECTION_DEPTH_FORMAT,
 };
 use wgpu::util::DeviceExt;
 
@@ -230,9 +230,6 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
         },
     )?;
     let mut frame: ReflectionFrame = reflector.create_frame(&device);
-    if options.sky {
-        frame.set_background(wgpu::Color::WHITE);
-    }
     // The stencil writes of the main pass: the mask's state, or none for the depth mask.
     let stencil_mask = match options.mask {
         FloorMask::Stencil(mask) => Some(mask),
@@ -364,11 +361,18 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
     let camera = camera_at(options.eye_height);
     let inputs = FrameInputs {
         camera,
+        depth: DepthConvention::Standard,
         plane: ReflectorPlane::horizontal(0.0),
         output_size: options.size,
-        settings: &GlossySettings::default(),
+        model: ReflectionModel::Paper(PaperModel::default()),
         clip_method,
         environment: None,
+        // The value the floor writes in the main pass below.
+        stencil_reference: stencil_mask.map_or(0, |m: StencilMask| m.reference),
+        background: match options.sky {
+            true => wgpu::Color::WHITE,
+            false => FrameInputs::NO_BACKGROUND,
+        },
     };
     if let (Some(height), true) = (options.fit_eye_height, options.reflector) {
         let earlier = FrameInputs {
@@ -437,12 +441,13 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
         let target = CompositeTarget {
             color: main_target,
             resolve_target: main_resolve.or(multisampled.as_ref().map(|_| &color_view)),
-            depth: match options.mask {
-                FloorMask::Stencil(_) => &depth_stencil_view,
-                FloorMask::Depth { .. } => &depth_only_view,
+            floor: match options.mask {
+                FloorMask::Stencil(_) => FloorDepth::Stencil(&depth_stencil_view),
+                FloorMask::Depth { .. } => FloorDepth::Sampled(&depth_only_view),
             },
         };
-        prepared.record(&device, &mut encoder, &target, None, |pass, _view| {
+        let recorder = frame.recorder(&reflector, prepared)?;
+        recorder.record(&device, &mut encoder, &target, None, |pass, _view| {
             // The floor itself is not drawn: it is the mirror. With --sky nothing is: the
             // reflection is the opaque clear colour.
             if options.sky {
@@ -453,7 +458,7 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
             pass.set_vertex_buffer(0, vertex_buffer.slice(..));
             pass.set_index_buffer(index_buffer.slice(..), wgpu::IndexFormat::Uint16);
             pass.draw_indexed(boxes, 0, 0..1);
-        });
+        })?;
     }
 
     read_back(&device, &queue, encoder, &color)

@@ -4,12 +4,12 @@
 //! not by a runtime check).
 
 use crate::environment::EnvironmentMap;
-use crate::fullscreen::{color_pass, read_only_depth_stencil, ColorTarget};
 use crate::ggx::{GgxFrame, GgxInputs};
-use crate::view::{CameraView, ClipMethod, ReflectedView, ReflectorPlane};
+use crate::record::PreparedFrame;
+use crate::view::{CameraView, ClipMethod, DepthConvention, ReflectedView, ReflectorPlane};
 use crate::{
-    Attenuation, FloorMask, GlossyReflector, GlossySettings, ReflectError, ReflectionModel,
-    MAX_PLANES, REFLECTION_DEPTH_FORMAT,
+    Attenuation, FloorMask, GlossyReflector, PaperModel, ReflectError, ReflectionModel, MAX_PLANES,
+    REFLECTION_DEPTH_FORMAT,
 };
 use glam::{Mat4, Vec3};
 use glossy_optics::{
@@ -72,24 +72,46 @@ const _: () = assert!(size_of::<MaskUniforms>() == 112);
 
 /// One attenuation plane as the vertex shader reads it: slope, height (m), opacity, padding.
 type PlaneInstance = [f32; 4];
-const VERTICES_PER_PLANE: u32 = 12;
+/// Vertices of one attenuation plane (attenuation.wgsl draws four triangles).
+pub(crate) const VERTICES_PER_PLANE: u32 = 12;
 
-/// What [`ReflectionFrame::prepare`] needs each frame.
+/// What [`ReflectionFrame::prepare`] needs each frame: every input of a reflection, none of
+/// them sticky.
 #[derive(Clone, Copy, Debug)]
 pub struct FrameInputs<'a> {
-    /// The camera of the main pass.
+    /// The camera of the main pass, with a finite [0, 1]-depth projection (glam's
+    /// `perspective_rh`): the mirrored view is built from it.
     pub camera: CameraView,
+    /// How the main pass's depth buffer was written with that camera (what
+    /// [`FloorMask::Depth`] reads): [`DepthConvention::Standard`] for the camera's own
+    /// projection, or reversed z (Bevy's default) with the same near plane and field of view.
+    pub depth: DepthConvention,
     /// The reflecting plane.
     pub plane: ReflectorPlane,
     /// Size of the main pass's colour target in pixels.
     pub output_size: [u32; 2],
-    /// The reflector's settings.
-    pub settings: &'a GlossySettings,
+    /// The reflection model and its settings.
+    pub model: ReflectionModel,
     /// How the caller clips geometry below the plane in its mirrored pass.
     pub clip_method: ClipMethod,
     /// What the floor reflects where the mirrored scene holds nothing (GGX model;
     /// docs/environment.md). `None` reflects nothing there, as before the term existed.
     pub environment: Option<&'a EnvironmentMap>,
+    /// The stencil value this floor was drawn with in the main pass, which the composite keeps
+    /// under [`FloorMask::Stencil`] (within its mask's `write_mask` bits; several reflectors
+    /// in one main pass each have their own: [`crate::ReflectorSet`]). Unused by
+    /// [`FloorMask::Depth`].
+    pub stencil_reference: u32,
+    /// Colour the reflection buffer is cleared to, premultiplied by alpha. Alpha is coverage:
+    /// with alpha 0 (transparent black, [`FrameInputs::NO_BACKGROUND`]) places without
+    /// mirrored geometry are holes that the composite fills from their neighbours; with alpha
+    /// 1 the colour is reflected as a sky would be.
+    pub background: wgpu::Color,
+}
+
+impl FrameInputs<'_> {
+    /// The background that reflects nothing where the mirrored scene is empty.
+    pub const NO_BACKGROUND: wgpu::Color = wgpu::Color::TRANSPARENT;
 }
 
 /// What the reflector did in the last prepared frame.
@@ -132,18 +154,18 @@ pub struct AttenuationPlacement {
 /// Textures of one reflection buffer size, and the bind groups that read them.
 #[derive(Debug)]
 pub struct ReflectionTargets {
-    size: [u32; 2],
+    pub(crate) size: [u32; 2],
     /// Levels 1.. of the colour's mip chain: the level to render and the bind group that
     /// samples the level above it (GGX model).
-    mip_chain: Vec<(wgpu::TextureView, wgpu::BindGroup)>,
-    ggx_filter: wgpu::BindGroup,
-    color: wgpu::TextureView,
-    depth: wgpu::TextureView,
-    blurred: wgpu::TextureView,
-    blur_source: wgpu::BindGroup,
-    composite_sharp: wgpu::BindGroup,
-    composite_blurred: wgpu::BindGroup,
-    analytic: wgpu::BindGroup,
+    pub(crate) mip_chain: Vec<(wgpu::TextureView, wgpu::BindGroup)>,
+    pub(crate) ggx_filter: wgpu::BindGroup,
+    pub(crate) color: wgpu::TextureView,
+    pub(crate) depth: wgpu::TextureView,
+    pub(crate) blurred: wgpu::TextureView,
+    pub(crate) blur_source: wgpu::BindGroup,
+    pub(crate) composite_sharp: wgpu::BindGroup,
+    pub(crate) composite_blurred: wgpu::BindGroup,
+    pub(crate) analytic: wgpu::BindGroup,
 }
 
 impl ReflectionTargets {
@@ -193,24 +215,26 @@ struct FitKey {
 #[derive(Debug)]
 pub struct ReflectionFrame {
     plane_uniforms: wgpu::Buffer,
-    plane_instances: wgpu::Buffer,
-    planes_bind_group: wgpu::BindGroup,
+    pub(crate) plane_instances: wgpu::Buffer,
+    pub(crate) planes_bind_group: wgpu::BindGroup,
     buffers: TargetBuffers,
-    mask_uniforms: wgpu::Buffer,
-    targets: ReflectionTargets,
+    pub(crate) mask_uniforms: wgpu::Buffer,
+    pub(crate) targets: ReflectionTargets,
     /// The fit as made, at its own eye height.
     fit: Option<(FitKey, PlaneFit)>,
     /// That fit scaled to the last prepared frame's eye height: what the planes' instances hold.
     placed_fit: Option<PlaneFit>,
-    settings: GlossySettings,
-    background: wgpu::Color,
+    pub(crate) model: ReflectionModel,
+    pub(crate) background: wgpu::Color,
     /// The environment's bind group of the last prepare, if it had one.
-    environment: Option<wgpu::BindGroup>,
-    stats: FrameStats,
+    pub(crate) environment: Option<wgpu::BindGroup>,
+    pub(crate) stats: FrameStats,
     placement: Option<AttenuationPlacement>,
-    ggx: GgxFrame,
-    depth_clip_from_view: Option<Mat4>,
-    stencil_reference: Option<u32>,
+    pub(crate) ggx: GgxFrame,
+    pub(crate) stencil_reference: u32,
+    /// How many times [`prepare`](Self::prepare) succeeded: a [`PreparedFrame`] records only
+    /// on the frame state it was prepared with.
+    pub(crate) generation: u64,
 }
 
 /// Where [`PreparedFrame::record`] writes GPU timestamps: the beginning and end of the `k`-th
@@ -321,8 +345,8 @@ impl ReflectionFrame {
             targets,
             fit: None,
             placed_fit: None,
-            settings: GlossySettings::default(),
-            background: wgpu::Color::TRANSPARENT,
+            model: ReflectionModel::default(),
+            background: FrameInputs::NO_BACKGROUND,
             environment: None,
             stats: FrameStats::default(),
             placement: None,
@@ -332,37 +356,9 @@ impl ReflectionFrame {
                 size_of::<MaskUniforms>(),
             ),
             ggx,
-            depth_clip_from_view: None,
-            stencil_reference: None,
+            stencil_reference: 0,
+            generation: 0,
         }
-    }
-
-    /// The projection the main pass's depth buffer was written with, which
-    /// [`FloorMask::Depth`] unprojects to find the floor: `None` (the default) for
-    /// [`FrameInputs::camera`]'s own `clip_from_view`. An engine whose main pass uses another
-    /// depth convention than the [0, 1] finite projection it gives [`FrameInputs::camera`]
-    /// (Bevy: reversed z with an infinite far plane, which the GGX filter cannot unproject
-    /// its eye rays through) passes its real projection here; its x and y rows must be the
-    /// camera's.
-    pub fn set_depth_clip_from_view(&mut self, clip_from_view: Option<Mat4>) {
-        self.depth_clip_from_view = clip_from_view;
-    }
-
-    /// The stencil value this frame's floor was drawn with, which the composite keeps
-    /// ([`FloorMask::Stencil`]): `None` (the default) for the reflector's
-    /// [`crate::StencilMask::reference`]. Several reflectors in one main pass share the reflector's
-    /// pipelines and each give their frame its own reference (1, 2, ... within the
-    /// [`crate::StencilMask::write_mask`] bits), so each composite adds only onto its own floor.
-    pub fn set_stencil_reference(&mut self, reference: Option<u32>) {
-        self.stencil_reference = reference;
-    }
-
-    /// Colour the reflection buffer is cleared to, premultiplied by alpha. Alpha is coverage:
-    /// with alpha 0 (the default, transparent black) places without mirrored geometry are holes
-    /// that the composite fills from their neighbours; with alpha 1 the colour is reflected as a
-    /// sky would be.
-    pub fn set_background(&mut self, color: wgpu::Color) {
-        self.background = color;
     }
 
     /// The current targets (one texel before the first [`prepare`](Self::prepare)).
@@ -375,16 +371,24 @@ impl ReflectionFrame {
         self.stats
     }
 
-    /// Settings of the last prepared frame (which passes it records follows from them:
+    /// The model of the last prepared frame (which passes it records follows from it:
     /// [`PreparedFrame::recorded_passes`]).
-    pub fn settings(&self) -> &GlossySettings {
-        &self.settings
+    pub fn model(&self) -> &ReflectionModel {
+        &self.model
+    }
+
+    /// The paper model's settings of the last prepared frame, if it ran that model.
+    pub(crate) fn paper(&self) -> Option<&PaperModel> {
+        match &self.model {
+            ReflectionModel::Paper(paper) => Some(paper),
+            ReflectionModel::Ggx(_) => None,
+        }
     }
 
     /// Where the planes of [`plane_fit`](Self::plane_fit) were placed in the last prepared
     /// frame, when the attenuation is `Planes` (for drawing them, e.g. a viewer's debug view).
     pub fn attenuation_placement(&self) -> Option<AttenuationPlacement> {
-        match self.settings.attenuation {
+        match self.paper()?.attenuation {
             Attenuation::Planes { .. } => self.placement,
             _ => None,
         }
@@ -393,7 +397,7 @@ impl ReflectionFrame {
     /// The plane fit in use, when the attenuation is `Planes`: scaled to the last prepared
     /// frame's eye height (its `params.eye_height_m`), as the planes were drawn.
     pub fn plane_fit(&self) -> Option<&PlaneFit> {
-        match self.settings.attenuation {
+        match self.paper()?.attenuation {
             Attenuation::Planes { .. } => self.placed_fit.as_ref(),
             _ => None,
         }
@@ -405,15 +409,25 @@ impl ReflectionFrame {
     /// frame's uniforms.
     /// Returns the prepared frame: the mirrored view the caller draws its scene with
     /// ([`PreparedFrame::view`]) and the methods that record the passes.
-    pub fn prepare<'a>(
-        &'a mut self,
+    pub fn prepare(
+        &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        reflector: &'a GlossyReflector,
+        reflector: &GlossyReflector,
         inputs: &FrameInputs<'_>,
-    ) -> Result<PreparedFrame<'a>, ReflectError> {
-        let settings = *inputs.settings;
-        settings.validate()?;
+    ) -> Result<PreparedFrame, ReflectError> {
+        let model = inputs.model;
+        model.validate()?;
+        if let FloorMask::Stencil(mask) = reflector.descriptor.floor_mask {
+            let reference = inputs.stencil_reference;
+            if reference > 0xff || reference & !mask.write_mask != 0 {
+                return Err(ReflectError::OutOfRange {
+                    field: "FrameInputs::stencil_reference",
+                    value: reference.to_string(),
+                    range: format!("0..=255 within the write mask {:#04x}", mask.write_mask),
+                });
+            }
+        }
         let max = device.limits().max_texture_dimension_2d;
         let [width, height] = inputs.output_size;
         if width == 0 || height == 0 || width > max || height > max {
@@ -421,28 +435,27 @@ impl ReflectionFrame {
         }
         let plane = inputs.plane.validated()?;
         let view = ReflectedView::new(&inputs.camera, &plane, inputs.clip_method)?;
-        let size = settings.reflection_size(inputs.output_size);
+        let size = model.reflection_size(inputs.output_size);
         if self.targets.size != size {
             self.targets = Self::create_targets(device, reflector, size, &self.buffers, &self.ggx);
         }
-        let (stats, placement) = match settings.model {
-            ReflectionModel::Paper => {
-                self.prepare_paper(queue, &settings, &plane, &view, inputs, size)?
+        let (stats, placement) = match &model {
+            ReflectionModel::Paper(paper) => {
+                self.prepare_paper(queue, paper, &plane, &view, inputs, size)?
             }
-            ReflectionModel::Ggx => {
+            ReflectionModel::Ggx(ggx) => {
                 let prepared = self.ggx.prepare(
                     queue,
                     &GgxInputs {
                         camera: &inputs.camera,
                         view: &view,
                         plane: &plane,
-                        material: &settings.ggx,
-                        ior: settings.ior,
+                        material: ggx,
+                        ior: ggx.ior,
                         size,
                     },
                 )?;
-                let ggx = &settings.ggx;
-                let mips = if ggx.roughness > 0.0 && !ggx.debug_footprint {
+                let mips = if ggx.alpha > 0.0 && !ggx.debug_footprint {
                     crate::ggx::mip_levels(size) - 1
                 } else {
                     0
@@ -464,9 +477,9 @@ impl ReflectionFrame {
             tolerance_per_m,
         } = reflector.descriptor.floor_mask
         {
-            let depth_clip_from_view = self
-                .depth_clip_from_view
-                .unwrap_or(inputs.camera.clip_from_view);
+            let depth_clip_from_view = inputs
+                .depth
+                .depth_clip_from_view(inputs.camera.clip_from_view)?;
             let uniforms = MaskUniforms {
                 world_from_clip: mat(
                     (depth_clip_from_view * inputs.camera.view_from_world).inverse()
@@ -482,8 +495,8 @@ impl ReflectionFrame {
             };
             queue.write_buffer(&self.mask_uniforms, 0, bytemuck::bytes_of(&uniforms));
         }
-        self.environment = match (settings.model, inputs.environment) {
-            (ReflectionModel::Ggx, Some(map)) => {
+        self.environment = match (&model, inputs.environment) {
+            (ReflectionModel::Ggx(_), Some(map)) => {
                 reflector
                     .ggx
                     .ensure_environment(device, &reflector.fullscreen);
@@ -491,17 +504,21 @@ impl ReflectionFrame {
             }
             _ => None,
         };
-        self.settings = settings;
+        self.model = model;
+        self.background = inputs.background;
+        self.stencil_reference = inputs.stencil_reference;
         self.stats = stats;
         self.placement = placement;
-        let mut prepared = PreparedFrame {
-            frame: self,
-            reflector,
+        self.generation += 1;
+        Ok(PreparedFrame {
+            recorded: crate::record::list_passes(self),
+            reach_texels: crate::record::reach_texels(&self.model),
+            reflection_size: size,
+            stats,
             view,
-            recorded: Vec::new(),
-        };
-        prepared.recorded = prepared.list_passes();
-        Ok(prepared)
+            generation: self.generation,
+            frame_id: self.mask_uniforms.clone(),
+        })
     }
 
     fn write_composite_uniforms(&self, queue: &wgpu::Queue, shift_uv: [f32; 2], gain: f32) {
@@ -519,7 +536,7 @@ impl ReflectionFrame {
     fn prepare_paper(
         &mut self,
         queue: &wgpu::Queue,
-        settings: &GlossySettings,
+        settings: &PaperModel,
         plane: &ReflectorPlane,
         view: &ReflectedView,
         inputs: &FrameInputs<'_>,
@@ -767,380 +784,6 @@ impl ReflectionFrame {
             depth,
             blurred,
         }
-    }
-}
-
-/// The targets of the main pass the composite draws into.
-#[derive(Clone, Copy, Debug)]
-pub struct CompositeTarget<'a> {
-    /// The main pass's colour target (multisampled when the descriptor's `sample_count` is).
-    pub color: &'a wgpu::TextureView,
-    /// Where a multisampled `color` resolves to: the composite is then the last pass that draws
-    /// into `color` and resolves it (the main pass stores its multisampled colour and resolves
-    /// nothing). `None` when single-sampled, or when the caller resolves later itself.
-    pub resolve_target: Option<&'a wgpu::TextureView>,
-    /// The main pass's depth-stencil view for [`FloorMask::Stencil`]; a depth-only view of the
-    /// same texture (`aspect: DepthOnly`, `TEXTURE_BINDING` usage) for [`FloorMask::Depth`].
-    pub depth: &'a wgpu::TextureView,
-}
-
-/// A [`ReflectionFrame`] prepared for this frame by [`ReflectionFrame::prepare`]: the mirrored
-/// view to draw the scene with, the passes that will run, and the methods that record them.
-/// It borrows the frame and its reflector until dropped.
-#[derive(Debug)]
-pub struct PreparedFrame<'a> {
-    frame: &'a ReflectionFrame,
-    reflector: &'a GlossyReflector,
-    view: ReflectedView,
-    recorded: Vec<ReflectionPass>,
-}
-
-impl PreparedFrame<'_> {
-    /// The mirrored camera and clip state the caller draws its scene with.
-    pub fn view(&self) -> &ReflectedView {
-        &self.view
-    }
-
-    /// Statistics of this frame.
-    pub fn stats(&self) -> FrameStats {
-        self.frame.stats
-    }
-
-    /// The reflection targets of this frame.
-    pub fn targets(&self) -> &ReflectionTargets {
-        &self.frame.targets
-    }
-
-    /// The passes [`record`](Self::record) runs, in order: for the paper model no attenuation
-    /// pass when it is `Off` and no blur pass without blur; for the GGX model no mip chain where
-    /// its filter reads none. Timers size their queries from it ([`PassTimestamps`]).
-    pub fn recorded_passes(&self) -> &[ReflectionPass] {
-        &self.recorded
-    }
-
-    /// How far around a pixel, in texels of the reflection buffer, the composite's value there
-    /// is read from: the paper model's 4x4 blur and the composite's bilinear upsampling reach
-    /// 4 texels (2 without blur), the sharp GGX floor (roughness 0) 3. Anything the mirrored
-    /// pass draws farther than that outside the floor's screen rectangle is never seen, so a
-    /// caller may cull and scissor the mirrored pass to that rectangle grown by this much.
-    /// `None` for a rough GGX floor, whose lobe (read from the whole mip chain) has no fixed
-    /// reach: cull against the whole mirrored view there.
-    pub fn reach_texels(&self) -> Option<u32> {
-        let settings = &self.frame.settings;
-        match settings.model {
-            ReflectionModel::Paper if settings.blur => Some(4),
-            ReflectionModel::Paper => Some(2),
-            ReflectionModel::Ggx if settings.ggx.roughness == 0.0 => Some(3),
-            ReflectionModel::Ggx => None,
-        }
-    }
-
-    fn list_passes(&self) -> Vec<ReflectionPass> {
-        let settings = &self.frame.settings;
-        let mips = self.records_mip_chain();
-        ReflectionPass::ALL
-            .into_iter()
-            .filter(|pass| match (settings.model, pass) {
-                (_, ReflectionPass::Reflected | ReflectionPass::Composite) => true,
-                (ReflectionModel::Paper, ReflectionPass::Attenuation) => {
-                    settings.attenuation != Attenuation::Off
-                }
-                (ReflectionModel::Paper, ReflectionPass::Blur) => settings.blur,
-                (ReflectionModel::Ggx, ReflectionPass::MipChain) => mips,
-                (ReflectionModel::Ggx, ReflectionPass::Filter) => true,
-                _ => false,
-            })
-            .collect()
-    }
-
-    /// The timestamp writes of `pass`, at its place in [`recorded_passes`](Self::recorded_passes).
-    fn writes<'q>(
-        &self,
-        timestamps: Option<&PassTimestamps<'q>>,
-        pass: ReflectionPass,
-    ) -> Option<wgpu::RenderPassTimestampWrites<'q>> {
-        let timestamps = timestamps?;
-        let k = self.recorded.iter().position(|p| *p == pass)? as u32;
-        let index = timestamps.first_index + 2 * k;
-        Some(wgpu::RenderPassTimestampWrites {
-            query_set: timestamps.query_set,
-            beginning_of_pass_write_index: Some(index),
-            end_of_pass_write_index: Some(index + 1),
-        })
-    }
-
-    /// Begins the mirrored-scene pass on the reflection targets (colour cleared to the
-    /// background, depth to 1). The caller draws its scene into it with [`view`](Self::view).
-    pub fn begin_reflected_pass<'e>(
-        &self,
-        encoder: &'e mut wgpu::CommandEncoder,
-        timestamps: Option<PassTimestamps<'_>>,
-    ) -> wgpu::RenderPass<'e> {
-        let targets = &self.frame.targets;
-        color_pass(
-            encoder,
-            "glossy reflected scene",
-            ColorTarget::clear(&targets.color, self.frame.background),
-            Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.depth,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: None,
-            }),
-            self.writes(timestamps.as_ref(), ReflectionPass::Reflected),
-        )
-    }
-
-    /// Fades the reflection: attenuation planes (depth-tested against the mirrored scene) or
-    /// the exact per-pixel attenuation. Does nothing when the attenuation is `Off` or the model
-    /// is GGX.
-    pub fn record_attenuation(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        timestamps: Option<PassTimestamps<'_>>,
-    ) {
-        let (frame, reflector) = (self.frame, self.reflector);
-        let targets = &frame.targets;
-        if frame.settings.model != ReflectionModel::Paper {
-            return;
-        }
-        let timestamp_writes = self.writes(timestamps.as_ref(), ReflectionPass::Attenuation);
-        let color = ColorTarget::load(&targets.color);
-        match frame.settings.attenuation {
-            Attenuation::Off => {}
-            Attenuation::Planes { count, .. } => {
-                reflector.debug_group(encoder, "glossy attenuation planes", |encoder| {
-                    let mut pass = color_pass(
-                        encoder,
-                        "glossy attenuation planes",
-                        color,
-                        Some(read_only_depth_stencil(&targets.depth)),
-                        timestamp_writes,
-                    );
-                    pass.set_pipeline(&reflector.planes_pipeline);
-                    pass.set_bind_group(0, &frame.planes_bind_group, &[]);
-                    pass.set_vertex_buffer(0, frame.plane_instances.slice(..));
-                    pass.draw(0..VERTICES_PER_PLANE, 0..count);
-                });
-            }
-            Attenuation::Analytic => {
-                reflector.debug_group(encoder, "glossy analytic attenuation", |encoder| {
-                    let mut pass = color_pass(
-                        encoder,
-                        "glossy analytic attenuation",
-                        color,
-                        None,
-                        timestamp_writes,
-                    );
-                    pass.set_pipeline(&reflector.analytic_pipeline);
-                    pass.set_bind_group(0, &targets.analytic, &[]);
-                    pass.draw(0..3, 0..1);
-                });
-            }
-        }
-    }
-
-    /// Blurs the faded reflection with the 4x4 kernel. Does nothing when blur is off or the
-    /// model is GGX.
-    pub fn record_blur(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        timestamps: Option<PassTimestamps<'_>>,
-    ) {
-        let (frame, reflector) = (self.frame, self.reflector);
-        let targets = &frame.targets;
-        if frame.settings.model != ReflectionModel::Paper || !frame.settings.blur {
-            return;
-        }
-        reflector.debug_group(encoder, "glossy blur", |encoder| {
-            let mut pass = color_pass(
-                encoder,
-                "glossy blur 4x4",
-                ColorTarget::clear(&targets.blurred, wgpu::Color::BLACK),
-                None,
-                self.writes(timestamps.as_ref(), ReflectionPass::Blur),
-            );
-            pass.set_pipeline(&reflector.blur_pipeline);
-            pass.set_bind_group(0, &targets.blur_source, &[]);
-            pass.draw(0..3, 0..1);
-        });
-    }
-
-    /// Whether the prepared frame builds the mip chain: the GGX model's filter reads it unless
-    /// the floor is smooth or the footprint is shown, and a one-texel buffer has no chain.
-    fn records_mip_chain(&self) -> bool {
-        let settings = &self.frame.settings;
-        let ggx = &settings.ggx;
-        settings.model == ReflectionModel::Ggx
-            && ggx.roughness > 0.0
-            && !ggx.debug_footprint
-            && !self.frame.targets.mip_chain.is_empty()
-    }
-
-    /// Builds the coverage-premultiplied mip chain of the reflection (GGX model; nothing for the
-    /// paper's), one 2x2 box level after the other.
-    pub fn record_mip_chain(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        timestamps: Option<PassTimestamps<'_>>,
-    ) {
-        let reflector = self.reflector;
-        let targets = &self.frame.targets;
-        if !self.records_mip_chain() {
-            return;
-        }
-        reflector.debug_group(encoder, "glossy ggx mip chain", |encoder| {
-            let last = targets.mip_chain.len() - 1;
-            for (i, (level, source)) in targets.mip_chain.iter().enumerate() {
-                // One timed span over all levels: the first pass writes its beginning, the last
-                // its end, the ones between write nothing (wgpu refuses a write with neither
-                // index).
-                let timestamp_writes = self
-                    .writes(timestamps.as_ref(), ReflectionPass::MipChain)
-                    .filter(|_| i == 0 || i == last)
-                    .map(|mut writes| {
-                        if i != 0 {
-                            writes.beginning_of_pass_write_index = None;
-                        }
-                        if i != last {
-                            writes.end_of_pass_write_index = None;
-                        }
-                        writes
-                    });
-                let mut pass = color_pass(
-                    encoder,
-                    "glossy ggx mip level",
-                    ColorTarget::clear(level, wgpu::Color::TRANSPARENT),
-                    None,
-                    timestamp_writes,
-                );
-                pass.set_pipeline(&reflector.ggx.downsample_pipeline);
-                pass.set_bind_group(0, source, &[]);
-                pass.draw(0..3, 0..1);
-            }
-        });
-    }
-
-    /// Gathers the GGX lobe from the mip chain into the filtered target (GGX model; nothing for
-    /// the paper's).
-    pub fn record_filter(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        timestamps: Option<PassTimestamps<'_>>,
-    ) {
-        let (frame, reflector) = (self.frame, self.reflector);
-        let targets = &frame.targets;
-        if frame.settings.model != ReflectionModel::Ggx {
-            return;
-        }
-        reflector.debug_group(encoder, "glossy ggx filter", |encoder| {
-            let mut pass = color_pass(
-                encoder,
-                "glossy ggx filter",
-                ColorTarget::clear(&targets.blurred, wgpu::Color::TRANSPARENT),
-                None,
-                self.writes(timestamps.as_ref(), ReflectionPass::Filter),
-            );
-            let environment = frame.environment.as_ref();
-            pass.set_pipeline(
-                reflector
-                    .ggx
-                    .filter_for(&frame.settings.ggx, environment.is_some()),
-            );
-            pass.set_bind_group(0, &targets.ggx_filter, &[]);
-            pass.set_bind_group(1, environment.unwrap_or(&reflector.ggx.no_environment), &[]);
-            pass.draw(0..3, 0..1);
-        });
-    }
-
-    /// Adds the reflection onto `target.color` inside the floor's mask (the descriptor's
-    /// [`FloorMask`]), resolving into `target.resolve_target` when one is given.
-    pub fn record_composite(
-        &self,
-        device: &wgpu::Device,
-        encoder: &mut wgpu::CommandEncoder,
-        target: &CompositeTarget<'_>,
-        timestamps: Option<PassTimestamps<'_>>,
-    ) {
-        let (frame, reflector) = (self.frame, self.reflector);
-        let targets = &frame.targets;
-        let depth_mask = reflector.depth_mask_layout.as_ref().map(|layout| {
-            let binding = if reflector.descriptor.sample_count > 1 {
-                2
-            } else {
-                1
-            };
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("glossy depth mask"),
-                layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: frame.mask_uniforms.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding,
-                        resource: wgpu::BindingResource::TextureView(target.depth),
-                    },
-                ],
-            })
-        });
-        reflector.debug_group(encoder, "glossy composite", |encoder| {
-            let mut pass = color_pass(
-                encoder,
-                "glossy composite",
-                ColorTarget {
-                    resolve_target: target.resolve_target,
-                    ..ColorTarget::load(target.color)
-                },
-                match reflector.descriptor.floor_mask {
-                    FloorMask::Stencil(_) => Some(read_only_depth_stencil(target.depth)),
-                    FloorMask::Depth { .. } => None,
-                },
-                self.writes(timestamps.as_ref(), ReflectionPass::Composite),
-            );
-            pass.set_pipeline(&reflector.composite_pipeline);
-            if let FloorMask::Stencil(stencil) = reflector.descriptor.floor_mask {
-                pass.set_stencil_reference(frame.stencil_reference.unwrap_or(stencil.reference));
-            }
-            let filtered = frame.settings.model == ReflectionModel::Ggx || frame.settings.blur;
-            let source = if filtered {
-                &targets.composite_blurred
-            } else {
-                &targets.composite_sharp
-            };
-            pass.set_bind_group(0, source, &[]);
-            if let Some(mask) = &depth_mask {
-                pass.set_bind_group(1, mask, &[]);
-            }
-            pass.draw(0..3, 0..1);
-        });
-    }
-
-    /// Records the whole reflection after the caller's main pass: the mirrored scene (drawn by
-    /// `draw_scene` with [`view`](Self::view)), then attenuation and blur (paper model) or the
-    /// mip chain and the lobe filter (GGX model), and the composite, each in its own debug
-    /// group (see [`DebugGroups`](crate::DebugGroups)).
-    pub fn record(
-        &self,
-        device: &wgpu::Device,
-        encoder: &mut wgpu::CommandEncoder,
-        target: &CompositeTarget<'_>,
-        timestamps: Option<PassTimestamps<'_>>,
-        draw_scene: impl FnOnce(&mut wgpu::RenderPass<'_>, &ReflectedView),
-    ) {
-        self.reflector
-            .debug_group(encoder, "glossy reflected scene", |encoder| {
-                let mut pass = self.begin_reflected_pass(encoder, timestamps);
-                draw_scene(&mut pass, &self.view);
-            });
-        self.record_attenuation(encoder, timestamps);
-        self.record_blur(encoder, timestamps);
-        self.record_mip_chain(encoder, timestamps);
-        self.record_filter(encoder, timestamps);
-        self.record_composite(device, encoder, target, timestamps);
     }
 }
 

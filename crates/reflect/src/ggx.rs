@@ -97,11 +97,7 @@ impl GgxPipelines {
         material: &GgxMaterial,
         environment: bool,
     ) -> &wgpu::RenderPipeline {
-        match (
-            material.debug_footprint,
-            material.roughness == 0.0,
-            environment,
-        ) {
+        match (material.debug_footprint, material.alpha == 0.0, environment) {
             (true, _, _) => &self.footprint_pipeline,
             (false, true, false) => &self.sharp_pipeline,
             (false, false, false) => &self.filter_pipeline,
@@ -310,11 +306,11 @@ impl GgxFrame {
         inputs: &GgxInputs<'_>,
     ) -> Result<GgxPrepared, ReflectError> {
         let material = inputs.material;
-        let key = (material.roughness.to_bits(), inputs.ior.to_bits());
+        let key = (material.alpha.to_bits(), inputs.ior.to_bits());
         let mut table_ms = None;
         if self.table_key != Some(key) {
             let start = web_time::Instant::now();
-            let table = GgxTable::compute(f64::from(material.roughness), f64::from(inputs.ior))?;
+            let table = GgxTable::compute(f64::from(material.alpha), f64::from(inputs.ior))?;
             table_ms = Some(start.elapsed().as_secs_f64() * 1e3);
             queue.write_buffer(
                 &self.table,
@@ -343,7 +339,7 @@ impl GgxFrame {
                 material.metallic,
                 (levels - 1) as f32,
                 inputs.ior,
-                material.roughness,
+                material.alpha,
             ],
             metal_color: [
                 material.metal_color[0],

@@ -2,7 +2,7 @@
 //!
 //! This crate implements the technique of Fuhrmann, Tobler and Maierhofer, "Real-Time Glossy
 //! Reflections on Planar Surfaces" (2004), section 4, on wgpu, and a physically based variant
-//! (one GGX roughness, [`ReflectionModel::Ggx`]):
+//! (one GGX alpha, [`ReflectionModel::Ggx`], the default):
 //!
 //! 1. the caller renders its scene with depth (and stencil, for [`FloorMask::Stencil`]); the
 //!    reflecting floor writes the stencil mask ([`StencilMask::scene_state`]), or the composite
@@ -21,13 +21,17 @@
 //!
 //! The crate owns no device, no window and no global state. A [`GlossyReflector`] holds the
 //! immutable part (pipelines, layouts, sampler); a [`ReflectionFrame`] holds per-frame data
-//! (targets, uniforms, the cached plane fit). [`ReflectionFrame::prepare`] returns a
-//! [`PreparedFrame`], which records: an engine that runs its own passes calls the steps one by
-//! one ([`PreparedFrame::begin_reflected_pass`], [`PreparedFrame::record_attenuation`],
-//! [`PreparedFrame::record_blur`], [`PreparedFrame::record_mip_chain`],
-//! [`PreparedFrame::record_filter`], [`PreparedFrame::record_composite`]; which of them do
-//! anything: [`PreparedFrame::recorded_passes`]); everyone else calls [`PreparedFrame::record`]
-//! with a closure that draws the scene. Nothing can be recorded without a successful prepare.
+//! (targets, uniforms, the cached plane fit). [`ReflectionFrame::prepare`] takes every input
+//! of the frame ([`FrameInputs`]: camera, depth convention, plane, model, stencil reference,
+//! background) and returns a [`PreparedFrame`], an owned value that borrows nothing, so an
+//! engine may prepare in one phase and record in another. [`ReflectionFrame::recorder`] turns
+//! it into the typed pass chain: an engine that runs its
+//! own passes calls [`ReflectionRecorder::begin_reflected_pass`], [`ReflectedPass::finish`],
+//! [`ReflectedScene::filter`] and [`FilteredReflection::composite`], each consuming the step
+//! before (the passes they record: [`PreparedFrame::recorded_passes`]); everyone else calls
+//! [`ReflectionRecorder::record`] with a closure that draws the scene. Nothing can be recorded
+//! without a successful prepare, out of order, or twice. Several floors: a [`ReflectorSet`]
+//! chooses them, gives their stencil references and culls their mirrored passes.
 //!
 //! ```no_run
 //! # fn demo(device: &wgpu::Device, queue: &wgpu::Queue, encoder: &mut wgpu::CommandEncoder,
@@ -43,17 +47,24 @@
 //! // StencilMask::DEFAULT.reference, every opaque pipeline with StencilMask::DEFAULT.scene_state()
 //! let prepared = frame.prepare(device, queue, &reflector, &FrameInputs {
 //!     camera,
+//!     depth: DepthConvention::Standard,
 //!     plane: ReflectorPlane::horizontal(0.0),
 //!     output_size: [1280, 1024],
-//!     settings: &GlossySettings::default(),
+//!     model: ReflectionModel::default(), // GGX, polished stone
 //!     clip_method: ClipMethod::for_device(device),
 //!     environment: None,
+//!     stencil_reference: StencilMask::DEFAULT.reference,
+//!     background: FrameInputs::NO_BACKGROUND,
 //! })?;
-//! let target = CompositeTarget { color, resolve_target: None, depth: depth_stencil };
-//! prepared.record(device, encoder, &target, None, |pass, view| {
+//! let target = CompositeTarget {
+//!     color,
+//!     resolve_target: None,
+//!     floor: FloorDepth::Stencil(depth_stencil),
+//! };
+//! frame.recorder(&reflector, &prepared)?.record(device, encoder, &target, None, |pass, view| {
 //!     // upload view.clip_from_world, set a pipeline with view.front_face, draw the scene
 //! #   let _ = (pass, view);
-//! });
+//! })?;
 //! # Ok(()) }
 //! ```
 //!
@@ -82,7 +93,7 @@
 //!
 //! # Mirrored pass checklist
 //!
-//! The pass that [`PreparedFrame::begin_reflected_pass`] begins (or `record`'s closure gets) is
+//! The pass that [`ReflectionRecorder::begin_reflected_pass`] begins (or `record`'s closure gets) is
 //! the caller's scene, drawn again; get these right:
 //!
 //! - **Don't draw the floor** (the reflector itself) in the mirrored pass: it is the mirror.
@@ -163,6 +174,7 @@ mod environment;
 mod frame;
 pub mod fullscreen;
 mod ggx;
+mod record;
 mod reflector;
 mod selection;
 mod settings;
@@ -174,12 +186,16 @@ pub use environment::{
     MAX_ENVIRONMENT_SIDE, PREFILTER_SAMPLES,
 };
 pub use frame::{
-    AttenuationPlacement, CompositeTarget, FrameInputs, FrameStats, PassTimestamps, PreparedFrame,
-    ReflectionFrame, ReflectionPass, ReflectionTargets,
+    AttenuationPlacement, FrameInputs, FrameStats, PassTimestamps, ReflectionFrame, ReflectionPass,
+    ReflectionTargets,
 };
 pub use ggx::MAX_MIP_LEVELS;
 pub use glossy_optics as optics;
 pub use glossy_optics::{FitDomain, PlaneOrientation};
+pub use record::{
+    CompositeTarget, FilteredReflection, FloorDepth, PreparedFrame, ReflectedPass, ReflectedScene,
+    ReflectionRecorder,
+};
 pub use reflector::{
     debug_groups_crash, DebugGroups, FloorMask, GlossyReflector, ReflectorDescriptor, StencilMask,
     REFLECTION_DEPTH_FORMAT,
@@ -189,10 +205,11 @@ pub use selection::{
     ReflectorSkips, SelectionOptions, MAX_REFLECTORS,
 };
 pub use settings::{
-    ggx_reflection_scale, Attenuation, GgxMaterial, GlossySettings, ReflectionModel,
-    DEFAULT_ROUGHNESS, FULL_RESOLUTION_BELOW, HALF_RESOLUTION_BELOW, MAX_PLANES,
+    ggx_alpha_from_perceptual, ggx_reflection_scale, Attenuation, GgxMaterial, ModelKind,
+    PaperModel, ReflectionModel, Resolution, DEFAULT_ALPHA, FULL_RESOLUTION_BELOW,
+    HALF_RESOLUTION_BELOW, MAX_PLANES, PAPER_REFLECTION_SCALE,
 };
-pub use view::{CameraView, ClipMethod, ReflectedView, ReflectorPlane};
+pub use view::{CameraView, ClipMethod, DepthConvention, ReflectedView, ReflectorPlane};
 
 /// WGSL sources of the crate, for validation without a GPU and for users who want to read them.
 pub mod shaders {
@@ -259,6 +276,27 @@ pub enum ReflectError {
     /// The depth mask ([`FloorMask::Depth`]) was asked for with a format without depth.
     #[error("depth-stencil format {0:?} has no depth aspect, which the depth floor mask reads")]
     NoDepth(wgpu::TextureFormat),
+    /// The composite was given the main pass's depth in the form of the other floor mask.
+    #[error("the reflector's floor mask is {mask}, but the composite target's floor is {given}")]
+    FloorDepth {
+        /// The reflector's [`FloorMask`].
+        mask: &'static str,
+        /// The [`FloorDepth`] given.
+        given: &'static str,
+    },
+    /// A [`PreparedFrame`] was recorded on a frame other than the one it was prepared on, or
+    /// after a later prepare of that frame.
+    #[error("the prepared frame is prepare number {prepared}, but the frame is at prepare number {frame}: record what its last prepare returned")]
+    StalePrepare {
+        /// The prepare count the prepared frame was made at.
+        prepared: u64,
+        /// The frame's prepare count now.
+        frame: u64,
+    },
+    /// A [`PreparedFrame`] was recorded on another [`ReflectionFrame`] than the one that
+    /// prepared it.
+    #[error("the prepared frame was prepared by another reflection frame")]
+    OtherFrame,
     /// The sample count is not 1, 2, 4, 8 or 16.
     #[error("sample count {0} is not 1, 2, 4, 8 or 16")]
     SampleCount(u32),

@@ -1,6 +1,8 @@
-//! User-facing settings of a reflection: which model (the paper's or GGX), and for the paper's
-//! model which attenuation, how many planes, the material's optics (alpha, eta, fade rate), blur
-//! and reflection resolution; for the GGX model the floor's roughness, metalness and resolution.
+//! User-facing settings of a reflection, as one typed value: the [`ReflectionModel`], either
+//! the paper's ([`PaperModel`]: which attenuation, how many planes, the material's optics
+//! (alpha, eta, fade rate), blur) or GGX ([`GgxMaterial`]: the floor's GGX alpha, eta,
+//! metalness), each with its [`Resolution`]. Every range is checked by `validate`, whose errors
+//! name the field, its value and the range ([`ReflectError::OutOfRange`]).
 
 use crate::ReflectError;
 use glossy_optics::{FitDomain, OpticsParams, PlaneOrientation};
@@ -24,31 +26,136 @@ pub enum Attenuation {
     Analytic,
 }
 
-/// Which reflection model a reflector runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ReflectionModel {
-    /// Fuhrmann, Tobler, Maierhofer (2004) exactly: attenuation planes (or their analytic
-    /// A(d, h)), a 4x4 blur at a fixed resolution, no notion of roughness (docs/model.md).
-    Paper,
-    /// Physically based: one GGX roughness, the lobe's directional albedo per pixel, and a
-    /// depth-gated anisotropic filter sized to the lobe's footprint (docs/ggx.md).
-    Ggx,
+/// The resolution of the reflection buffer relative to the output, per axis.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Resolution {
+    /// The model's own: the paper's fixed quarter ([`PAPER_REFLECTION_SCALE`]), or for GGX one
+    /// that follows the alpha ([`ggx_reflection_scale`]).
+    #[default]
+    Auto,
+    /// This scale per axis, in (0, 1].
+    Scale(f32),
 }
 
-impl ReflectionModel {
-    /// Every model, in the order of [`name`](Self::name)'s documentation.
-    pub const ALL: [ReflectionModel; 2] = [ReflectionModel::Ggx, ReflectionModel::Paper];
-
-    /// `ggx` or `paper` (the CLI's `--model` values).
-    pub fn name(self) -> &'static str {
+impl Resolution {
+    /// The scale per axis: this one's, or `auto` for [`Resolution::Auto`].
+    pub fn scale_or(self, auto: f32) -> f32 {
         match self {
-            ReflectionModel::Paper => "paper",
-            ReflectionModel::Ggx => "ggx",
+            Resolution::Auto => auto,
+            Resolution::Scale(scale) => scale,
+        }
+    }
+
+    fn validate(self, field: &'static str) -> Result<(), ReflectError> {
+        match self {
+            Resolution::Scale(scale) if !(scale > 0.0 && scale <= 1.0) => {
+                Err(out_of_range(field, scale, "(0, 1]"))
+            }
+            _ => Ok(()),
         }
     }
 }
 
-impl std::str::FromStr for ReflectionModel {
+/// The paper's reflection buffer scale per axis (a quarter of the resolution).
+pub const PAPER_REFLECTION_SCALE: f32 = 0.25;
+
+fn out_of_range(field: &'static str, value: impl std::fmt::Debug, range: &str) -> ReflectError {
+    ReflectError::OutOfRange {
+        field,
+        value: format!("{value:?}"),
+        range: range.to_owned(),
+    }
+}
+
+/// Which reflection model a reflector runs, with its settings. The default is GGX with
+/// [`GgxMaterial::default`] (polished stone).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ReflectionModel {
+    /// Fuhrmann, Tobler, Maierhofer (2004) exactly: attenuation planes (or their analytic
+    /// A(d, h)), a 4x4 blur at a fixed resolution, no notion of roughness (docs/model.md).
+    Paper(PaperModel),
+    /// Physically based: one GGX alpha, the lobe's directional albedo per pixel, and a
+    /// depth-gated anisotropic filter sized to the lobe's footprint (docs/ggx.md).
+    Ggx(GgxMaterial),
+}
+
+impl Default for ReflectionModel {
+    fn default() -> Self {
+        ReflectionModel::Ggx(GgxMaterial::default())
+    }
+}
+
+impl ReflectionModel {
+    /// The paper's baseline: a perfect full-resolution mirror, no fading, no blur.
+    pub fn perfect_mirror() -> Self {
+        ReflectionModel::Paper(PaperModel::perfect_mirror())
+    }
+
+    /// Which of the two it is.
+    pub fn kind(&self) -> ModelKind {
+        match self {
+            ReflectionModel::Paper(_) => ModelKind::Paper,
+            ReflectionModel::Ggx(_) => ModelKind::Ggx,
+        }
+    }
+
+    /// Index of refraction of the floor's coating.
+    pub fn ior(&self) -> f32 {
+        match self {
+            ReflectionModel::Paper(paper) => paper.ior,
+            ReflectionModel::Ggx(ggx) => ggx.ior,
+        }
+    }
+
+    /// Reflection buffer resolution per axis that the model uses.
+    pub fn reflection_scale(&self) -> f32 {
+        match self {
+            ReflectionModel::Paper(paper) => paper.resolution.scale_or(PAPER_REFLECTION_SCALE),
+            ReflectionModel::Ggx(ggx) => ggx.resolution.scale_or(ggx_reflection_scale(ggx.alpha)),
+        }
+    }
+
+    /// Size in pixels of the reflection buffer for a main pass of `output_size` pixels (the
+    /// size [`ReflectionFrame::prepare`](crate::ReflectionFrame::prepare) gives its targets):
+    /// [`reflection_scale`](Self::reflection_scale) per axis, rounded, at least 1. An engine
+    /// that renders the mirrored scene into a buffer of its own sizes it with this.
+    pub fn reflection_size(&self, output_size: [u32; 2]) -> [u32; 2] {
+        let scale = self.reflection_scale();
+        output_size.map(|v| ((v as f32 * scale).round() as u32).clamp(1, v.max(1)))
+    }
+
+    /// Checks every field against its documented range.
+    pub fn validate(&self) -> Result<(), ReflectError> {
+        match self {
+            ReflectionModel::Paper(paper) => paper.validate(),
+            ReflectionModel::Ggx(ggx) => ggx.validate(),
+        }
+    }
+}
+
+/// The two models by name, without their settings (the CLI's `--model`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ModelKind {
+    /// [`ReflectionModel::Paper`].
+    Paper,
+    /// [`ReflectionModel::Ggx`].
+    Ggx,
+}
+
+impl ModelKind {
+    /// Every model, in the order of [`name`](Self::name)'s documentation.
+    pub const ALL: [ModelKind; 2] = [ModelKind::Ggx, ModelKind::Paper];
+
+    /// `ggx` or `paper` (the CLI's `--model` values).
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Paper => "paper",
+            ModelKind::Ggx => "ggx",
+        }
+    }
+}
+
+impl std::str::FromStr for ModelKind {
     type Err = ReflectError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Self::ALL
@@ -56,78 +163,15 @@ impl std::str::FromStr for ReflectionModel {
             .find(|m| m.name() == s)
             .ok_or_else(|| {
                 let names: Vec<_> = Self::ALL.iter().map(|m| m.name()).collect();
-                ReflectError::InvalidSettings(format!(
-                    "unknown reflection model `{s}` (expected {})",
-                    names.join(" or ")
-                ))
+                out_of_range("ModelKind", s, &names.join(" or "))
             })
     }
 }
 
-/// GGX roughness of the default floor: polished stone (glTF perceptual roughness 0.22), a
-/// clearly visible, slightly blurred reflection.
-pub const DEFAULT_ROUGHNESS: f32 = 0.05;
-
-/// The floor material of the GGX model.
+/// The paper's model. The defaults are the paper's: 64 tilted planes, alpha 5 degrees, eta 1.5,
+/// a 4x4 blur at a quarter of the resolution per axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GgxMaterial {
-    /// GGX alpha in [0, 1]: glTF's perceptual roughness squared
-    /// ([`glossy_optics::ggx_alpha_from_perceptual`]). 0 is a sharp Fresnel mirror.
-    pub roughness: f32,
-    /// glTF's metallic factor in [0, 1]: 0 is a dielectric coating of the settings' `ior`, 1 a
-    /// metal reflecting `metal_color` (with the lobe's masking loss); in between they mix.
-    pub metallic: f32,
-    /// Linear RGB reflectance of the metal (glTF base colour); used where `metallic > 0`.
-    pub metal_color: [f32; 3],
-    /// Reflection buffer resolution per axis in (0, 1]; `None` follows the roughness
-    /// ([`ggx_reflection_scale`]).
-    pub reflection_scale: Option<f32>,
-    /// Show the lobe's footprint as colours instead of the reflection (red: along-streak box
-    /// width, green: across, blue: their ratio; 16 texels or 16 is full intensity).
-    pub debug_footprint: bool,
-}
-
-impl Default for GgxMaterial {
-    fn default() -> Self {
-        Self {
-            roughness: DEFAULT_ROUGHNESS,
-            metallic: 0.0,
-            metal_color: [1.0; 3],
-            reflection_scale: None,
-            debug_footprint: false,
-        }
-    }
-}
-
-/// GGX roughness below which the reflection is rendered at full resolution.
-pub const FULL_RESOLUTION_BELOW: f32 = 0.005;
-/// GGX roughness below which it is rendered at half resolution (quarter above).
-pub const HALF_RESOLUTION_BELOW: f32 = 0.03;
-
-/// Reflection buffer scale per axis for a GGX roughness: the lobe's along-streak width is about
-/// 2.3 a radians (IQR, docs/ggx.md), which at a typical footprint scale L / (D + L) = 0.1 and
-/// 15 pixels per degree (1280x1024, 60 degree field of view) covers 2 output pixels at a = 0.005,
-/// 12 at 0.03: a smooth floor needs every pixel (a sharp Fresnel mirror), a rough one a quarter.
-pub fn ggx_reflection_scale(roughness: f32) -> f32 {
-    if roughness < FULL_RESOLUTION_BELOW {
-        1.0
-    } else if roughness < HALF_RESOLUTION_BELOW {
-        0.5
-    } else {
-        0.25
-    }
-}
-
-/// Settings of one glossy reflector. The defaults are the paper's: 64 tilted planes, alpha 5
-/// degrees, eta 1.5, a 4x4 blur at a quarter of the resolution per axis. [`GlossySettings::ggx`]
-/// gives the physically based model.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GlossySettings {
-    /// Which model: the fields from `attenuation` to `fit_domain` below configure `Paper`, `ggx`
-    /// configures `Ggx`; `ior` is shared.
-    pub model: ReflectionModel,
-    /// The floor material of the GGX model.
-    pub ggx: GgxMaterial,
+pub struct PaperModel {
     /// Fading method.
     pub attenuation: Attenuation,
     /// Maximal deviation of the microfacet normals in degrees (the paper's alpha: 5 in its
@@ -141,17 +185,15 @@ pub struct GlossySettings {
     pub fresnel: bool,
     /// Run the 4x4 blur.
     pub blur: bool,
-    /// Reflection buffer resolution relative to the output, per axis, in (0, 1].
-    pub reflection_scale: f32,
+    /// Reflection buffer resolution; `Auto` is [`PAPER_REFLECTION_SCALE`].
+    pub resolution: Resolution,
     /// Domain of (d, h) over which the planes are fitted.
     pub fit_domain: FitDomain,
 }
 
-impl Default for GlossySettings {
+impl Default for PaperModel {
     fn default() -> Self {
         Self {
-            model: ReflectionModel::Paper,
-            ggx: GgxMaterial::default(),
             attenuation: Attenuation::Planes {
                 count: 64,
                 orientation: PlaneOrientation::Tilted,
@@ -161,88 +203,33 @@ impl Default for GlossySettings {
             fade_rate: OpticsParams::default().fade_rate as f32,
             fresnel: true,
             blur: true,
-            reflection_scale: 0.25,
+            resolution: Resolution::Auto,
             fit_domain: FitDomain::default(),
         }
     }
 }
 
-impl GlossySettings {
-    /// The GGX model with a floor of GGX alpha `roughness`, eta 1.5, resolution following the
-    /// roughness.
-    pub fn ggx(roughness: f32) -> Self {
-        Self {
-            model: ReflectionModel::Ggx,
-            ggx: GgxMaterial {
-                roughness,
-                ..GgxMaterial::default()
-            },
-            ..Self::default()
-        }
-    }
-
-    /// Reflection buffer resolution per axis that the model uses.
-    pub fn effective_reflection_scale(&self) -> f32 {
-        match self.model {
-            ReflectionModel::Paper => self.reflection_scale,
-            ReflectionModel::Ggx => self
-                .ggx
-                .reflection_scale
-                .unwrap_or_else(|| ggx_reflection_scale(self.ggx.roughness)),
-        }
-    }
-
-    /// Size in pixels of the reflection buffer for a main pass of `output_size` pixels (the
-    /// size [`ReflectionFrame::prepare`](crate::ReflectionFrame::prepare) gives its targets):
-    /// [`effective_reflection_scale`](Self::effective_reflection_scale) per axis, rounded, at
-    /// least 1. An engine that renders the mirrored scene into a buffer of its own sizes it
-    /// with this.
-    pub fn reflection_size(&self, output_size: [u32; 2]) -> [u32; 2] {
-        let scale = self.effective_reflection_scale();
-        output_size.map(|v| ((v as f32 * scale).round() as u32).clamp(1, v.max(1)))
-    }
-
+impl PaperModel {
     /// The paper's baseline: a perfect full-resolution mirror, no fading, no blur.
     pub fn perfect_mirror() -> Self {
         Self {
             attenuation: Attenuation::Off,
             blur: false,
-            reflection_scale: 1.0,
+            resolution: Resolution::Scale(1.0),
             ..Self::default()
         }
     }
 
     /// Checks every field against its documented range.
     pub fn validate(&self) -> Result<(), ReflectError> {
-        let bad = |msg: String| Err(ReflectError::InvalidSettings(msg));
-        if !(self.reflection_scale > 0.0 && self.reflection_scale <= 1.0) {
-            return bad(format!(
-                "reflection scale {} is not in (0, 1]",
-                self.reflection_scale
-            ));
-        }
-        let unit = |v: f32| (0.0..=1.0).contains(&v);
-        let g = &self.ggx;
-        if !unit(g.roughness) {
-            return bad(format!("GGX roughness {} is not in [0, 1]", g.roughness));
-        }
-        if !unit(g.metallic) {
-            return bad(format!("metallic {} is not in [0, 1]", g.metallic));
-        }
-        if !g.metal_color.iter().all(|&c| c.is_finite() && c >= 0.0) {
-            return bad(format!(
-                "metal colour {:?} is not finite and >= 0",
-                g.metal_color
-            ));
-        }
-        if let Some(scale) = g.reflection_scale {
-            if !(scale > 0.0 && scale <= 1.0) {
-                return bad(format!("GGX reflection scale {scale} is not in (0, 1]"));
-            }
-        }
+        self.resolution.validate("PaperModel::resolution")?;
         if let Attenuation::Planes { count, .. } = self.attenuation {
             if !(1..=MAX_PLANES).contains(&count) {
-                return bad(format!("plane count {count} is not in 1..={}", MAX_PLANES));
+                return Err(out_of_range(
+                    "Attenuation::Planes::count",
+                    count,
+                    &format!("1..={MAX_PLANES}"),
+                ));
             }
         }
         // Eye height is only known per frame; validate the rest with a nominal one.
@@ -263,19 +250,172 @@ impl GlossySettings {
     }
 }
 
+/// GGX alpha of the default floor: polished stone (glTF perceptual roughness 0.22), a clearly
+/// visible, slightly blurred reflection.
+pub const DEFAULT_ALPHA: f32 = 0.05;
+
+/// The floor material of the GGX model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GgxMaterial {
+    /// GGX alpha in [0, 1]: glTF's perceptual roughness squared
+    /// ([`ggx_alpha_from_perceptual`](crate::ggx_alpha_from_perceptual)). 0 is a sharp Fresnel
+    /// mirror.
+    pub alpha: f32,
+    /// Index of refraction of the dielectric coating; must be greater than 1.
+    pub ior: f32,
+    /// glTF's metallic factor in [0, 1]: 0 is a dielectric coating of `ior`, 1 a metal
+    /// reflecting `metal_color` (with the lobe's masking loss); in between they mix.
+    pub metallic: f32,
+    /// Linear RGB reflectance of the metal (glTF base colour); used where `metallic > 0`.
+    pub metal_color: [f32; 3],
+    /// Reflection buffer resolution; `Auto` follows the alpha ([`ggx_reflection_scale`]).
+    pub resolution: Resolution,
+    /// Show the lobe's footprint as colours instead of the reflection (red: along-streak box
+    /// width, green: across, blue: their ratio; 16 texels or 16 is full intensity).
+    pub debug_footprint: bool,
+}
+
+impl Default for GgxMaterial {
+    fn default() -> Self {
+        Self {
+            alpha: DEFAULT_ALPHA,
+            ior: 1.5,
+            metallic: 0.0,
+            metal_color: [1.0; 3],
+            resolution: Resolution::Auto,
+            debug_footprint: false,
+        }
+    }
+}
+
+/// GGX alpha below which the reflection is rendered at full resolution.
+pub const FULL_RESOLUTION_BELOW: f32 = 0.005;
+/// GGX alpha below which it is rendered at half resolution (quarter above).
+pub const HALF_RESOLUTION_BELOW: f32 = 0.03;
+
+/// Reflection buffer scale per axis for a GGX alpha: the lobe's along-streak width is about
+/// 2.3 a radians (IQR, docs/ggx.md), which at a typical footprint scale L / (D + L) = 0.1 and
+/// 15 pixels per degree (1280x1024, 60 degree field of view) covers 2 output pixels at a = 0.005,
+/// 12 at 0.03: a smooth floor needs every pixel (a sharp Fresnel mirror), a rough one a quarter.
+pub fn ggx_reflection_scale(alpha: f32) -> f32 {
+    if alpha < FULL_RESOLUTION_BELOW {
+        1.0
+    } else if alpha < HALF_RESOLUTION_BELOW {
+        0.5
+    } else {
+        0.25
+    }
+}
+
+/// GGX alpha from glTF's perceptual roughness (its `roughnessFactor`): the square.
+pub fn ggx_alpha_from_perceptual(perceptual_roughness: f32) -> f32 {
+    glossy_optics::ggx_alpha_from_perceptual(f64::from(perceptual_roughness)) as f32
+}
+
+impl GgxMaterial {
+    /// The default material with GGX alpha `alpha`.
+    pub fn with_alpha(alpha: f32) -> Self {
+        Self {
+            alpha,
+            ..Self::default()
+        }
+    }
+
+    /// Checks every field against its documented range.
+    pub fn validate(&self) -> Result<(), ReflectError> {
+        let unit = |v: f32| (0.0..=1.0).contains(&v);
+        if !unit(self.alpha) {
+            return Err(out_of_range("GgxMaterial::alpha", self.alpha, "[0, 1]"));
+        }
+        if !(self.ior > 1.0 && self.ior.is_finite()) {
+            return Err(out_of_range("GgxMaterial::ior", self.ior, "(1, inf)"));
+        }
+        if !unit(self.metallic) {
+            return Err(out_of_range(
+                "GgxMaterial::metallic",
+                self.metallic,
+                "[0, 1]",
+            ));
+        }
+        if !self.metal_color.iter().all(|&c| c.is_finite() && c >= 0.0) {
+            return Err(out_of_range(
+                "GgxMaterial::metal_color",
+                self.metal_color,
+                "finite and >= 0",
+            ));
+        }
+        self.resolution.validate("GgxMaterial::resolution")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn reflection_size_scales_rounds_and_stays_positive() {
-        let paper = GlossySettings::default();
-        assert_eq!(paper.reflection_scale, 0.25);
+        let paper = ReflectionModel::Paper(PaperModel::default());
+        assert_eq!(paper.reflection_scale(), 0.25);
         assert_eq!(paper.reflection_size([1280, 1024]), [320, 256]);
         assert_eq!(paper.reflection_size([3, 1]), [1, 1]);
         assert_eq!(paper.reflection_size([322, 6]), [81, 2]);
-        let sharp = GlossySettings::ggx(0.0);
-        assert_eq!(sharp.effective_reflection_scale(), 1.0);
+        let sharp = ReflectionModel::Ggx(GgxMaterial::with_alpha(0.0));
+        assert_eq!(sharp.reflection_scale(), 1.0);
         assert_eq!(sharp.reflection_size([257, 193]), [257, 193]);
+    }
+
+    #[test]
+    fn the_default_is_ggx() {
+        assert_eq!(ReflectionModel::default().kind(), ModelKind::Ggx);
+        assert_eq!(
+            ReflectionModel::default(),
+            ReflectionModel::Ggx(GgxMaterial::default())
+        );
+    }
+
+    #[test]
+    fn errors_name_the_field_the_value_and_the_range() {
+        let cases: [(ReflectionModel, &str); 5] = [
+            (
+                ReflectionModel::Ggx(GgxMaterial::with_alpha(1.5)),
+                "GgxMaterial::alpha is 1.5, outside [0, 1]",
+            ),
+            (
+                ReflectionModel::Ggx(GgxMaterial {
+                    resolution: Resolution::Scale(0.0),
+                    ..GgxMaterial::default()
+                }),
+                "GgxMaterial::resolution is 0.0, outside (0, 1]",
+            ),
+            (
+                ReflectionModel::Ggx(GgxMaterial {
+                    ior: 1.0,
+                    ..GgxMaterial::default()
+                }),
+                "GgxMaterial::ior is 1.0, outside (1, inf)",
+            ),
+            (
+                ReflectionModel::Paper(PaperModel {
+                    attenuation: Attenuation::Planes {
+                        count: 0,
+                        orientation: PlaneOrientation::Tilted,
+                    },
+                    ..PaperModel::default()
+                }),
+                "Attenuation::Planes::count is 0, outside 1..=1024",
+            ),
+            (
+                ReflectionModel::Paper(PaperModel {
+                    resolution: Resolution::Scale(f32::NAN),
+                    ..PaperModel::default()
+                }),
+                "PaperModel::resolution is NaN, outside (0, 1]",
+            ),
+        ];
+        for (model, message) in cases {
+            assert_eq!(model.validate().unwrap_err().to_string(), message);
+        }
+        assert!(ReflectionModel::default().validate().is_ok());
+        assert!(ReflectionModel::perfect_mirror().validate().is_ok());
     }
 }

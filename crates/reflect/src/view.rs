@@ -56,6 +56,52 @@ impl CameraView {
     }
 }
 
+/// How the main pass's depth buffer maps view-space depth to [0, 1], for the passes that read
+/// it ([`crate::FloorMask::Depth`]). The camera given to the reflection
+/// ([`crate::FrameInputs::camera`]) always has a finite standard projection (the mirrored view
+/// and the filters are built from it); an engine whose main pass uses reversed z gives that
+/// camera and says so here. Formulas: docs/model.md, "Depth conventions".
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DepthConvention {
+    /// The camera's own projection: 0 at the near plane, 1 at the far plane.
+    #[default]
+    Standard,
+    /// Reversed z with the camera's near and far planes: 1 at the near plane, 0 at the far.
+    ReverseZ,
+    /// Reversed z with the camera's near plane and no far plane (Bevy's default, glam's
+    /// `perspective_infinite_reverse_rh`): depth `near / -z_view`.
+    ReverseZInfinite,
+}
+
+impl DepthConvention {
+    /// The projection the depth buffer was written with, from the camera's standard
+    /// `clip_from_view` (its x, y and w rows are kept). Errors when that projection has no
+    /// finite near plane to take (an orthographic or degenerate matrix, for the reversed
+    /// infinite convention).
+    pub fn depth_clip_from_view(self, clip_from_view: Mat4) -> Result<Mat4, ReflectError> {
+        let [r0, r1, r2, r3] = [0, 1, 2, 3].map(|i| clip_from_view.row(i));
+        let z_row = match self {
+            DepthConvention::Standard => return Ok(clip_from_view),
+            // z' = w - z maps [0, 1] to [1, 0] at every point.
+            DepthConvention::ReverseZ => r3 - r2,
+            DepthConvention::ReverseZInfinite => {
+                // Standard: z_clip = a z + b with a = f / (n - f), b = n f / (n - f), so n = b / a.
+                let near_m = r2.w / r2.z;
+                // A perspective camera's w is -z_view (up to scale): w = 0 at the eye.
+                let perspective = r3.z < 0.0 && r3.w == 0.0;
+                if !(perspective && near_m.is_finite() && near_m > 0.0) {
+                    return Err(ReflectError::Degenerate(format!(
+                        "DepthConvention::ReverseZInfinite needs a perspective camera with a \
+                         finite near plane; its projection's depth row {r2} gives {near_m} m"
+                    )));
+                }
+                Vec4::new(0.0, 0.0, 0.0, near_m)
+            }
+        };
+        Ok(Mat4::from_cols(r0, r1, z_row, r3).transpose())
+    }
+}
+
 /// The reflecting plane: points `p` with `normal · p + offset = 0`; `normal` points to the side
 /// the viewer is on.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -279,6 +325,52 @@ mod tests {
         // A far point above the plane still lies within the depth range.
         let far = view.clip_from_world * Vec3::new(0.0, 3.0, -100.0).extend(1.0);
         assert!(far.z / far.w <= 1.0 && far.z / far.w >= 0.0);
+    }
+
+    #[test]
+    fn every_depth_convention_unprojects_to_the_same_point() {
+        let (near_m, far_m) = (0.05, 200.0);
+        let cam = camera();
+        let standard = cam.clip_from_view;
+        let infinite = DepthConvention::ReverseZInfinite
+            .depth_clip_from_view(standard)
+            .unwrap();
+        let glam_infinite = Mat4::perspective_infinite_reverse_rh(60f32.to_radians(), 1.25, near_m);
+        assert!(
+            infinite.abs_diff_eq(glam_infinite, 1e-5),
+            "{infinite} {glam_infinite}"
+        );
+        for convention in [
+            DepthConvention::Standard,
+            DepthConvention::ReverseZ,
+            DepthConvention::ReverseZInfinite,
+        ] {
+            let depth = convention.depth_clip_from_view(standard).unwrap();
+            let inverse = depth.inverse();
+            for z in [-near_m * 1.01, -1.0, -17.0, -far_m * 0.99] {
+                let v = Vec3::new(0.3 * z, -0.2 * z, z);
+                let clip = depth * v.extend(1.0);
+                let ndc = clip.truncate() / clip.w;
+                assert!((0.0..=1.0).contains(&ndc.z), "{convention:?} z {z}: {ndc}");
+                let back = inverse.project_point3(ndc);
+                assert!(
+                    (back - v).length() < 1e-3 * v.length(),
+                    "{convention:?}: {back} != {v}"
+                );
+            }
+        }
+        let near_side = |c: DepthConvention| {
+            let clip =
+                c.depth_clip_from_view(standard).unwrap() * Vec4::new(0.0, 0.0, -near_m, 1.0);
+            clip.z / clip.w
+        };
+        assert!(near_side(DepthConvention::Standard).abs() < 1e-4);
+        assert!((near_side(DepthConvention::ReverseZ) - 1.0).abs() < 1e-4);
+        assert!((near_side(DepthConvention::ReverseZInfinite) - 1.0).abs() < 1e-4);
+        let orthographic = Mat4::orthographic_rh(-1.0, 1.0, -1.0, 1.0, 0.1, 10.0);
+        assert!(DepthConvention::ReverseZInfinite
+            .depth_clip_from_view(orthographic)
+            .is_err());
     }
 
     #[test]

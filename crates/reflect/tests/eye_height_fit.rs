@@ -19,7 +19,7 @@ mod minimal_floor;
 use glam::Vec3;
 use glossy_optics::{fit_planes, EYE_HEIGHT_REFIT_RATIO};
 use glossy_reflect::{
-    Attenuation, CameraView, ClipMethod, FrameInputs, GlossyReflector, GlossySettings,
+    Attenuation, CameraView, ClipMethod, FrameInputs, GlossyReflector, PaperModel,
     ReflectorDescriptor, ReflectorPlane,
 };
 use golden::{failure_dir, flip_mean};
@@ -50,7 +50,7 @@ fn a_camera_moving_in_height_scales_the_fit_instead_of_refitting() {
     )
     .expect("reflector");
     let mut frame = reflector.create_frame(&device);
-    let settings = GlossySettings::default();
+    let settings = PaperModel::default();
     let mut prepare = |eye_height: f32| {
         let prepared = frame
             .prepare(
@@ -59,11 +59,14 @@ fn a_camera_moving_in_height_scales_the_fit_instead_of_refitting() {
                 &reflector,
                 &FrameInputs {
                     camera: camera(eye_height),
+                    depth: glossy_reflect::DepthConvention::Standard,
                     plane: ReflectorPlane::horizontal(0.0),
                     output_size: SIZE,
-                    settings: &settings,
+                    model: glossy_reflect::ReflectionModel::Paper(settings),
                     clip_method: ClipMethod::ObliqueNearPlane,
                     environment: None,
+                    stencil_reference: 1,
+                    background: FrameInputs::NO_BACKGROUND,
                 },
             )
             .expect("prepare");

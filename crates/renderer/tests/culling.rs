@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use glossy_reflect::{Attenuation, GlossySettings, PlaneOrientation, ReflectionModel};
+use glossy_reflect::{Attenuation, GgxMaterial, PaperModel, PlaneOrientation, ReflectionModel};
 use glossy_renderer::{
     camera_for_view, render_to_image, FrameReport, GpuScene, Mode, RenderOptions, Renderer,
     OFFSCREEN_FORMAT,
@@ -31,17 +31,20 @@ fn cases() -> Vec<(String, RenderOptions)> {
             (mode.name().to_string(), options)
         })
         .collect();
-    let glossy = |glossy: GlossySettings| RenderOptions {
-        mode: Mode::Glossy,
-        glossy,
-        ..RenderOptions::default()
+    let glossy = |model: ReflectionModel| {
+        RenderOptions {
+            mode: Mode::Glossy,
+            ..RenderOptions::default()
+        }
+        .with_model(model)
     };
-    let paper = |attenuation| GlossySettings {
-        model: ReflectionModel::Paper,
-        attenuation,
-        ..GlossySettings::default()
+    let paper = |attenuation| {
+        ReflectionModel::Paper(PaperModel {
+            attenuation,
+            ..PaperModel::default()
+        })
     };
-    let ggx = GlossySettings::ggx;
+    let ggx = |alpha| ReflectionModel::Ggx(GgxMaterial::with_alpha(alpha));
     let planes = Attenuation::Planes {
         count: 64,
         orientation: PlaneOrientation::Tilted,
@@ -183,7 +186,6 @@ fn the_paper_model_scissors_the_mirrored_pass_to_the_floor() {
     let view = view(Vec3::new(0.0, 12.0, 6.0), Vec3::new(0.0, 0.0, -30.0));
     let options = RenderOptions {
         mode: Mode::Glossy,
-        glossy: GlossySettings::default(),
         ..RenderOptions::default()
     };
     let (_, report) = bench.render(&view, &options);

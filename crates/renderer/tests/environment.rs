@@ -8,7 +8,7 @@ mod common;
 use common::{box_scene, gpu, SIZE};
 use glam::{Quat, Vec3};
 use glossy_reflect::optics::GgxTable;
-use glossy_reflect::{EnvironmentSettings, ReflectionModel};
+use glossy_reflect::{EnvironmentSettings, ModelKind};
 use glossy_renderer::environment::{Background, EquirectTexels, SceneEnvironment};
 use glossy_renderer::{
     camera_for_view, render_to_image, GpuScene, Mode, RenderOptions, Renderer, OFFSCREEN_FORMAT,
@@ -69,8 +69,8 @@ fn sharp_ggx() -> RenderOptions {
         floor_texture: true,
         ..RenderOptions::default()
     };
-    options.glossy.model = ReflectionModel::Ggx;
-    options.glossy.ggx.roughness = 0.0;
+    options.model = ModelKind::Ggx;
+    options.ggx.alpha = 0.0;
     options
 }
 
@@ -184,9 +184,9 @@ fn a_constant_environment_reflects_as_the_lobe_albedo() {
     };
     let alpha = 0.2;
     let mut options = sharp_ggx();
-    options.glossy.ggx.roughness = alpha;
+    options.ggx.alpha = alpha;
     let image = render_with(&texels, EnvironmentSettings::default(), &options);
-    let table = GgxTable::compute(f64::from(alpha), f64::from(options.glossy.ior)).expect("table");
+    let table = GgxTable::compute(f64::from(alpha), f64::from(options.ggx.ior)).expect("table");
     // Pixels down the centre column of the floor, each against E(theta, a) * L.
     let camera = camera_for_view(&view(), SIZE);
     let world_from_clip = camera.clip_from_world().inverse();

@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use glossy_reflect::GlossySettings;
+use glossy_reflect::{GgxMaterial, ReflectionModel};
 use glossy_renderer::{Mode, RenderOptions};
 use image::RgbaImage;
 
@@ -15,9 +15,9 @@ fn ggx(roughness: f32) -> RenderOptions {
         mode: Mode::Glossy,
         floor_texture: false,
         lit: false,
-        glossy: GlossySettings::ggx(roughness),
         ..RenderOptions::default()
     }
+    .with_model(ReflectionModel::Ggx(GgxMaterial::with_alpha(roughness)))
 }
 
 fn mode(mode: Mode) -> RenderOptions {

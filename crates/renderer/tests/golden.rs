@@ -63,9 +63,11 @@ fn ggx(roughness: f32) -> RenderOptions {
     RenderOptions {
         mode: Mode::Glossy,
         floor_texture: false,
-        glossy: glossy_reflect::GlossySettings::ggx(roughness),
         ..RenderOptions::default()
     }
+    .with_model(glossy_reflect::ReflectionModel::Ggx(
+        glossy_reflect::GgxMaterial::with_alpha(roughness),
+    ))
 }
 
 #[test]

@@ -7,7 +7,7 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use glossy_reflect::{ClipMethod, GlossySettings};
+use glossy_reflect::{ClipMethod, PaperModel};
 use glossy_renderer::{DebugView, Mode, PeerTechnique, RenderOptions};
 use glossy_scene::{NamedView, Scene};
 use image::RgbaImage;
@@ -18,10 +18,10 @@ const PEERS: [Mode; 3] = [Mode::GaussFullres, Mode::KawaseDepth, Mode::Accum16];
 fn options(mode: Mode, alpha_deg: f32, fresnel: bool) -> RenderOptions {
     RenderOptions {
         mode,
-        glossy: GlossySettings {
+        paper: PaperModel {
             alpha_deg,
             fresnel,
-            ..GlossySettings::default()
+            ..PaperModel::default()
         },
         floor_texture: false,
         // Every mirrored render then draws the whole scene: the counts below add up exactly.

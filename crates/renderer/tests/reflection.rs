@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use glossy_reflect::{Attenuation, ClipMethod, GlossySettings, PlaneOrientation};
+use glossy_reflect::{Attenuation, ClipMethod, PaperModel, PlaneOrientation};
 use glossy_renderer::{DebugView, Mode, RenderOptions};
 use image::RgbaImage;
 
@@ -19,9 +19,9 @@ fn options(mode: Mode) -> RenderOptions {
 fn glossy(attenuation: Attenuation) -> RenderOptions {
     RenderOptions {
         mode: Mode::Glossy,
-        glossy: GlossySettings {
+        paper: PaperModel {
             attenuation,
-            ..GlossySettings::default()
+            ..PaperModel::default()
         },
         floor_texture: false,
         ..RenderOptions::default()
@@ -128,9 +128,9 @@ fn geometry_below_the_floor_is_clipped_from_the_reflection() {
         for mode in [Mode::Mirror, Mode::Glossy] {
             let opts = RenderOptions {
                 clip_method,
-                glossy: GlossySettings {
+                paper: PaperModel {
                     attenuation: Attenuation::Off,
-                    ..GlossySettings::default()
+                    ..PaperModel::default()
                 },
                 ..options(mode)
             };

@@ -7,7 +7,9 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use glossy_reflect::{Attenuation, ClipMethod, GlossySettings, PlaneOrientation, ReflectionModel};
+use glossy_reflect::{
+    Attenuation, ClipMethod, GgxMaterial, PaperModel, PlaneOrientation, ReflectionModel,
+};
 use glossy_renderer::{
     camera_for_view, render_to_image, DebugView, GpuScene, Mode, RenderOptions, Renderer,
     OFFSCREEN_FORMAT,
@@ -151,20 +153,20 @@ fn a_reflector_behind_the_camera_records_no_pass_and_changes_nothing() {
 #[test]
 fn with_several_reflectors_culling_changes_no_pixel() {
     let view = camera();
-    let paper = GlossySettings {
-        model: ReflectionModel::Paper,
+    let paper = ReflectionModel::Paper(PaperModel {
         attenuation: Attenuation::Planes {
             count: 64,
             orientation: PlaneOrientation::Tilted,
         },
-        ..GlossySettings::default()
-    };
+        ..PaperModel::default()
+    });
     let scene = scene(true, true);
-    for glossy in [GlossySettings::default(), GlossySettings::ggx(0.3), paper] {
-        let on = RenderOptions {
-            glossy,
-            ..RenderOptions::default()
-        };
+    for glossy in [
+        ReflectionModel::Paper(PaperModel::default()),
+        ReflectionModel::Ggx(GgxMaterial::with_alpha(0.3)),
+        paper,
+    ] {
+        let on = RenderOptions::default().with_model(glossy);
         let off = RenderOptions {
             culling: false,
             ..on
@@ -247,21 +249,15 @@ fn the_reflection_lod_draws_a_quarter_of_the_triangles_for_a_small_floor_error()
     };
     let mut scene = upload(cathedral());
     scene.set_reflection_lod(upload(&coarse));
-    let paper = GlossySettings {
-        model: ReflectionModel::Paper,
-        ..GlossySettings::default()
-    };
+    let paper = ReflectionModel::Paper(PaperModel::default());
     for view_name in ["paper", "overview", "low"] {
         let view = cathedral().view(view_name).expect("view").clone();
         let mask = floor_mask(&mut renderer, &scene, &view);
-        for glossy in [
-            GlossySettings::ggx(glossy_reflect::DEFAULT_ROUGHNESS),
-            paper,
-        ] {
+        for glossy in [ReflectionModel::Ggx(GgxMaterial::default()), paper] {
             let full = RenderOptions {
-                glossy,
                 ..RenderOptions::default()
-            };
+            }
+            .with_model(glossy);
             let lod = RenderOptions {
                 reflection_lod: true,
                 ..full
@@ -275,7 +271,7 @@ fn the_reflection_lod_draws_a_quarter_of_the_triangles_for_a_small_floor_error()
             let flip = flip_mean_masked(&image_full, &image_lod, &mask);
             eprintln!(
                 "{view_name} {:?}: mirrored triangles {lod_tris} / {full_tris}, floor FLIP {flip:.4}",
-                glossy.model
+                glossy.kind()
             );
             assert!(
                 (lod_tris as f64) < 0.4 * full_tris as f64,
@@ -295,7 +291,7 @@ fn the_reflection_lod_draws_a_quarter_of_the_triangles_for_a_small_floor_error()
             assert!(
                 flip < LOD_FLIP_LIMIT,
                 "{view_name} {:?}: floor FLIP {flip:.4}",
-                glossy.model
+                glossy.kind()
             );
         }
     }
@@ -321,10 +317,8 @@ fn each_reflector_can_take_its_roughness_from_its_own_material() {
         Vec3::new(-1.0, 1.5, WALL_Z + 2.0),
         1,
     ));
-    let shared = RenderOptions {
-        glossy: GlossySettings::ggx(0.05),
-        ..RenderOptions::default()
-    };
+    let shared =
+        RenderOptions::default().with_model(ReflectionModel::Ggx(GgxMaterial::with_alpha(0.05)));
     let own = RenderOptions {
         scene_materials: glossy_renderer::SceneMaterials {
             roughness: true,

@@ -916,7 +916,7 @@ impl App {
             match (reflecting, gfx.renderer.reflection().targets()) {
                 (true, targets) => {
                     let source = if self.settings.display == Display::BlurredReflection
-                        && options.glossy.blur
+                        && options.paper.blur
                         && options.mode == Mode::Glossy
                     {
                         targets.blurred_view()

@@ -3,7 +3,10 @@
 
 use crate::camera::Camera;
 use crate::planes_overlay::Segment;
-use glossy_reflect::{Attenuation, GlossySettings, PlaneOrientation, ReflectionModel, MAX_PLANES};
+use glossy_reflect::{
+    Attenuation, GgxMaterial, ModelKind, PlaneOrientation, Resolution, MAX_PLANES,
+    PAPER_REFLECTION_SCALE,
+};
 use glossy_renderer::{DebugView, FrameReport, Mode, RenderOptions};
 use std::collections::VecDeque;
 
@@ -87,7 +90,7 @@ impl Settings {
     /// The panel's state for `options`; `display` applies unless `options.debug` asks for
     /// the stencil mask.
     pub fn new(options: RenderOptions, vsync: bool, display: Display, show_planes: bool) -> Self {
-        let (attenuation, plane_count, orientation) = match options.glossy.attenuation {
+        let (attenuation, plane_count, orientation) = match options.paper.attenuation {
             Attenuation::Planes { count, orientation } => {
                 (AttenuationKind::Planes, count, orientation)
             }
@@ -114,7 +117,7 @@ impl Settings {
     /// The options the renderer gets this frame.
     pub fn render_options(&self) -> RenderOptions {
         let mut options = self.options;
-        options.glossy.attenuation = match self.attenuation {
+        options.paper.attenuation = match self.attenuation {
             AttenuationKind::Planes => Attenuation::Planes {
                 count: self.plane_count,
                 orientation: self.orientation,
@@ -282,15 +285,15 @@ fn reflection_section(ui: &mut egui::Ui, settings: &mut Settings) {
     ui.add_enabled_ui(options.mode == Mode::Glossy, |ui| {
         ui.horizontal(|ui| {
             ui.label("model");
-            for model in ReflectionModel::ALL {
-                ui.selectable_value(&mut options.glossy.model, model, model.name());
+            for model in ModelKind::ALL {
+                ui.selectable_value(&mut options.model, model, model.name());
             }
         });
     });
-    if options.mode == Mode::Glossy && options.glossy.model == ReflectionModel::Ggx {
-        ggx_section(ui, &mut options.glossy, &mut options.scene_materials);
+    if options.mode == Mode::Glossy && options.model == ModelKind::Ggx {
+        ggx_section(ui, &mut options.ggx, &mut options.scene_materials);
     }
-    let paper = options.mode == Mode::Glossy && options.glossy.model == ReflectionModel::Paper;
+    let paper = options.mode == Mode::Glossy && options.model == ModelKind::Paper;
     ui.add_enabled_ui(paper, |ui| {
         ui.horizontal(|ui| {
             ui.label("attenuation");
@@ -321,8 +324,8 @@ fn reflection_section(ui: &mut egui::Ui, settings: &mut Settings) {
                 );
             });
         });
-        let glossy = &mut options.glossy;
-        // Ranges are those GlossySettings::validate accepts (alpha in [0, 45), eta > 1).
+        let glossy = &mut options.paper;
+        // Ranges are those PaperModel::validate accepts (alpha in [0, 45), eta > 1).
         ui.add(egui::Slider::new(&mut glossy.alpha_deg, 0.0..=44.0).text("α (°)"));
         ui.add(egui::Slider::new(&mut glossy.ior, 1.01..=3.0).text("η"));
         ui.add(
@@ -330,9 +333,9 @@ fn reflection_section(ui: &mut egui::Ui, settings: &mut Settings) {
                 .logarithmic(true)
                 .text("fade rate k"),
         );
-        ui.add(
-            egui::Slider::new(&mut glossy.reflection_scale, 0.05..=1.0).text("reflection scale"),
-        );
+        let mut scale = glossy.resolution.scale_or(PAPER_REFLECTION_SCALE);
+        ui.add(egui::Slider::new(&mut scale, 0.05..=1.0).text("reflection scale"));
+        glossy.resolution = Resolution::Scale(scale);
         ui.checkbox(&mut glossy.fresnel, "Fresnel");
         ui.checkbox(&mut glossy.blur, "blur");
     });
@@ -407,16 +410,15 @@ fn reflectors_section(
 
 /// The GGX model's material: roughness (GGX alpha, glTF's perceptual roughness squared; a
 /// logarithmic slider, so that the near-mirror range gets room), metalness, eta, the reflection
-/// resolution and the footprint debug colours. Ranges are those GlossySettings::validate
+/// resolution and the footprint debug colours. Ranges are those GgxMaterial::validate
 /// accepts.
 fn ggx_section(
     ui: &mut egui::Ui,
-    glossy: &mut GlossySettings,
+    material: &mut GgxMaterial,
     scene_materials: &mut glossy_renderer::SceneMaterials,
 ) {
-    let material = &mut glossy.ggx;
     let roughness = ui.add(
-        egui::Slider::new(&mut material.roughness, 0.0..=1.0)
+        egui::Slider::new(&mut material.alpha, 0.0..=1.0)
             .max_decimals(3)
             .logarithmic(true)
             .smallest_positive(1e-3)
@@ -430,23 +432,23 @@ fn ggx_section(
     if metallic.changed() {
         scene_materials.metallic = false;
     }
-    ui.add(egui::Slider::new(&mut glossy.ior, 1.01..=3.0).text("η"));
-    let mut auto = material.reflection_scale.is_none();
+    ui.add(egui::Slider::new(&mut material.ior, 1.01..=3.0).text("η"));
+    let mut auto = material.resolution == Resolution::Auto;
     ui.horizontal(|ui| {
         ui.checkbox(&mut auto, "resolution follows roughness");
         if auto {
             ui.label(format!(
                 "({})",
-                glossy_reflect::ggx_reflection_scale(material.roughness)
+                glossy_reflect::ggx_reflection_scale(material.alpha)
             ));
         }
     });
     if auto {
-        material.reflection_scale = None;
+        material.resolution = Resolution::Auto;
     } else {
-        let mut scale = material.reflection_scale.unwrap_or(0.25);
+        let mut scale = material.resolution.scale_or(PAPER_REFLECTION_SCALE);
         ui.add(egui::Slider::new(&mut scale, 0.05..=1.0).text("reflection scale"));
-        material.reflection_scale = Some(scale);
+        material.resolution = Resolution::Scale(scale);
     }
     ui.checkbox(
         &mut material.debug_footprint,

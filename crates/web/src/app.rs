@@ -406,22 +406,26 @@ impl App {
     pub fn value(&self, key: &str) -> String {
         let state = self.state.borrow();
         let config = &state.config;
-        let glossy = &config.glossy;
+        let glossy = &config.paper;
         match key {
             "view" => config.view.clone(),
             "mode" => config.mode.name().to_owned(),
-            "model" => glossy.model.name().to_owned(),
-            "roughness" => glossy.ggx.roughness.to_string(),
+            "model" => config.model.name().to_owned(),
+            "roughness" => config.ggx.alpha.to_string(),
             "planes" => match glossy.attenuation {
                 glossy_reflect::Attenuation::Planes { count, .. } => count.to_string(),
                 _ => String::new(),
             },
             "alpha" => glossy.alpha_deg.to_string(),
             "fade" => glossy.fade_rate.to_string(),
-            "scale" => glossy
+            "scale" => config
                 .ggx
-                .reflection_scale
-                .unwrap_or(glossy.reflection_scale)
+                .resolution
+                .scale_or(
+                    glossy
+                        .resolution
+                        .scale_or(glossy_reflect::PAPER_REFLECTION_SCALE),
+                )
                 .to_string(),
             _ => String::new(),
         }
@@ -512,8 +516,8 @@ impl App {
             .first()
             .cloned()
             .ok_or_else(|| js_error(format!("{name}: the scene has no view")))?;
-        let glossy = scene::with_floor_material(state.config.glossy, &loaded.scene);
-        state.config.glossy = glossy;
+        let ggx = scene::with_floor_material(state.config.ggx, &loaded.scene);
+        state.config.ggx = ggx;
         state.config.view = view.name.clone();
         state.set_view(&view);
         state.scene = loaded.scene;

@@ -7,7 +7,7 @@
 //! paper's 64 tilted planes, alpha 5 degrees, eta 1.5, fade rate 30, reflection scale 1/4),
 //! so a page without a query shows what `glossy render` writes.
 
-use glossy_reflect::{Attenuation, GlossySettings, ReflectionModel};
+use glossy_reflect::{Attenuation, GgxMaterial, ModelKind, PaperModel, Resolution};
 use glossy_renderer::{Mode, RenderOptions};
 
 /// Largest frame count of the test mode: enough for timing, small enough never to hang a test.
@@ -89,8 +89,12 @@ pub struct PageConfig {
     pub view: String,
     /// Reflection mode.
     pub mode: Mode,
-    /// Settings of the glossy reflection.
-    pub glossy: GlossySettings,
+    /// The glossy reflection's model.
+    pub model: ModelKind,
+    /// The paper model's settings (also the peers' material).
+    pub paper: PaperModel,
+    /// The GGX model's floor material.
+    pub ggx: GgxMaterial,
     /// Test mode: the canvas size in pixels (else the canvas fills the window).
     pub size_px: Option<[u32; 2]>,
     /// Test mode: render this many frames, then publish the last (else render continuously).
@@ -104,10 +108,9 @@ impl Default for PageConfig {
         Self {
             view: "paper".into(),
             mode: Mode::Glossy,
-            glossy: GlossySettings {
-                model: ReflectionModel::Ggx,
-                ..GlossySettings::default()
-            },
+            model: ModelKind::Ggx,
+            paper: PaperModel::default(),
+            ggx: GgxMaterial::default(),
             size_px: None,
             frames: None,
             backend: BackendPref::Auto,
@@ -133,7 +136,8 @@ impl PageConfig {
     pub fn apply(&mut self, key: &str, value: &str) -> Result<(), ConfigError> {
         let mut next = self.clone();
         next.set(key, value)?;
-        next.glossy.validate()?;
+        next.paper.validate()?;
+        next.ggx.validate()?;
         *self = next;
         Ok(())
     }
@@ -148,14 +152,14 @@ impl PageConfig {
             }
             "mode" => self.mode = value.parse().map_err(|e| bad("mode", e))?,
             "model" => {
-                self.glossy.model = value.parse().map_err(|e| bad("model", format!("{e}")))?;
+                self.model = value.parse().map_err(|e| bad("model", format!("{e}")))?;
             }
-            "roughness" => self.glossy.ggx.roughness = number("roughness", value)?,
+            "roughness" => self.ggx.alpha = number("roughness", value)?,
             "planes" => {
                 let count = value
                     .parse::<u32>()
                     .map_err(|_| bad("planes", format!("`{value}` is not a whole number")))?;
-                self.glossy.attenuation = match self.glossy.attenuation {
+                self.paper.attenuation = match self.paper.attenuation {
                     Attenuation::Planes { orientation, .. } => {
                         Attenuation::Planes { count, orientation }
                     }
@@ -165,13 +169,13 @@ impl PageConfig {
                     },
                 };
             }
-            "alpha" => self.glossy.alpha_deg = number("alpha", value)?,
-            "fade" => self.glossy.fade_rate = number("fade", value)?,
+            "alpha" => self.paper.alpha_deg = number("alpha", value)?,
+            "fade" => self.paper.fade_rate = number("fade", value)?,
             "scale" => {
                 // As `glossy render --reflection-scale`: both models' resolution.
                 let scale = number("scale", value)?;
-                self.glossy.reflection_scale = scale;
-                self.glossy.ggx.reflection_scale = Some(scale);
+                self.paper.resolution = Resolution::Scale(scale);
+                self.ggx.resolution = Resolution::Scale(scale);
             }
             "size" => self.size_px = Some(parse_size(value)?),
             "frames" => {
@@ -214,7 +218,9 @@ impl PageConfig {
     pub fn render_options(&self) -> RenderOptions {
         RenderOptions {
             mode: self.mode,
-            glossy: self.glossy,
+            model: self.model,
+            paper: self.paper,
+            ggx: self.ggx,
             ..RenderOptions::default()
         }
     }
@@ -294,11 +300,8 @@ mod tests {
         let config = PageConfig::from_query("").unwrap();
         assert_eq!(config.view, "paper");
         assert_eq!(config.mode, Mode::Glossy);
-        assert_eq!(config.glossy.model, ReflectionModel::Ggx);
-        assert_eq!(
-            config.glossy.ggx.roughness,
-            glossy_reflect::DEFAULT_ROUGHNESS
-        );
+        assert_eq!(config.model, ModelKind::Ggx);
+        assert_eq!(config.ggx.alpha, glossy_reflect::DEFAULT_ALPHA);
         assert!(!config.test_mode());
         assert_eq!(config.backend, BackendPref::Auto);
     }
@@ -324,14 +327,14 @@ mod tests {
         config.apply("mode", "kawase-depth").unwrap();
         let options = config.render_options();
         assert_eq!(options.mode, Mode::KawaseDepth);
-        assert_eq!(options.glossy.model, ReflectionModel::Paper);
+        assert_eq!(options.model, ModelKind::Paper);
         assert!(matches!(
-            options.glossy.attenuation,
+            options.paper.attenuation,
             Attenuation::Planes { count: 128, .. }
         ));
-        assert_eq!(options.glossy.alpha_deg, 2.5);
-        assert_eq!(options.glossy.reflection_scale, 0.5);
-        assert_eq!(options.glossy.ggx.reflection_scale, Some(0.5));
+        assert_eq!(options.paper.alpha_deg, 2.5);
+        assert_eq!(options.paper.resolution, Resolution::Scale(0.5));
+        assert_eq!(options.ggx.resolution, Resolution::Scale(0.5));
     }
 
     #[test]

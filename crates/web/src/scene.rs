@@ -6,7 +6,7 @@
 //! must be embedded (`data:` URIs) or the file a `.glb`; anything else is an error naming the
 //! URI, from glossy-scene's importer like every other problem with the file.
 
-use glossy_reflect::GlossySettings;
+use glossy_reflect::GgxMaterial;
 use glossy_scene::floor::{self, FloorOptions};
 use glossy_scene::gltf::{GltfError, GltfOptions};
 use glossy_scene::{LimitError, Scene, SceneLimits};
@@ -81,13 +81,12 @@ pub fn fit(scene: &mut Scene, limits: &SceneLimits) -> Result<Vec<String>, Scene
 /// `settings` with the GGX material of the scene's own floor, as `glossy render` takes it for
 /// a glTF file without `--roughness`/`--metallic`: GGX alpha = perceptual roughness squared,
 /// the metallic factor, the base colour as the metal's colour. The cathedral keeps `settings`.
-pub fn with_floor_material(mut settings: GlossySettings, scene: &Scene) -> GlossySettings {
+pub fn with_floor_material(mut settings: GgxMaterial, scene: &Scene) -> GgxMaterial {
     if let Some(pbr) = scene.floor_pbr() {
-        settings.ggx.roughness =
-            glossy_optics::ggx_alpha_from_perceptual(f64::from(pbr.perceptual_roughness)) as f32;
-        settings.ggx.metallic = pbr.metallic.clamp(0.0, 1.0);
+        settings.alpha = glossy_reflect::ggx_alpha_from_perceptual(pbr.perceptual_roughness);
+        settings.metallic = pbr.metallic.clamp(0.0, 1.0);
         let [r, g, b, _] = pbr.base_color;
-        settings.ggx.metal_color = [r, g, b].map(|c| c.clamp(0.0, 1.0));
+        settings.metal_color = [r, g, b].map(|c| c.clamp(0.0, 1.0));
     }
     settings
 }

@@ -30,8 +30,9 @@ use crate::scene_gpu::{GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT
 use crate::timing::GpuTimer;
 use crate::RenderError;
 use glossy_reflect::{
-    CameraView, ClipMethod, FrameInputs, GlossyReflector, GlossySettings, MirrorSurface,
-    PreparedFrame, ReflectionFrame, ReflectorDescriptor, ReflectorSet, SelectionOptions,
+    CameraView, ClipMethod, DepthConvention, FrameInputs, GlossyReflector, MirrorSurface,
+    PaperModel, PreparedFrame, ReflectionFrame, ReflectionModel, ReflectorDescriptor, ReflectorSet,
+    SelectionOptions,
 };
 use passes::{
     mask_pipeline, prepare_background, prepare_mirrored_background, record_mask, record_peer,
@@ -328,9 +329,11 @@ impl Renderer {
         }
         for (k, prepared) in prepared {
             let chosen = set.chosen()[k];
+            let recorder = self.reflections[chosen.index].recorder(&self.reflector, &prepared)?;
             let (counts, scissor) = record_reflection(
                 encoder,
                 &prepared,
+                recorder,
                 &ReflectionDraw {
                     device,
                     queue,
@@ -346,7 +349,7 @@ impl Renderer {
                     lod: options.reflection_lod && options.mode == Mode::Glossy,
                 },
                 timer,
-            );
+            )?;
             report.add_reflected(k, counts, Some(prepared.stats()), scissor);
         }
         Ok(report)
@@ -411,12 +414,12 @@ fn light_dir(lit: bool) -> [f32; 4] {
 struct FramePlan {
     /// The stencil debug view: masks, no reflection.
     debug_mask: bool,
-    /// The glossy-reflect settings of every reflection (`None`: no glossy-reflect pass).
-    settings: Option<GlossySettings>,
+    /// The glossy-reflect model of every reflection (`None`: no glossy-reflect pass).
+    settings: Option<ReflectionModel>,
     /// The peer technique (`None`: not a peer mode, or the debug view).
     peer_technique: Option<crate::peers::PeerTechnique>,
     /// The settings the peer runs with.
-    peer_settings: GlossySettings,
+    peer_settings: PaperModel,
     /// Reflectors chosen at most (0: none is drawn).
     cap: u32,
 }
@@ -426,8 +429,8 @@ impl FramePlan {
         let debug_mask = options.debug == DebugView::StencilMask;
         let settings = match options.mode {
             _ if debug_mask => None,
-            Mode::Mirror => Some(GlossySettings::perfect_mirror()),
-            Mode::Glossy => Some(options.glossy),
+            Mode::Mirror => Some(ReflectionModel::perfect_mirror()),
+            Mode::Glossy => Some(options.reflection_model()),
             Mode::None
             | Mode::MirrorFresnel
             | Mode::GaussFullres
@@ -444,7 +447,7 @@ impl FramePlan {
             debug_mask,
             settings,
             peer_technique,
-            peer_settings: options.mode.peer_settings(&options.glossy),
+            peer_settings: options.mode.peer_settings(&options.paper),
             cap,
         }
     }
@@ -514,17 +517,17 @@ struct ReflectionInputs<'a> {
     camera: &'a CameraView,
     size: [u32; 2],
     options: &'a RenderOptions,
-    settings: Option<GlossySettings>,
+    settings: Option<ReflectionModel>,
     set: &'a ReflectorSet,
 }
 
 /// The prepared reflection of every chosen reflector, by drawing order `k`, and the GGX
 /// roughness each used (`None` for the paper's model and the mirror).
 #[allow(clippy::type_complexity)]
-fn prepare_reflections<'a>(
-    reflections: &'a mut [ReflectionFrame],
-    inputs: &ReflectionInputs<'a>,
-) -> Result<(Vec<(usize, PreparedFrame<'a>)>, Vec<Option<f32>>), RenderError> {
+fn prepare_reflections(
+    reflections: &mut [ReflectionFrame],
+    inputs: &ReflectionInputs<'_>,
+) -> Result<(Vec<(usize, PreparedFrame)>, Vec<Option<f32>>), RenderError> {
     let chosen = inputs.set.chosen();
     let mut roughness = vec![None; chosen.len()];
     let Some(settings) = inputs.settings else {
@@ -536,22 +539,27 @@ fn prepare_reflections<'a>(
         let Some(k) = chosen.iter().position(|c| c.index == i) else {
             continue;
         };
-        frame.set_stencil_reference(Some(chosen[k].stencil_reference));
         let surface = &inputs.scene.reflectors()[i];
-        let own = match options.mode {
-            Mode::Glossy => options.scene_materials.apply(&settings, surface.pbr),
+        let model = match (options.mode, settings) {
+            (Mode::Glossy, ReflectionModel::Ggx(ggx)) => {
+                let own = options.scene_materials.apply(&ggx, surface.pbr);
+                roughness[k] = Some(own.alpha);
+                ReflectionModel::Ggx(own)
+            }
             _ => settings,
         };
-        if options.mode == Mode::Glossy && own.model == glossy_reflect::ReflectionModel::Ggx {
-            roughness[k] = Some(own.ggx.roughness);
-        }
         let frame_inputs = FrameInputs {
             camera: *inputs.camera,
+            depth: DepthConvention::Standard,
             plane: surface.plane,
             output_size: inputs.size,
-            settings: &own,
+            model,
             clip_method: inputs.clip_method,
             environment: inputs.scene.environment().map(|e| &e.map),
+            stencil_reference: chosen[k].stencil_reference,
+            // The default transparent background: scenes are closed or their sky is not
+            // reflected (the GGX model's environment term fills the holes).
+            background: FrameInputs::NO_BACKGROUND,
         };
         prepared.push((
             k,

@@ -1,7 +1,9 @@
 //! What a frame of the renderer looks like, besides scene and camera: the reflection mode,
 //! the glossy settings, the debug view, culling, the reflector cap and switches.
 
-use glossy_reflect::{ClipMethod, GlossySettings};
+use glossy_reflect::{
+    ClipMethod, GgxMaterial, ModelKind, PaperModel, ReflectError, ReflectionModel,
+};
 
 use crate::peers::PeerTechnique;
 #[cfg(doc)]
@@ -70,9 +72,9 @@ impl Mode {
 
     /// The settings a peer mode runs with: the user's, except for `mirror-fresnel`, which is
     /// gauss-fullres with a zero lobe (its Gaussian passes copy) and the Fresnel factor on.
-    pub fn peer_settings(self, settings: &GlossySettings) -> GlossySettings {
+    pub fn peer_settings(self, settings: &PaperModel) -> PaperModel {
         match self {
-            Mode::MirrorFresnel => GlossySettings {
+            Mode::MirrorFresnel => PaperModel {
                 alpha_deg: 0.0,
                 fresnel: true,
                 ..*settings
@@ -113,8 +115,15 @@ pub const DEFAULT_MAX_REFLECTORS: u32 = 8;
 pub struct RenderOptions {
     /// Reflection mode.
     pub mode: Mode,
-    /// Settings of the glossy reflection (used in `Glossy` mode).
-    pub glossy: GlossySettings,
+    /// The model of the glossy reflection (`Glossy` mode): [`paper`](Self::paper)'s or
+    /// [`ggx`](Self::ggx)'s settings ([`reflection_model`](Self::reflection_model)). The
+    /// renderer's default is the paper model, the one its golden images show.
+    pub model: ModelKind,
+    /// The paper model's settings; the peer modes take their material (alpha, eta, Fresnel)
+    /// from them whatever `model` is.
+    pub paper: PaperModel,
+    /// The GGX model's floor material.
+    pub ggx: GgxMaterial,
     /// Show the floor's texture (the paper omits it in figures 10, 11, 13 and 14).
     pub floor_texture: bool,
     /// Lambert lighting; off, every surface shows its texture colour (for path-traced checks).
@@ -141,7 +150,7 @@ pub struct RenderOptions {
     /// would show it, nor in the peers').
     pub reflection_lod: bool,
     /// Which GGX parameters each reflector takes from its own glTF material
-    /// ([`SceneReflector::pbr`]) instead of [`glossy`](Self::glossy), where it has one.
+    /// ([`SceneReflector::pbr`]) instead of [`ggx`](Self::ggx), where it has one.
     pub scene_materials: SceneMaterials,
 }
 
@@ -157,26 +166,46 @@ pub struct SceneMaterials {
 
 impl SceneMaterials {
     /// `settings` with the parts of `pbr` these switches select.
-    pub fn apply(
-        self,
-        settings: &GlossySettings,
-        pbr: Option<glossy_scene::FloorPbr>,
-    ) -> GlossySettings {
+    pub fn apply(self, settings: &GgxMaterial, pbr: Option<glossy_scene::FloorPbr>) -> GgxMaterial {
         let mut settings = *settings;
         let Some(pbr) = pbr else {
             return settings;
         };
         if self.roughness {
-            settings.ggx.roughness = glossy_reflect::optics::ggx_alpha_from_perceptual(f64::from(
-                pbr.perceptual_roughness,
-            )) as f32;
+            settings.alpha = glossy_reflect::ggx_alpha_from_perceptual(pbr.perceptual_roughness);
         }
         if self.metallic {
-            settings.ggx.metallic = pbr.metallic.clamp(0.0, 1.0);
+            settings.metallic = pbr.metallic.clamp(0.0, 1.0);
             let [r, g, b, _] = pbr.base_color;
-            settings.ggx.metal_color = [r, g, b].map(|c| c.clamp(0.0, 1.0));
+            settings.metal_color = [r, g, b].map(|c| c.clamp(0.0, 1.0));
         }
         settings
+    }
+}
+
+impl RenderOptions {
+    /// The glossy reflection's model with its settings, as [`model`](Self::model) selects.
+    pub fn reflection_model(&self) -> ReflectionModel {
+        match self.model {
+            ModelKind::Paper => ReflectionModel::Paper(self.paper),
+            ModelKind::Ggx => ReflectionModel::Ggx(self.ggx),
+        }
+    }
+
+    /// These options with `model` as the glossy reflection's model and its settings.
+    pub fn with_model(mut self, model: ReflectionModel) -> Self {
+        self.model = model.kind();
+        match model {
+            ReflectionModel::Paper(paper) => self.paper = paper,
+            ReflectionModel::Ggx(ggx) => self.ggx = ggx,
+        }
+        self
+    }
+
+    /// Checks both models' settings (the peers use the paper's whatever the model).
+    pub fn validate(&self) -> Result<(), ReflectError> {
+        self.paper.validate()?;
+        self.ggx.validate()
     }
 }
 
@@ -184,7 +213,9 @@ impl Default for RenderOptions {
     fn default() -> Self {
         Self {
             mode: Mode::Glossy,
-            glossy: GlossySettings::default(),
+            model: ModelKind::Paper,
+            paper: PaperModel::default(),
+            ggx: GgxMaterial::default(),
             floor_texture: true,
             lit: true,
             clip_method: ClipMethod::ClipDistance,

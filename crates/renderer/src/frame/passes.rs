@@ -13,8 +13,8 @@ use glossy_reflect::fullscreen::{
     color_pass, read_only_depth_stencil, ColorTarget, Fullscreen, FullscreenPipeline,
 };
 use glossy_reflect::{
-    mirrored_frustum, CameraView, ChosenReflector, CompositeTarget, EnvironmentMap,
-    GlossyReflector, NdcRect, PreparedFrame, ReflectorPlane, ReflectorSet,
+    mirrored_frustum, CameraView, ChosenReflector, CompositeTarget, EnvironmentMap, FloorDepth,
+    GlossyReflector, NdcRect, PreparedFrame, ReflectionRecorder, ReflectorPlane, ReflectorSet,
 };
 
 /// What the main pass needs.
@@ -158,10 +158,11 @@ pub(super) struct ReflectionDraw<'a> {
 /// and its scissor where smaller than the buffer.
 pub(super) fn record_reflection(
     encoder: &mut wgpu::CommandEncoder,
-    prepared: &PreparedFrame<'_>,
+    prepared: &PreparedFrame,
+    recorder: ReflectionRecorder<'_>,
     pass: &ReflectionDraw<'_>,
     timer: Option<&GpuTimer>,
-) -> (DrawCounts, Option<[u32; 4]>) {
+) -> Result<(DrawCounts, Option<[u32; 4]>), RenderError> {
     let view = prepared.view();
     pass.queue.write_buffer(
         &pass.view.0,
@@ -173,7 +174,7 @@ pub(super) fn record_reflection(
         }),
     );
     let timestamps = timer.and_then(|t| t.reflector_timestamps(prepared.recorded_passes()));
-    let reflection_size = prepared.targets().size();
+    let reflection_size = prepared.reflection_size();
     let culling = pass.set.mirrored_culling(
         &pass.chosen,
         view,
@@ -185,13 +186,13 @@ pub(super) fn record_reflection(
     let culled = culling.map(|c| Frustum::from(c.frustum));
     let (geometry, reflector) = pass.scene.mirrored_geometry(pass.chosen.index, pass.lod);
     let mut counts = DrawCounts::default();
-    prepared.record(
+    recorder.record(
         pass.device,
         encoder,
         &CompositeTarget {
             color: pass.output,
             resolve_target: None,
-            depth: pass.depth_stencil,
+            floor: FloorDepth::Stencil(pass.depth_stencil),
         },
         timestamps,
         |render_pass, view| {
@@ -207,8 +208,8 @@ pub(super) fn record_reflection(
                 culled.as_ref(),
             );
         },
-    );
-    (counts, scissor.filter(|s| s[2..] != reflection_size))
+    )?;
+    Ok((counts, scissor.filter(|s| s[2..] != reflection_size)))
 }
 
 /// What a peer technique's passes need.
