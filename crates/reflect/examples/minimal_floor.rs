@@ -16,9 +16,10 @@
 //!    the composite finds the floor in the depth buffer);
 //! 2. [`ReflectionFrame::prepare`], which returns the prepared frame with the mirrored camera
 //!    ([`PreparedFrame::view`]);
-//! 3. [`ReflectionRecorder::record`] (from [`ReflectionFrame::recorder`]), whose closure draws the boxes (not the floor) once more with
-//!    that camera, into the reflector's reduced-resolution buffer; the crate then filters it
-//!    and composites it into the mask (resolving the multisampled target with `--msaa 4`);
+//! 3. [`ReflectionRecorder::record`] (from [`ReflectionFrame::recorder`]), whose closure draws
+//!    the boxes (not the floor) once more with that camera, into the reflector's
+//!    reduced-resolution buffer; the crate then filters it and composites it into the mask
+//!    (resolving the multisampled target with `--msaa 4`);
 //! 4. a read-back of the colour target into a PNG (default `minimal_floor.png`, 960x540).
 //!
 //! `--eye-height` sets the camera's height (1.8 m); `--fit-eye-height H` prepares the frame once

@@ -98,8 +98,10 @@ pub enum FloorMask {
     /// distance from the eye in metres. Needs nothing from the caller's pipelines; the main
     /// pass stores depth, and [`ReflectionTargets`](crate::ReflectionTargets) aside the caller
     /// passes `record_composite` a depth-only view of its depth buffer, created with
-    /// `TEXTURE_BINDING` usage. Geometry lying on the plane within the tolerance (the foot of
-    /// a wall) receives the reflection too.
+    /// `TEXTURE_BINDING` usage. The surface must also face along the plane's normal (within
+    /// 45 degrees; its normal is rebuilt from the neighbouring pixels' depths), so the foot of
+    /// a wall or a box standing on the floor, within the tolerance of the plane but facing
+    /// sideways, receives nothing; a sloped surface within the tolerance would.
     Depth {
         /// Distance from the plane that still counts as floor, metres.
         tolerance_m: f32,

@@ -58,7 +58,8 @@ fn golden() {
 /// [`FloorMask::DEPTH`] is 1 cm + 7 x 5 mm = 4.5 cm and a row of pixels 3.3 cm (50 degrees over
 /// 192 rows), so one or two rows along bottom edges about 100 pixels long in all: at most some
 /// 200 of the 49152 pixels. Were all of them completely different (FLIP 1), the mean FLIP would
-/// be 0.0041: the bound is 0.004 (measured: 0.0020 at MSAA 1, 0.0021 at MSAA 4).
+/// be 0.0041: the bound is 0.004 (measured: 0.0020 at MSAA 1, 0.0021 at MSAA 4; since the mask
+/// also tests the surface's orientation, 0.00048 and 0.00056).
 #[test]
 fn depth_mask_agrees_with_stencil_mask() {
     for msaa in [1, 4] {
@@ -90,6 +91,51 @@ fn depth_mask_agrees_with_stencil_mask() {
         }
     }
 }
+
+/// The depth mask's seam (issue 22): where a box stands on the floor, its bottom rows lie
+/// within the mask's tolerance of the plane, and the depth mask used to add the reflection
+/// there too, brightening them by about 18%. The mask now also requires the surface to face
+/// along the plane's normal (its normal rebuilt from the depth of its neighbours), so the
+/// boxes' sides get nothing. Counted here: pixels the depth mask makes more than 5% brighter
+/// (linear) than the stencil mask, at 512x384 where the seam was 3 rows high.
+#[test]
+fn the_depth_mask_adds_nothing_at_the_foot_of_the_boxes() {
+    let size = [512, 384];
+    for msaa in [1, 4] {
+        let stencil = render(&Options {
+            msaa,
+            ..options(size)
+        });
+        let depth = render(&Options {
+            msaa,
+            mask: FloorMask::DEPTH,
+            ..options(size)
+        });
+        let luminance = |p: &image::Rgba<u8>| p.0[..3].iter().map(|&v| linear(v)).sum::<f32>();
+        let brighter = stencil
+            .pixels()
+            .zip(depth.pixels())
+            .filter(|(s, d)| luminance(d) > 1.05 * luminance(s) + 1e-3)
+            .count();
+        eprintln!("msaa {msaa}: {brighter} pixels brighter by more than 5% under the depth mask");
+        if brighter > SEAM_PIXELS_MAX {
+            let dir = failure_dir();
+            stencil
+                .save(dir.join(format!("seam-stencil-msaa{msaa}.png")))
+                .ok();
+            depth
+                .save(dir.join(format!("seam-depth-msaa{msaa}.png")))
+                .ok();
+            panic!("msaa {msaa}: the depth mask brightens {brighter} pixels (at most {SEAM_PIXELS_MAX})");
+        }
+    }
+}
+
+/// Pixels the depth mask may brighten. Before the fix: 434 at MSAA 1 (the boxes' bottom rows).
+/// After it: 0 at MSAA 1, and 1 at MSAA 4, where a sample's orientation is rebuilt from the
+/// same sample of the neighbouring pixels, which across a silhouette can belong to the other
+/// surface. A few such silhouette pixels are allowed, not a row.
+const SEAM_PIXELS_MAX: usize = 4;
 
 fn linear(v: u8) -> f32 {
     let c = f32::from(v) / 255.0;
