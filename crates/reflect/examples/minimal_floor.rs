@@ -118,7 +118,7 @@ impl Options {
         Ok(options)
     }
 }
-const BACKGROUND: wgpu::Color = wgpu::Color {
+pub const BACKGROUND: wgpu::Color = wgpu::Color {
     r: 0.25,
     g: 0.35,
     b: 0.5,
@@ -131,21 +131,23 @@ const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 const DEPTH_STENCIL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
 // Everything before the marker is plain WGSL; the clip-distance entry point after it needs
 // `enable clip_distances;`, which is an error on devices without the feature.
-const SHADER: &str = include_str!("minimal_floor.wgsl");
-const CLIP_MARKER: &str = "// --- clip distances ---";
+pub const SHADER: &str = include_str!("minimal_floor.wgsl");
+pub const CLIP_MARKER: &str = "// --- clip distances ---";
 
 /// Keep in sync with `VertexIn` in minimal_floor.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Vertex {
-    position: [f32; 3],
-    color: [f32; 3],
+pub struct Vertex {
+    /// World position, metres.
+    pub position: [f32; 3],
+    /// Linear RGB.
+    pub color: [f32; 3],
 }
 
 /// Keep in sync with `ViewUniforms` in minimal_floor.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct ViewUniforms {
+pub struct ViewUniforms {
     clip_from_world: [[f32; 4]; 4],
     clip_plane: [f32; 4],
 }
@@ -495,7 +497,7 @@ pub fn open_device() -> anyhow::Result<(wgpu::Device, wgpu::Queue)> {
 }
 
 /// One camera's uniforms.
-fn uniforms(clip_from_world: glam::Mat4, clip_plane: glam::Vec4) -> ViewUniforms {
+pub fn uniforms(clip_from_world: glam::Mat4, clip_plane: glam::Vec4) -> ViewUniforms {
     ViewUniforms {
         clip_from_world: clip_from_world.to_cols_array_2d(),
         clip_plane: clip_plane.to_array(),
@@ -503,7 +505,7 @@ fn uniforms(clip_from_world: glam::Mat4, clip_plane: glam::Vec4) -> ViewUniforms
 }
 
 /// The uniform buffer of one camera and its bind group.
-fn view_buffer(
+pub fn view_buffer(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     label: &str,
@@ -527,7 +529,7 @@ fn view_buffer(
 
 /// The floor quad (y = 0, facing up) followed by three boxes standing on it. Faces wind
 /// counter-clockwise seen from outside; shading is baked into the vertex colours.
-fn scene_geometry() -> (Vec<Vertex>, Vec<u16>) {
+pub fn scene_geometry() -> (Vec<Vertex>, Vec<u16>) {
     let mut vertices = Vec::new();
     let mut indices = Vec::new();
     let mut quad = |corners: [Vec3; 4], color: Vec3| {
@@ -569,7 +571,7 @@ fn scene_geometry() -> (Vec<Vertex>, Vec<u16>) {
 }
 
 /// Submits `encoder` with a copy of `texture` (RGBA8) into a buffer and returns its pixels.
-fn read_back(
+pub fn read_back(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     mut encoder: wgpu::CommandEncoder,

@@ -131,7 +131,10 @@ fn thousands_of_random_cameras_give_finite_views_or_clean_errors() {
                     drawn += 1;
                 }
                 Err(ReflectError::EyeBelowPlane { height_m }) => {
-                    assert!(!(height_m > 0.0), "{case:?}: refused at height {height_m}");
+                    assert!(
+                        height_m <= 0.0 || height_m.is_nan(),
+                        "{case:?}: refused at height {height_m}"
+                    );
                     skipped += 1;
                 }
                 Err(ReflectError::Degenerate(message)) => {
