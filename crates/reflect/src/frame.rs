@@ -802,3 +802,52 @@ fn horizontal_forward(camera: &CameraView, normal: Vec3) -> Vec3 {
     }
     normal.any_orthonormal_vector()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layout_check::assert_uniform_layout;
+    use crate::shaders;
+
+    #[test]
+    fn uniforms_match_their_wgsl() {
+        assert_uniform_layout!(
+            PlaneUniforms,
+            shaders::ATTENUATION,
+            "PlaneUniforms",
+            [
+                clip_from_world,
+                origin_world,
+                forward_world,
+                side_world,
+                normal_world
+            ]
+        );
+        assert_uniform_layout!(
+            AnalyticUniforms,
+            shaders::ANALYTIC,
+            "AnalyticUniforms",
+            [
+                world_from_clip,
+                eye_world,
+                forward_world,
+                plane,
+                params,
+                target_size
+            ]
+        );
+        assert_uniform_layout!(BlurUniforms, shaders::BLUR, "BlurUniforms", [texel_uv]);
+        assert_uniform_layout!(
+            CompositeUniforms,
+            shaders::COMPOSITE,
+            "CompositeUniforms",
+            [params]
+        );
+        assert_uniform_layout!(
+            MaskUniforms,
+            shaders::COMPOSITE,
+            "MaskUniforms",
+            [world_from_clip, plane, eye_world, params]
+        );
+    }
+}

@@ -358,6 +358,33 @@ mod tests {
     use super::*;
 
     #[test]
+    fn uniforms_match_their_wgsl() {
+        use crate::layout_check::assert_uniform_layout;
+        assert_uniform_layout!(
+            GgxUniforms,
+            crate::shaders::GGX_FILTER,
+            "GgxUniforms",
+            [
+                world_from_clip,
+                reflected_world_from_clip,
+                clip_from_world,
+                reflected_from_world,
+                plane,
+                eye_world,
+                target_size,
+                params,
+                metal_color,
+            ]
+        );
+        assert_uniform_layout!(
+            GgxTableUniforms,
+            crate::shaders::GGX_FILTER,
+            "GgxTableUniforms",
+            [rows]
+        );
+    }
+
+    #[test]
     fn mip_levels_follow_the_larger_side() {
         assert_eq!(mip_levels([1, 1]), 1);
         assert_eq!(mip_levels([2, 1]), 2);

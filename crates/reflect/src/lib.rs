@@ -174,6 +174,8 @@ mod environment;
 mod frame;
 pub mod fullscreen;
 mod ggx;
+#[cfg(test)]
+mod layout_check;
 mod record;
 mod reflector;
 mod selection;
