@@ -217,6 +217,20 @@ pub struct GlossyReflector {
     debug_groups: bool,
 }
 
+/// A fragment-stage texture read with `textureLoad` (an unfilterable float: depth too).
+fn unfilterable(binding: u32, multisampled: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled,
+        },
+        count: None,
+    }
+}
+
 fn uniform_entry(size: usize, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding: 0,
@@ -267,32 +281,7 @@ impl GlossyReflector {
         device: &wgpu::Device,
         descriptor: &ReflectorDescriptor,
     ) -> Result<Self, ReflectError> {
-        let depth_format = descriptor.depth_stencil_format;
-        match descriptor.floor_mask {
-            FloorMask::Stencil(_) if !depth_format.has_stencil_aspect() => {
-                return Err(ReflectError::NoStencil(depth_format));
-            }
-            FloorMask::Depth { .. } if !depth_format.has_depth_aspect() => {
-                return Err(ReflectError::NoDepth(depth_format));
-            }
-            FloorMask::Depth {
-                tolerance_m,
-                tolerance_per_m,
-            } if !(tolerance_m.is_finite()
-                && tolerance_per_m.is_finite()
-                && tolerance_m >= 0.0
-                && tolerance_per_m >= 0.0) =>
-            {
-                return Err(ReflectError::InvalidSettings(format!(
-                    "depth mask tolerances must be finite and >= 0, got {tolerance_m} m and \
-                     {tolerance_per_m} per m"
-                )));
-            }
-            _ => {}
-        }
-        if ![1, 2, 4, 8, 16].contains(&descriptor.sample_count) {
-            return Err(ReflectError::SampleCount(descriptor.sample_count));
-        }
+        validate_descriptor(descriptor)?;
         let color_format = reflection_format(device, descriptor)?;
         let debug_groups = match descriptor.debug_groups {
             DebugGroups::On => true,
@@ -308,16 +297,6 @@ impl GlossyReflector {
                 wgpu::ShaderStages::VERTEX,
             )],
         });
-        let unfilterable = |binding: u32, multisampled: bool| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: fragment,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled,
-            },
-            count: None,
-        };
         let analytic_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glossy analytic attenuation"),
             entries: &[
@@ -350,67 +329,7 @@ impl GlossyReflector {
             ],
         });
 
-        let planes_pipeline = {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("glossy attenuation planes"),
-                source: wgpu::ShaderSource::Wgsl(shaders::ATTENUATION.into()),
-            });
-            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("glossy attenuation planes"),
-                bind_group_layouts: &[Some(&planes_layout)],
-                immediate_size: 0,
-            });
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("glossy attenuation planes"),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(wgpu::VertexBufferLayout {
-                        array_stride: size_of::<[f32; 4]>() as u64,
-                        step_mode: wgpu::VertexStepMode::Instance,
-                        attributes: &PLANE_ATTRIBUTES,
-                    })],
-                },
-                primitive: wgpu::PrimitiveState {
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: REFLECTION_DEPTH_FORMAT,
-                    depth_write_enabled: Some(false),
-                    // Equal depth happens where geometry rests on the floor: attenuate it too.
-                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                    stencil: wgpu::StencilState::default(),
-                    bias: wgpu::DepthBiasState::default(),
-                }),
-                multisample: wgpu::MultisampleState::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: color_format,
-                        blend: Some(wgpu::BlendState {
-                            color: wgpu::BlendComponent {
-                                src_factor: wgpu::BlendFactor::Zero,
-                                dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
-                                operation: wgpu::BlendOperation::Add,
-                            },
-                            alpha: wgpu::BlendComponent {
-                                src_factor: wgpu::BlendFactor::Zero,
-                                dst_factor: wgpu::BlendFactor::One,
-                                operation: wgpu::BlendOperation::Add,
-                            },
-                        }),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
+        let planes_pipeline = planes_pipeline(device, &planes_layout, color_format);
 
         let multiply = wgpu::BlendState {
             color: wgpu::BlendComponent {
@@ -440,68 +359,8 @@ impl GlossyReflector {
             color_format,
             None,
         );
-        let add = wgpu::BlendState {
-            color: wgpu::BlendComponent {
-                src_factor: wgpu::BlendFactor::One,
-                dst_factor: wgpu::BlendFactor::One,
-                operation: wgpu::BlendOperation::Add,
-            },
-            alpha: wgpu::BlendComponent {
-                src_factor: wgpu::BlendFactor::Zero,
-                dst_factor: wgpu::BlendFactor::One,
-                operation: wgpu::BlendOperation::Add,
-            },
-        };
-        let composite_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("glossy composite"),
-            source: wgpu::ShaderSource::Wgsl(shaders::COMPOSITE.into()),
-        });
-        let multisampled = descriptor.sample_count > 1;
-        let depth_mask_layout = match descriptor.floor_mask {
-            FloorMask::Stencil(_) => None,
-            FloorMask::Depth { .. } => Some(device.create_bind_group_layout(
-                &wgpu::BindGroupLayoutDescriptor {
-                    label: Some("glossy depth mask"),
-                    entries: &[
-                        uniform_entry(size_of::<MaskUniforms>(), fragment),
-                        unfilterable(if multisampled { 2 } else { 1 }, multisampled),
-                    ],
-                },
-            )),
-        };
-        let (entry, depth_stencil) = match descriptor.floor_mask {
-            FloorMask::Stencil(stencil) => (
-                "fs_main",
-                Some(wgpu::DepthStencilState {
-                    format: depth_format,
-                    depth_write_enabled: Some(false),
-                    depth_compare: Some(wgpu::CompareFunction::Always),
-                    stencil: stencil.inside_state(),
-                    bias: wgpu::DepthBiasState::default(),
-                }),
-            ),
-            FloorMask::Depth { .. } if multisampled => ("fs_depth_mask_multisampled", None),
-            FloorMask::Depth { .. } => ("fs_depth_mask", None),
-        };
-        let mut layouts = vec![&sampled_layout];
-        layouts.extend(depth_mask_layout.as_ref());
-        let composite_pipeline = fullscreen.pipeline(
-            device,
-            &FullscreenPipeline {
-                label: "glossy composite",
-                bind_group_layouts: &layouts,
-                module: &composite_module,
-                fragment_entry: entry,
-                constants: &[],
-                target: wgpu::ColorTargetState {
-                    format: descriptor.output_format,
-                    blend: Some(add),
-                    write_mask: wgpu::ColorWrites::ALL,
-                },
-                depth_stencil,
-                sample_count: descriptor.sample_count,
-            },
-        );
+        let (depth_mask_layout, composite_pipeline) =
+            composite_pipeline(device, &fullscreen, descriptor, &sampled_layout);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("glossy linear clamp"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -579,4 +438,178 @@ impl GlossyReflector {
     pub fn create_frame(&self, device: &wgpu::Device) -> ReflectionFrame {
         ReflectionFrame::new(device, self)
     }
+}
+
+/// Checks the descriptor's floor mask against its depth format, and its sample count.
+fn validate_descriptor(descriptor: &ReflectorDescriptor) -> Result<(), ReflectError> {
+    let depth_format = descriptor.depth_stencil_format;
+    match descriptor.floor_mask {
+        FloorMask::Stencil(_) if !depth_format.has_stencil_aspect() => {
+            return Err(ReflectError::NoStencil(depth_format));
+        }
+        FloorMask::Depth { .. } if !depth_format.has_depth_aspect() => {
+            return Err(ReflectError::NoDepth(depth_format));
+        }
+        FloorMask::Depth {
+            tolerance_m,
+            tolerance_per_m,
+        } if !(tolerance_m.is_finite()
+            && tolerance_per_m.is_finite()
+            && tolerance_m >= 0.0
+            && tolerance_per_m >= 0.0) =>
+        {
+            return Err(ReflectError::InvalidSettings(format!(
+                "depth mask tolerances must be finite and >= 0, got {tolerance_m} m and \
+                 {tolerance_per_m} per m"
+            )));
+        }
+        _ => {}
+    }
+    if ![1, 2, 4, 8, 16].contains(&descriptor.sample_count) {
+        return Err(ReflectError::SampleCount(descriptor.sample_count));
+    }
+    Ok(())
+}
+
+/// The attenuation planes' pipeline (attenuation.wgsl): instanced quads depth-tested against
+/// the mirrored scene, multiplying the reflection by their transmittance.
+fn planes_pipeline(
+    device: &wgpu::Device,
+    planes_layout: &wgpu::BindGroupLayout,
+    color_format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("glossy attenuation planes"),
+        source: wgpu::ShaderSource::Wgsl(shaders::ATTENUATION.into()),
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("glossy attenuation planes"),
+        bind_group_layouts: &[Some(planes_layout)],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("glossy attenuation planes"),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: size_of::<[f32; 4]>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &PLANE_ATTRIBUTES,
+            })],
+        },
+        primitive: wgpu::PrimitiveState {
+            cull_mode: None,
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: REFLECTION_DEPTH_FORMAT,
+            depth_write_enabled: Some(false),
+            // Equal depth happens where geometry rests on the floor: attenuate it too.
+            depth_compare: Some(wgpu::CompareFunction::LessEqual),
+            stencil: wgpu::StencilState::default(),
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: color_format,
+                blend: Some(wgpu::BlendState {
+                    color: wgpu::BlendComponent {
+                        src_factor: wgpu::BlendFactor::Zero,
+                        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+                        operation: wgpu::BlendOperation::Add,
+                    },
+                    alpha: wgpu::BlendComponent {
+                        src_factor: wgpu::BlendFactor::Zero,
+                        dst_factor: wgpu::BlendFactor::One,
+                        operation: wgpu::BlendOperation::Add,
+                    },
+                }),
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// The composite's pipeline (composite.wgsl) for the descriptor's floor mask and sample count,
+/// and the depth mask's bind group layout where it reads depth.
+fn composite_pipeline(
+    device: &wgpu::Device,
+    fullscreen: &Fullscreen,
+    descriptor: &ReflectorDescriptor,
+    sampled_layout: &wgpu::BindGroupLayout,
+) -> (Option<wgpu::BindGroupLayout>, wgpu::RenderPipeline) {
+    let fragment = wgpu::ShaderStages::FRAGMENT;
+    let depth_format = descriptor.depth_stencil_format;
+    let add = wgpu::BlendState {
+        color: wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::One,
+            dst_factor: wgpu::BlendFactor::One,
+            operation: wgpu::BlendOperation::Add,
+        },
+        alpha: wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::Zero,
+            dst_factor: wgpu::BlendFactor::One,
+            operation: wgpu::BlendOperation::Add,
+        },
+    };
+    let composite_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("glossy composite"),
+        source: wgpu::ShaderSource::Wgsl(shaders::COMPOSITE.into()),
+    });
+    let multisampled = descriptor.sample_count > 1;
+    let depth_mask_layout = match descriptor.floor_mask {
+        FloorMask::Stencil(_) => None,
+        FloorMask::Depth { .. } => Some(device.create_bind_group_layout(
+            &wgpu::BindGroupLayoutDescriptor {
+                label: Some("glossy depth mask"),
+                entries: &[
+                    uniform_entry(size_of::<MaskUniforms>(), fragment),
+                    unfilterable(if multisampled { 2 } else { 1 }, multisampled),
+                ],
+            },
+        )),
+    };
+    let (entry, depth_stencil) = match descriptor.floor_mask {
+        FloorMask::Stencil(stencil) => (
+            "fs_main",
+            Some(wgpu::DepthStencilState {
+                format: depth_format,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: stencil.inside_state(),
+                bias: wgpu::DepthBiasState::default(),
+            }),
+        ),
+        FloorMask::Depth { .. } if multisampled => ("fs_depth_mask_multisampled", None),
+        FloorMask::Depth { .. } => ("fs_depth_mask", None),
+    };
+    let mut layouts = vec![sampled_layout];
+    layouts.extend(depth_mask_layout.as_ref());
+    let composite_pipeline = fullscreen.pipeline(
+        device,
+        &FullscreenPipeline {
+            label: "glossy composite",
+            bind_group_layouts: &layouts,
+            module: &composite_module,
+            fragment_entry: entry,
+            constants: &[],
+            target: wgpu::ColorTargetState {
+                format: descriptor.output_format,
+                blend: Some(add),
+                write_mask: wgpu::ColorWrites::ALL,
+            },
+            depth_stencil,
+            sample_count: descriptor.sample_count,
+        },
+    );
+    (depth_mask_layout, composite_pipeline)
 }

@@ -7,8 +7,9 @@
 use crate::ReflectError;
 use glossy_optics::{FitDomain, OpticsParams, PlaneOrientation};
 
-/// Largest supported number of attenuation planes (the instance buffer is sized for it).
-pub const MAX_PLANES: u32 = 1024;
+/// Largest supported number of attenuation planes (the instance buffer is sized for it): the
+/// optics crate's, the one limit of its fit.
+pub use glossy_optics::MAX_PLANES;
 
 /// How the reflection is faded with distance and height (paper section 3, "Fading").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
