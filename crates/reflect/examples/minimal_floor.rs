@@ -16,9 +16,10 @@
 //!    the composite finds the floor in the depth buffer);
 //! 2. [`ReflectionFrame::prepare`], which returns the prepared frame with the mirrored camera
 //!    ([`PreparedFrame::view`]);
-//! 3. [`PreparedFrame::record`], whose closure draws the boxes (not the floor) once more with
-//!    that camera, into the reflector's reduced-resolution buffer; the crate then filters it
-//!    and composites it into the mask (resolving the multisampled target with `--msaa 4`);
+//! 3. [`ReflectionRecorder::record`] (from [`ReflectionFrame::recorder`]), whose closure draws
+//!    the boxes (not the floor) once more with that camera, into the reflector's
+//!    reduced-resolution buffer; the crate then filters it and composites it into the mask
+//!    (resolving the multisampled target with `--msaa 4`);
 //! 4. a read-back of the colour target into a PNG (default `minimal_floor.png`, 960x540).
 //!
 //! `--eye-height` sets the camera's height (1.8 m); `--fit-eye-height H` prepares the frame once
@@ -38,9 +39,9 @@
 use anyhow::{anyhow, bail, Context};
 use glam::Vec3;
 use glossy_reflect::{
-    CameraView, ClipMethod, CompositeTarget, FloorMask, FrameInputs, GlossyReflector,
-    GlossySettings, ReflectionFrame, ReflectorDescriptor, ReflectorPlane, StencilMask,
-    REFLECTION_DEPTH_FORMAT,
+    CameraView, ClipMethod, CompositeTarget, DepthConvention, FloorDepth, FloorMask, FrameInputs,
+    GlossyReflector, PaperModel, ReflectionFrame, ReflectionModel, ReflectorDescriptor,
+    ReflectorPlane, StencilMask, REFLECTION_DEPTH_FORMAT,
 };
 use wgpu::util::DeviceExt;
 
@@ -117,7 +118,7 @@ impl Options {
         Ok(options)
     }
 }
-const BACKGROUND: wgpu::Color = wgpu::Color {
+pub const BACKGROUND: wgpu::Color = wgpu::Color {
     r: 0.25,
     g: 0.35,
     b: 0.5,
@@ -130,21 +131,23 @@ const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 const DEPTH_STENCIL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
 // Everything before the marker is plain WGSL; the clip-distance entry point after it needs
 // `enable clip_distances;`, which is an error on devices without the feature.
-const SHADER: &str = include_str!("minimal_floor.wgsl");
-const CLIP_MARKER: &str = "// --- clip distances ---";
+pub const SHADER: &str = include_str!("minimal_floor.wgsl");
+pub const CLIP_MARKER: &str = "// --- clip distances ---";
 
 /// Keep in sync with `VertexIn` in minimal_floor.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Vertex {
-    position: [f32; 3],
-    color: [f32; 3],
+pub struct Vertex {
+    /// World position, metres.
+    pub position: [f32; 3],
+    /// Linear RGB.
+    pub color: [f32; 3],
 }
 
 /// Keep in sync with `ViewUniforms` in minimal_floor.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct ViewUniforms {
+pub struct ViewUniforms {
     clip_from_world: [[f32; 4]; 4],
     clip_plane: [f32; 4],
 }
@@ -230,9 +233,6 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
         },
     )?;
     let mut frame: ReflectionFrame = reflector.create_frame(&device);
-    if options.sky {
-        frame.set_background(wgpu::Color::WHITE);
-    }
     // The stencil writes of the main pass: the mask's state, or none for the depth mask.
     let stencil_mask = match options.mask {
         FloorMask::Stencil(mask) => Some(mask),
@@ -364,11 +364,18 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
     let camera = camera_at(options.eye_height);
     let inputs = FrameInputs {
         camera,
+        depth: DepthConvention::Standard,
         plane: ReflectorPlane::horizontal(0.0),
         output_size: options.size,
-        settings: &GlossySettings::default(),
+        model: ReflectionModel::Paper(PaperModel::default()),
         clip_method,
         environment: None,
+        // The value the floor writes in the main pass below.
+        stencil_reference: stencil_mask.map_or(0, |m: StencilMask| m.reference),
+        background: match options.sky {
+            true => wgpu::Color::WHITE,
+            false => FrameInputs::NO_BACKGROUND,
+        },
     };
     if let (Some(height), true) = (options.fit_eye_height, options.reflector) {
         let earlier = FrameInputs {
@@ -437,12 +444,13 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
         let target = CompositeTarget {
             color: main_target,
             resolve_target: main_resolve.or(multisampled.as_ref().map(|_| &color_view)),
-            depth: match options.mask {
-                FloorMask::Stencil(_) => &depth_stencil_view,
-                FloorMask::Depth { .. } => &depth_only_view,
+            floor: match options.mask {
+                FloorMask::Stencil(_) => FloorDepth::Stencil(&depth_stencil_view),
+                FloorMask::Depth { .. } => FloorDepth::Sampled(&depth_only_view),
             },
         };
-        prepared.record(&device, &mut encoder, &target, None, |pass, _view| {
+        let recorder = frame.recorder(&reflector, prepared)?;
+        recorder.record(&device, &mut encoder, &target, None, |pass, _view| {
             // The floor itself is not drawn: it is the mirror. With --sky nothing is: the
             // reflection is the opaque clear colour.
             if options.sky {
@@ -453,7 +461,7 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
             pass.set_vertex_buffer(0, vertex_buffer.slice(..));
             pass.set_index_buffer(index_buffer.slice(..), wgpu::IndexFormat::Uint16);
             pass.draw_indexed(boxes, 0, 0..1);
-        });
+        })?;
     }
 
     read_back(&device, &queue, encoder, &color)
@@ -489,7 +497,7 @@ pub fn open_device() -> anyhow::Result<(wgpu::Device, wgpu::Queue)> {
 }
 
 /// One camera's uniforms.
-fn uniforms(clip_from_world: glam::Mat4, clip_plane: glam::Vec4) -> ViewUniforms {
+pub fn uniforms(clip_from_world: glam::Mat4, clip_plane: glam::Vec4) -> ViewUniforms {
     ViewUniforms {
         clip_from_world: clip_from_world.to_cols_array_2d(),
         clip_plane: clip_plane.to_array(),
@@ -497,7 +505,7 @@ fn uniforms(clip_from_world: glam::Mat4, clip_plane: glam::Vec4) -> ViewUniforms
 }
 
 /// The uniform buffer of one camera and its bind group.
-fn view_buffer(
+pub fn view_buffer(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     label: &str,
@@ -521,7 +529,7 @@ fn view_buffer(
 
 /// The floor quad (y = 0, facing up) followed by three boxes standing on it. Faces wind
 /// counter-clockwise seen from outside; shading is baked into the vertex colours.
-fn scene_geometry() -> (Vec<Vertex>, Vec<u16>) {
+pub fn scene_geometry() -> (Vec<Vertex>, Vec<u16>) {
     let mut vertices = Vec::new();
     let mut indices = Vec::new();
     let mut quad = |corners: [Vec3; 4], color: Vec3| {
@@ -563,7 +571,7 @@ fn scene_geometry() -> (Vec<Vertex>, Vec<u16>) {
 }
 
 /// Submits `encoder` with a copy of `texture` (RGBA8) into a buffer and returns its pixels.
-fn read_back(
+pub fn read_back(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     mut encoder: wgpu::CommandEncoder,

@@ -411,7 +411,7 @@ impl State {
             .first()
             .cloned()
             .ok_or_else(|| format!("{}: the scene has no view", loaded.scene.name))?;
-        self.config.glossy = scene::with_floor_material(self.config.glossy, &loaded.scene);
+        self.config.ggx = scene::with_floor_material(self.config.ggx, &loaded.scene);
         self.config.view = view.name.clone();
         self.set_view(&view);
         self.scene = loaded.scene;
@@ -593,22 +593,26 @@ impl App {
     pub fn value(&self, key: &str) -> String {
         let state = self.state.borrow();
         let config = &state.config;
-        let glossy = &config.glossy;
+        let glossy = &config.paper;
         match key {
             "view" => config.view.clone(),
             "mode" => config.mode.name().to_owned(),
-            "model" => glossy.model.name().to_owned(),
-            "roughness" => glossy.ggx.roughness.to_string(),
+            "model" => config.model.name().to_owned(),
+            "roughness" => config.ggx.alpha.to_string(),
             "planes" => match glossy.attenuation {
                 glossy_reflect::Attenuation::Planes { count, .. } => count.to_string(),
                 _ => String::new(),
             },
             "alpha" => glossy.alpha_deg.to_string(),
             "fade" => glossy.fade_rate.to_string(),
-            "scale" => glossy
+            "scale" => config
                 .ggx
-                .reflection_scale
-                .unwrap_or(glossy.reflection_scale)
+                .resolution
+                .scale_or(
+                    glossy
+                        .resolution
+                        .scale_or(glossy_reflect::PAPER_REFLECTION_SCALE),
+                )
                 .to_string(),
             _ => String::new(),
         }
