@@ -161,12 +161,15 @@ struct Reflected {
     // L / (D + L): the factor that maps a lobe angle to an angle seen from the eye (L for an
     // orthographic camera, where D is infinite and only ratios of it are used).
     scale: f32,
+    // The texel holds no geometry: it reflects the environment (or the background).
+    empty: bool,
 }
 
 fn reflected_at(texel: vec2<i32>, uv: vec2<f32>, hit: FloorHit) -> Reflected {
     let depth = textureLoad(reflection_depth, texel, 0).r;
     var r: Reflected;
-    if depth >= EMPTY_DEPTH {
+    r.empty = depth >= EMPTY_DEPTH;
+    if r.empty {
         r.distance = EMPTY_DISTANCE_M;
         r.mirrored = hit.point + hit.dir * EMPTY_DISTANCE_M;
     } else {
@@ -369,20 +372,62 @@ fn stratum_width(row: ptr<function, LobeRow>, k: u32) -> f32 {
     return 0.5 * ((*row).along[k + 1u] - (*row).along[k - 1u]);
 }
 
+// Whether no geometry lies within `extent_texels` of `uv` in the reflection buffer: one fetch of
+// the coverage mip level whose bilinear footprint spans that distance (a level-L fetch covers at
+// least 2^(L-1) texels to each side). False when no level is coarse enough.
+fn nothing_within(uv: vec2<f32>, extent_texels: f32) -> bool {
+    let lod = ceil(log2(max(extent_texels, 1.0))) + 1.0;
+    if lod > u.params.y {
+        return false;
+    }
+    return textureSampleLevel(reflection, trilinear, uv, lod).a <= 1e-6;
+}
+
+// Offsets across the streak, in across sigmas of the lobe at the texel's own footprint, at which
+// `nearby_scale` also probes (both sides).
+const ACROSS_PROBES: array<f32, 3> = array<f32, 3>(0.25, 0.75, 1.5);
+
+// The largest footprint scale of the geometry that probes of the lobe's reach see from `t`: the
+// strata's centres along the streak and a few offsets across it (0 when they see none).
+fn nearby_scale(h: Heights, t: Texel, row: ptr<function, LobeRow>, side: vec2<f32>, cos_theta: f32) -> f32 {
+    var s = 0.0;
+    for (var k = 0u; k < ALONG_TAPS; k++) {
+        let uv = t.uv + clamp((*row).along[k], side.x, side.y) * t.along * u.target_size.zw;
+        s = max(s, probe_scale(h, uv, cos_theta));
+    }
+    // Across the streak: perpendicular to it on screen.
+    let along_dir = normalize(t.along + vec2<f32>(1e-9, 0.0));
+    let across_dir = vec2<f32>(-along_dir.y, along_dir.x) * (*row).across_sigma * t.across;
+    for (var k = 0u; k < 3u; k++) {
+        let offset = across_dir * ACROSS_PROBES[k] * u.target_size.zw;
+        s = max(s, probe_scale(h, t.uv + offset, cos_theta));
+        s = max(s, probe_scale(h, t.uv - offset, cos_theta));
+    }
+    return s;
+}
+
+// The footprint scale of the geometry under `uv`, or 0 where the buffer holds none.
+fn probe_scale(h: Heights, uv: vec2<f32>, cos_theta: f32) -> f32 {
+    if textureLoad(reflection_depth, texel_index(uv), 0).r >= EMPTY_DEPTH {
+        return 0.0;
+    }
+    return tap_scale(h, uv, cos_theta);
+}
+
 // The rough floor: each stratum of the lobe's along-streak distribution (equal energy, from the
 // table's quantiles) is covered by a few fetches of the mip level that matches the lobe's
 // across-streak width, weighted by the depth at the stratum's centre (scatter as gather) and
 // scaled by the energy.
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let t = texel_at(frag);
+    var t = texel_at(frag);
     if !t.ok {
         return vec4<f32>(0.0);
     }
     var row = t.row;
-    let along_len = length(t.along);
+    var along_len = length(t.along);
     // The across-streak blur as the width of a level-L texel (see LOD_WIDTH_PER_SIGMA).
-    let across_box = max(LOD_WIDTH_PER_SIGMA * row.across_sigma * t.across, 1.0);
+    var across_box = max(LOD_WIDTH_PER_SIGMA * row.across_sigma * t.across, 1.0);
     let span_texels = (row.along[ALONG_TAPS - 1u] - row.along[0]) * along_len;
     if span_texels < SHARP_SPAN_TEXELS && across_box <= 1.0 {
         // The whole lobe falls inside one texel (a smooth floor, or content touching it).
@@ -392,7 +437,37 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     }
     let h = heights();
     let cos_theta = clamp(-dot(u.plane.xyz, t.hit.dir), 0.0, 1.0);
-    let side = floor_side(h, t, along_len);
+    var side = floor_side(h, t, along_len);
+    if t.centre.empty {
+        // The texel reflects the environment: its own footprint is that of a point at infinity,
+        // but the buffer adds only light that nearby geometry scatters into it, over that
+        // geometry's footprint. With none within the lobe's reach, the environment is all.
+        let reach = max(abs(row.along[0] - 0.5 * stratum_width(&row, 0u)),
+            abs(row.along[ALONG_TAPS - 1u] + 0.5 * stratum_width(&row, ALONG_TAPS - 1u)));
+        if nothing_within(t.uv, reach * along_len + 2.0 * across_box) {
+            let color = with_environment(vec4<f32>(0.0), environment_over_lobe(&row, t.hit.dir));
+            return vec4<f32>(color.rgb * energy(row), color.a);
+        }
+        // Otherwise gather at the footprint of the farthest geometry the probes find, the widest
+        // that can scatter into this texel (footprints scale with L / (D + L)). Where they find
+        // none, the geometry lies off the lobe's axes and its own, narrower footprint does not
+        // reach this texel: a gather at the infinite footprint would instead spread it over
+        // the coarse levels' blocks (ghosts).
+        let scale = nearby_scale(h, t, &row, side, cos_theta);
+        if scale <= 0.0 {
+            let color = with_environment(vec4<f32>(0.0), environment_over_lobe(&row, t.hit.dir));
+            return vec4<f32>(color.rgb * energy(row), color.a);
+        }
+        if scale < t.centre.scale {
+            let shrink = scale / t.centre.scale;
+            t.along *= shrink;
+            t.across *= shrink;
+            t.centre.scale = scale;
+            along_len *= shrink;
+            across_box = max(across_box * shrink, 1.0);
+            side = floor_side(h, t, along_len);
+        }
+    }
     var sum = vec4<f32>(0.0);
     var weight = 0.0;
     let max_lod = u.params.y;
