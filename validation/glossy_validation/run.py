@@ -225,7 +225,11 @@ def main(argv: list[str] | None = None) -> int:
         # then wait for the rest.
         a_noise = 0.05 if 0.05 in cfg.ggx_alphas else cfg.ggx_alphas[-1]
         wanted = [(v.name, a, cfg.seeds[0]) for v in views for a in cfg.ggx_alphas]
-        wanted.append((CALIBRATION_VIEW, a_noise, cfg.seeds[1]))
+        # A second seed of each view at a_noise: the calibration view's gives the noise floor the
+        # targets use; the others' tell how noisy each held-out view's reference is (a bright
+        # map makes an open scene's far noisier than the cathedral's), reported beside it.
+        second = [(v.name, a_noise, cfg.seeds[1]) for v in views]
+        wanted += second
         got: dict[tuple[str, float, int], np.ndarray] = {}
         for wait in (False, True):
             for key in wanted:
@@ -236,8 +240,12 @@ def main(argv: list[str] | None = None) -> int:
                 if img is not None:
                     got[key] = img
                     log(f"reference {vname} ggx {a:g} seed {seed}: {'cached' if cached else 'rendered'}")
-        refs = {(v, a): got[(v, a, sd)] for v, a, sd in wanted[:-1]}
-        other = got[wanted[-1]]
+        refs = {(v.name, a): got[(v.name, a, cfg.seeds[0])] for v in views for a in cfg.ggx_alphas}
+        other = got[(CALIBRATION_VIEW, a_noise, cfg.seeds[1])]
+        noise_by_view = {
+            vname: compare.mean_flip(compare.flip_map(refs[(vname, a)], got[(vname, a, seed)]), masks[vname])
+            for vname, a, seed in second
+        }
 
         # Noise floor: the same reference with another seed.
         err = compare.flip_map(refs[(CALIBRATION_VIEW, a_noise)], other)
@@ -250,6 +258,9 @@ def main(argv: list[str] | None = None) -> int:
             "flip_image": compare.mean_flip(err),
         }
         log(f"noise floor: floor {noise['flip_floor']:.4f}, image {noise['flip_image']:.4f}")
+        noise["flip_floor_by_view"] = noise_by_view
+        for vname, flip in noise_by_view.items():
+            log(f"reference noise, view {vname} (GGX {a_noise:g}, two seeds): floor {flip:.4f}")
         if args.references_only:
             log(f"references are in {cache}")
             return 0
@@ -635,6 +646,9 @@ def markdown(r: dict) -> str:
         "",
         f"Noise floor (two seeds, `{n['view']}`, GGX {n['ggx_alpha']}): floor {n['flip_floor']:.4f}, "
         f"image {n['flip_image']:.4f}.",
+        "",
+        "Each view's own reference noise (two seeds, GGX " + f"{n['ggx_alpha']}, floor; the targets use the noise floor above): "
+        + ", ".join(f"`{v}` {x:.4f}" for v, x in n.get("flip_floor_by_view", {}).items()) + ".",
         "",
         f"Paper-model mapping: `{r['mapping']['formula']}` with k0 = {r['mapping']['k0']:.3f}, p = {r['mapping']['p']:.3f}.",
         "",
