@@ -113,113 +113,191 @@ pub fn load_bytes(
     options: &GltfOptions,
 ) -> Result<Loaded, GltfError> {
     let mut warnings = Vec::new();
-    let (json_bytes, blob) = if glb::is_glb(bytes) {
+    let (json_bytes, blob) = split_container(bytes, file, &mut warnings)?;
+    let root = parse_json(json_bytes, file, &mut warnings)?;
+    check_version(&root, file)?;
+    check_required_extensions(&root, file)?;
+    let roots = Roots::of(&root, options.scene, file, &mut warnings)?;
+    let source = Source {
+        root: &root,
+        file,
+        base_dir,
+        blob,
+    };
+    let scene = build_scene(&source, options, &roots, &mut warnings)?;
+    if scene.triangle_count() == 0 && (!roots.nodes.is_empty() || roots.loose_meshes) {
+        warnings.push("the scene has no triangles to draw".into());
+    }
+    scene.validate().map_err(|e| GltfError::Invalid {
+        file: file.to_path_buf(),
+        problems: e.to_string(),
+    })?;
+    Ok(Loaded { scene, warnings })
+}
+
+/// The JSON and the binary chunk of a GLB file, or the whole of a `.gltf` file as JSON; a
+/// `.glb` file without the GLB magic is an error rather than JSON.
+fn split_container<'a>(
+    bytes: &'a [u8],
+    file: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<(&'a [u8], Option<&'a [u8]>), GltfError> {
+    if glb::is_glb(bytes) {
         let glb = glb::parse(bytes).map_err(|reason| GltfError::Glb {
             file: file.to_path_buf(),
             reason,
         })?;
         warnings.extend(glb.warnings);
-        (glb.json, glb.bin)
+        Ok((glb.json, glb.bin))
     } else if file
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("glb"))
     {
-        return Err(GltfError::Glb {
+        Err(GltfError::Glb {
             file: file.to_path_buf(),
             reason: "does not start with the GLB magic `glTF`".into(),
-        });
+        })
     } else {
-        (bytes, None)
-    };
-    let root = parse_json(json_bytes, file, &mut warnings)?;
-    check_version(&root, file)?;
-    for extension in &root.extensions_required {
-        if !SUPPORTED_EXTENSIONS.contains(&extension.as_str()) {
-            return Err(GltfError::RequiredExtension {
-                file: file.to_path_buf(),
-                extension: extension.clone(),
-            });
-        }
+        Ok((bytes, None))
     }
-    let scene_index = match options.scene {
-        Some(index) => Some(index),
-        None => root.scene.map(|s| s.value()),
-    };
-    let mut loose_meshes = false;
-    let roots: Vec<usize> = match scene_index {
-        Some(index) => {
-            let scene = root.scenes.get(index).ok_or_else(|| GltfError::NoScene {
+}
+
+/// An extension the file requires and this importer does not implement is an error.
+fn check_required_extensions(root: &json::Root, file: &Path) -> Result<(), GltfError> {
+    match root
+        .extensions_required
+        .iter()
+        .find(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str()))
+    {
+        Some(extension) => Err(GltfError::RequiredExtension {
+            file: file.to_path_buf(),
+            extension: extension.clone(),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// What of the file is drawn: the root nodes of one scene, or loose meshes.
+struct Roots {
+    /// The glTF scene asked for or the file's default, if either is given.
+    scene_index: Option<usize>,
+    /// Indices of the nodes drawn with their subtrees.
+    nodes: Vec<usize>,
+    /// The file has neither scenes nor nodes: each mesh is drawn once, untransformed.
+    loose_meshes: bool,
+}
+
+impl Roots {
+    /// The roots of scene `asked` (else the file's default scene, else scene 0); warns where
+    /// that scene is empty. A scene asked for that the file lacks is an error.
+    fn of(
+        root: &json::Root,
+        asked: Option<usize>,
+        file: &Path,
+        warnings: &mut Vec<String>,
+    ) -> Result<Self, GltfError> {
+        let scene_index = asked.or(root.scene.map(|s| s.value()));
+        let scene = match scene_index {
+            Some(index) => Some(root.scenes.get(index).ok_or_else(|| GltfError::NoScene {
                 file: file.to_path_buf(),
                 reason: format!(
                     "scene {index} was asked for but the file has {} scenes",
                     root.scenes.len()
                 ),
-            })?;
-            scene.nodes.iter().map(|n| n.value()).collect()
+            })?),
+            None => root.scenes.first(),
+        };
+        let roots = match scene {
+            Some(scene) => Self {
+                scene_index,
+                nodes: scene.nodes.iter().map(|n| n.value()).collect(),
+                loose_meshes: false,
+            },
+            None => Self::without_scenes(root, warnings),
+        };
+        if roots.nodes.is_empty() && !root.scenes.is_empty() {
+            warnings.push(format!(
+                "scene {} has no nodes; the scene is empty",
+                scene_index.unwrap_or(0)
+            ));
         }
-        None => match root.scenes.first() {
-            Some(scene) => scene.nodes.iter().map(|n| n.value()).collect(),
-            // No scenes: draw what there is, the root nodes (or, without nodes, every mesh
-            // once), rather than nothing.
-            None => {
-                let mut is_child = vec![false; root.nodes.len()];
-                for node in &root.nodes {
-                    for child in node.children.as_deref().unwrap_or_default() {
-                        if let Some(flag) = is_child.get_mut(child.value()) {
-                            *flag = true;
-                        }
-                    }
-                }
-                let roots: Vec<usize> = (0..root.nodes.len()).filter(|&n| !is_child[n]).collect();
-                if !roots.is_empty() {
-                    warnings.push(format!(
-                        "the file has no scenes; drawing its {} root nodes",
-                        roots.len()
-                    ));
-                } else if !root.meshes.is_empty() {
-                    warnings.push(format!(
-                        "the file has no scenes or nodes; drawing each of its {} meshes once",
-                        root.meshes.len()
-                    ));
-                    loose_meshes = true;
-                } else {
-                    warnings.push("the file has no scenes; nothing to draw".into());
-                }
-                roots
-            }
-        },
-    };
-    if roots.is_empty() && !root.scenes.is_empty() {
-        warnings.push(format!(
-            "scene {} has no nodes; the scene is empty",
-            scene_index.unwrap_or(0)
-        ));
+        Ok(roots)
     }
 
+    /// A file without scenes: draw what there is, the root nodes (or, without nodes, every
+    /// mesh once), rather than nothing; a warning says which.
+    fn without_scenes(root: &json::Root, warnings: &mut Vec<String>) -> Self {
+        let mut is_child = vec![false; root.nodes.len()];
+        for node in &root.nodes {
+            for child in node.children.as_deref().unwrap_or_default() {
+                if let Some(flag) = is_child.get_mut(child.value()) {
+                    *flag = true;
+                }
+            }
+        }
+        let nodes: Vec<usize> = (0..root.nodes.len()).filter(|&n| !is_child[n]).collect();
+        let mut loose_meshes = false;
+        if !nodes.is_empty() {
+            warnings.push(format!(
+                "the file has no scenes; drawing its {} root nodes",
+                nodes.len()
+            ));
+        } else if !root.meshes.is_empty() {
+            warnings.push(format!(
+                "the file has no scenes or nodes; drawing each of its {} meshes once",
+                root.meshes.len()
+            ));
+            loose_meshes = true;
+        } else {
+            warnings.push("the file has no scenes; nothing to draw".into());
+        }
+        Self {
+            scene_index: None,
+            nodes,
+            loose_meshes,
+        }
+    }
+}
+
+/// The parsed file and where its external data comes from.
+struct Source<'a> {
+    root: &'a json::Root,
+    /// The file, for messages.
+    file: &'a Path,
+    /// The folder relative URIs resolve against.
+    base_dir: &'a Path,
+    /// A GLB file's binary chunk.
+    blob: Option<&'a [u8]>,
+}
+
+/// Builds the scene of `roots` (without reflector); the builder's warnings, on what was
+/// repaired or ignored, follow `warnings`.
+fn build_scene(
+    source: &Source<'_>,
+    options: &GltfOptions,
+    roots: &Roots,
+    warnings: &mut Vec<String>,
+) -> Result<Scene, GltfError> {
+    let Source {
+        root,
+        file,
+        base_dir,
+        blob,
+    } = *source;
     let limits = options.limits;
     let data = data::Data::new(
-        &root,
+        root,
         file,
         base_dir,
         blob,
         &limits,
         options.allow_outside_uris,
     );
-    let mut builder = build::Builder::new(&root, data, file, &limits);
-    for extension in &root.extensions_used {
-        if !SUPPORTED_EXTENSIONS.contains(&extension.as_str()) {
-            builder.unsupported(format!("extension {extension}"));
-        }
-    }
-    if !root.skins.is_empty() {
-        builder.unsupported("skins (meshes are drawn in their bind pose)");
-    }
-    if !root.animations.is_empty() {
-        builder.unsupported("animations (the scene is drawn at rest)");
-    }
+    let mut builder = build::Builder::new(root, data, file, &limits);
+    note_unsupported(&mut builder, root);
     builder.check_cycles()?;
-    builder.add_nodes(scene_index.unwrap_or(0), &roots)?;
-    if loose_meshes {
+    builder.add_nodes(roots.scene_index.unwrap_or(0), &roots.nodes)?;
+    if roots.loose_meshes {
         builder.add_loose_meshes()?;
     }
     let materials = std::mem::take(&mut builder.materials);
@@ -235,7 +313,7 @@ pub fn load_bytes(
         ));
     }
     warnings.extend(builder.into_warnings());
-    let scene = Scene {
+    Ok(Scene {
         name: file
             .file_stem()
             .map_or_else(|| "gltf".into(), |s| s.to_string_lossy().into_owned()),
@@ -249,15 +327,23 @@ pub fn load_bytes(
         reflectors: Vec::new(),
         views,
         lights,
-    };
-    if scene.triangle_count() == 0 && (!roots.is_empty() || loose_meshes) {
-        warnings.push("the scene has no triangles to draw".into());
+    })
+}
+
+/// Names, for the file's one warning on what is ignored, the extensions it uses that are not
+/// implemented, its skins and its animations.
+fn note_unsupported(builder: &mut build::Builder<'_>, root: &json::Root) {
+    for extension in &root.extensions_used {
+        if !SUPPORTED_EXTENSIONS.contains(&extension.as_str()) {
+            builder.unsupported(format!("extension {extension}"));
+        }
     }
-    scene.validate().map_err(|e| GltfError::Invalid {
-        file: file.to_path_buf(),
-        problems: e.to_string(),
-    })?;
-    Ok(Loaded { scene, warnings })
+    if !root.skins.is_empty() {
+        builder.unsupported("skins (meshes are drawn in their bind pose)");
+    }
+    if !root.animations.is_empty() {
+        builder.unsupported("animations (the scene is drawn at rest)");
+    }
 }
 
 /// Parses the JSON, naming the member when a value has the wrong type.
