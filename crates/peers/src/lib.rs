@@ -895,34 +895,82 @@ impl PeerFrame {
     ) -> Result<PeerStats, PeerError> {
         Self::validate(device, inputs)?;
         let technique = inputs.technique;
-        let settings = inputs.settings;
         let views = reflected_views(
             technique,
             &inputs.camera,
             &inputs.plane,
-            settings.alpha_deg,
+            inputs.settings.alpha_deg,
             inputs.clip_method,
         )?;
         let mirror = ReflectedView::new(&inputs.camera, &inputs.plane, inputs.clip_method)?;
-        let key = (technique, inputs.output_size);
-        if self.targets.as_ref().map(|t| (t.technique, t.output_size)) != Some(key) {
-            self.targets =
-                Some(self.create_targets(device, reflector, technique, inputs.output_size));
-        }
+        self.ensure_targets(device, reflector, technique, inputs.output_size);
         let Some(targets) = self.targets.as_ref() else {
             unreachable!("targets were just created");
         };
-        let size = targets.reflection_size;
-        let texel = [1.0 / size[0] as f32, 1.0 / size[1] as f32];
-        let focal = focal_px(&inputs.camera, inputs.output_size[1]);
-        let plane_normal = inputs.plane.normal.normalize();
-        let plane_offset = inputs.plane.offset / inputs.plane.normal.length();
-        let eye_height_m = plane_normal.dot(mirror.eye_world) + plane_offset;
-
-        // Uniforms of the technique's own passes.
-        let blur_sigma_px = match technique {
+        let reflection_size = targets.reflection_size;
+        let blur_sigma_px = self.write_blur_uniforms(queue, inputs, reflection_size);
+        self.write_composite_uniforms(queue, inputs, &mirror);
+        let reflection_passes = match technique {
             PeerTechnique::GaussFullres => {
-                let sigma = gauss_sigma_px(settings.alpha_deg, focal);
+                targets.record_gauss(encoder, reflector, &views[0], timer, &mut draw_scene)
+            }
+            PeerTechnique::KawaseDepth => {
+                targets.record_kawase(encoder, reflector, &views[0], timer, &mut draw_scene)
+            }
+            PeerTechnique::Accum16 => {
+                targets.record_accum(encoder, reflector, &views, timer, &mut draw_scene)
+            }
+        };
+        targets.record_composite(
+            encoder,
+            reflector,
+            inputs.settings.fresnel,
+            output,
+            depth_stencil,
+            timer,
+        );
+        Ok(PeerStats {
+            technique,
+            reflected_renders: views.len() as u32,
+            reflection_size,
+            triangles: technique.own_triangles(),
+            passes: reflection_passes + 1,
+            blur_sigma_px,
+        })
+    }
+
+    /// (Re)creates the targets where the technique or the output size changed.
+    fn ensure_targets(
+        &mut self,
+        device: &wgpu::Device,
+        reflector: &PeerReflector,
+        technique: PeerTechnique,
+        output_size: [u32; 2],
+    ) {
+        let key = (technique, output_size);
+        if self.targets.as_ref().map(|t| (t.technique, t.output_size)) != Some(key) {
+            self.targets = Some(self.create_targets(device, reflector, technique, output_size));
+        }
+    }
+
+    /// Uploads the uniforms of the technique's own blur or accumulation passes, for a mirrored
+    /// render of `reflection_size` pixels; returns the Gaussian sigma in output pixels that
+    /// sized the blur (see [`PeerStats::blur_sigma_px`]).
+    fn write_blur_uniforms(
+        &self,
+        queue: &wgpu::Queue,
+        inputs: &PeerInputs<'_>,
+        reflection_size: [u32; 2],
+    ) -> f32 {
+        let alpha_deg = inputs.settings.alpha_deg;
+        let texel_uv = [
+            1.0 / reflection_size[0] as f32,
+            1.0 / reflection_size[1] as f32,
+        ];
+        let focal = focal_px(&inputs.camera, inputs.output_size[1]);
+        match inputs.technique {
+            PeerTechnique::GaussFullres => {
+                let sigma = gauss_sigma_px(alpha_deg, focal);
                 let taps = gauss_taps(sigma);
                 let mut uniforms = GaussUniforms {
                     step_uv: [0.0; 4],
@@ -932,18 +980,20 @@ impl PeerFrame {
                     *slot = [tap[0], tap[1], 0.0, 0.0];
                 }
                 let count = taps.len() as f32;
-                uniforms.step_uv = [texel[0], 0.0, count, 0.0];
+                uniforms.step_uv = [texel_uv[0], 0.0, count, 0.0];
                 queue.write_buffer(&self.gauss_uniforms[0], 0, bytemuck::bytes_of(&uniforms));
-                uniforms.step_uv = [0.0, texel[1], count, 0.0];
+                uniforms.step_uv = [0.0, texel_uv[1], count, 0.0];
                 queue.write_buffer(&self.gauss_uniforms[1], 0, bytemuck::bytes_of(&uniforms));
                 sigma
             }
             PeerTechnique::KawaseDepth => {
-                let sigma = disc_sigma(lobe_radius_px(settings.alpha_deg, focal));
-                let scale = kawase_scale(sigma * size[1] as f32 / inputs.output_size[1] as f32);
+                let sigma = disc_sigma(lobe_radius_px(alpha_deg, focal));
+                // The offsets are in texels of the smaller mirrored render.
+                let sigma_texels = sigma * reflection_size[1] as f32 / inputs.output_size[1] as f32;
+                let scale = kawase_scale(sigma_texels);
                 for (buffer, k) in self.kawase_uniforms.iter().zip(KAWASE_KERNEL) {
                     let uniforms = KawaseUniforms {
-                        texel_uv: [texel[0], texel[1], scale * (k + 0.5), 0.0],
+                        texel_uv: [texel_uv[0], texel_uv[1], scale * (k + 0.5), 0.0],
                     };
                     queue.write_buffer(buffer, 0, bytemuck::bytes_of(&uniforms));
                 }
@@ -958,10 +1008,23 @@ impl PeerFrame {
                     }),
                 );
                 // Mirror tilts within alpha / 2 turn rays within alpha: the same disc.
-                disc_sigma(lobe_radius_px(settings.alpha_deg, focal))
+                disc_sigma(lobe_radius_px(alpha_deg, focal))
             }
-        };
-        let depth_mix = technique == PeerTechnique::KawaseDepth;
+        }
+    }
+
+    /// Uploads the composite's uniforms: the main and `mirror` cameras, the plane, the eye's
+    /// height above it (which scales kawase-depth's depth mix) and the Fresnel table.
+    fn write_composite_uniforms(
+        &self,
+        queue: &wgpu::Queue,
+        inputs: &PeerInputs<'_>,
+        mirror: &ReflectedView,
+    ) {
+        let plane_normal = inputs.plane.normal.normalize();
+        let plane_offset = inputs.plane.offset / inputs.plane.normal.length();
+        let eye_height_m = plane_normal.dot(mirror.eye_world) + plane_offset;
+        let [width_px, height_px] = inputs.output_size;
         queue.write_buffer(
             &self.composite_uniforms,
             0,
@@ -976,135 +1039,163 @@ impl PeerFrame {
                     DEPTH_SCALE,
                     DEPTH_TO_BLUR_RATIO_BIAS,
                 ],
-                params: [
-                    0.0,
-                    0.0,
-                    inputs.output_size[0] as f32,
-                    inputs.output_size[1] as f32,
-                ],
-                fresnel: fresnel_table(settings.ior),
+                params: [0.0, 0.0, width_px as f32, height_px as f32],
+                fresnel: fresnel_table(inputs.settings.ior),
             }),
         );
+    }
+}
 
-        let mut passes = 0u32;
-        match technique {
-            PeerTechnique::GaussFullres => {
-                scene_pass(
-                    encoder,
-                    GAUSS_PASSES[0],
-                    &targets.color,
-                    &targets.depth,
-                    timer,
-                    &views[0],
-                    &mut draw_scene,
-                );
-                fullscreen_pass(
-                    encoder,
-                    GAUSS_PASSES[1],
-                    &targets.a,
-                    None,
-                    &reflector.gauss_pipeline,
-                    &targets.passes[0],
-                    timer,
-                );
-                fullscreen_pass(
-                    encoder,
-                    GAUSS_PASSES[2],
-                    &targets.color,
-                    None,
-                    &reflector.gauss_pipeline,
-                    &targets.passes[1],
-                    timer,
-                );
-                passes += 3;
-            }
-            PeerTechnique::KawaseDepth => {
-                scene_pass(
-                    encoder,
-                    KAWASE_PASSES[0],
-                    &targets.color,
-                    &targets.depth,
-                    timer,
-                    &views[0],
-                    &mut draw_scene,
-                );
-                let Some(b) = targets.b.as_ref() else {
-                    unreachable!("kawase targets have a pong buffer");
-                };
-                for (i, bind_group) in targets.passes.iter().enumerate() {
-                    let destination = if i % 2 == 0 { &targets.a } else { b };
-                    fullscreen_pass(
-                        encoder,
-                        KAWASE_PASSES[i + 1],
-                        destination,
-                        None,
-                        &reflector.kawase_pipeline,
-                        bind_group,
-                        timer,
-                    );
-                }
-                passes += 1 + targets.passes.len() as u32;
-            }
-            PeerTechnique::Accum16 => {
-                for (i, view) in views.iter().enumerate() {
-                    scene_pass(
-                        encoder,
-                        ACCUM_REFLECTED_PASS,
-                        &targets.color,
-                        &targets.depth,
-                        timer,
-                        view,
-                        &mut draw_scene,
-                    );
-                    // The first render clears the accumulation buffer, the others add.
-                    let load = if i == 0 {
-                        wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)
-                    } else {
-                        wgpu::LoadOp::Load
-                    };
-                    fullscreen_pass(
-                        encoder,
-                        ACCUM_ACCUMULATE_PASS,
-                        &targets.a,
-                        Some(load),
-                        &reflector.accumulate_pipeline,
-                        &targets.passes[0],
-                        timer,
-                    );
-                }
-                passes += 2 * views.len() as u32;
-            }
+impl PeerTargets {
+    /// gauss-fullres: the mirrored scene, then the horizontal and the vertical Gaussian (back
+    /// into the colour target); returns the passes recorded.
+    fn record_gauss(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        reflector: &PeerReflector,
+        view: &ReflectedView,
+        timer: Option<&dyn PassTimer>,
+        draw_scene: &mut impl FnMut(&mut wgpu::RenderPass<'_>, &ReflectedView),
+    ) -> u32 {
+        scene_pass(
+            encoder,
+            GAUSS_PASSES[0],
+            &self.color,
+            &self.depth,
+            timer,
+            view,
+            draw_scene,
+        );
+        fullscreen_pass(
+            encoder,
+            GAUSS_PASSES[1],
+            &self.a,
+            None,
+            &reflector.gauss_pipeline,
+            &self.passes[0],
+            timer,
+        );
+        fullscreen_pass(
+            encoder,
+            GAUSS_PASSES[2],
+            &self.color,
+            None,
+            &reflector.gauss_pipeline,
+            &self.passes[1],
+            timer,
+        );
+        3
+    }
+
+    /// kawase-depth: the mirrored scene, then the Kawase passes, ping-ponging between `a` and
+    /// `b`; returns the passes recorded.
+    fn record_kawase(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        reflector: &PeerReflector,
+        view: &ReflectedView,
+        timer: Option<&dyn PassTimer>,
+        draw_scene: &mut impl FnMut(&mut wgpu::RenderPass<'_>, &ReflectedView),
+    ) -> u32 {
+        scene_pass(
+            encoder,
+            KAWASE_PASSES[0],
+            &self.color,
+            &self.depth,
+            timer,
+            view,
+            draw_scene,
+        );
+        let Some(b) = self.b.as_ref() else {
+            unreachable!("kawase targets have a pong buffer");
+        };
+        for (i, bind_group) in self.passes.iter().enumerate() {
+            let destination = if i % 2 == 0 { &self.a } else { b };
+            fullscreen_pass(
+                encoder,
+                KAWASE_PASSES[i + 1],
+                destination,
+                None,
+                &reflector.kawase_pipeline,
+                bind_group,
+                timer,
+            );
         }
-        let composite_name = match technique {
+        1 + self.passes.len() as u32
+    }
+
+    /// accum-16: each of the jittered mirrored renders, each added into the accumulation
+    /// buffer; returns the passes recorded.
+    fn record_accum(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        reflector: &PeerReflector,
+        views: &[ReflectedView],
+        timer: Option<&dyn PassTimer>,
+        draw_scene: &mut impl FnMut(&mut wgpu::RenderPass<'_>, &ReflectedView),
+    ) -> u32 {
+        for (i, view) in views.iter().enumerate() {
+            scene_pass(
+                encoder,
+                ACCUM_REFLECTED_PASS,
+                &self.color,
+                &self.depth,
+                timer,
+                view,
+                draw_scene,
+            );
+            // The first render clears the accumulation buffer, the others add.
+            let load = if i == 0 {
+                wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)
+            } else {
+                wgpu::LoadOp::Load
+            };
+            fullscreen_pass(
+                encoder,
+                ACCUM_ACCUMULATE_PASS,
+                &self.a,
+                Some(load),
+                &reflector.accumulate_pipeline,
+                &self.passes[0],
+                timer,
+            );
+        }
+        2 * views.len() as u32
+    }
+
+    /// The composite of these targets' technique onto `output`, inside the stencil mask of
+    /// `depth_stencil`, with or without `fresnel`.
+    fn record_composite(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        reflector: &PeerReflector,
+        fresnel: bool,
+        output: &wgpu::TextureView,
+        depth_stencil: &wgpu::TextureView,
+        timer: Option<&dyn PassTimer>,
+    ) {
+        let name = match self.technique {
             PeerTechnique::GaussFullres => GAUSS_PASSES[3],
             PeerTechnique::KawaseDepth => KAWASE_PASSES[6],
             PeerTechnique::Accum16 => ACCUM_COMPOSITE_PASS,
         };
-        encoder.push_debug_group(composite_name);
+        let depth_mix = self.technique == PeerTechnique::KawaseDepth;
+        encoder.push_debug_group(name);
         {
             let mut pass = color_pass(
                 encoder,
-                composite_name,
+                name,
                 ColorTarget::load(output),
                 Some(read_only_depth_stencil(depth_stencil)),
-                timer.and_then(|t| t.pass_writes(composite_name)),
+                timer.and_then(|t| t.pass_writes(name)),
             );
-            let variant = 2 * usize::from(depth_mix) + usize::from(settings.fresnel);
+            let variant = 2 * usize::from(depth_mix) + usize::from(fresnel);
             pass.set_pipeline(&reflector.composite_pipelines[variant]);
             pass.set_stencil_reference(StencilMask::DEFAULT.reference);
-            pass.set_bind_group(0, &targets.composite, &[]);
+            pass.set_bind_group(0, &self.composite, &[]);
             pass.draw(0..3, 0..1);
         }
         encoder.pop_debug_group();
-        passes += 1;
-        Ok(PeerStats {
-            technique,
-            reflected_renders: views.len() as u32,
-            reflection_size: size,
-            triangles: technique.own_triangles(),
-            passes,
-            blur_sigma_px,
-        })
     }
 }
 
