@@ -210,8 +210,8 @@ struct FitKey {
 }
 
 /// Per-frame state of one reflector: create with [`GlossyReflector::create_frame`], call
-/// [`prepare`](Self::prepare) once a frame, then [`PreparedFrame::record`] (or its steps) on
-/// what it returns.
+/// [`prepare`](Self::prepare) once a frame, then [`recorder`](Self::recorder) with what it
+/// returns, and [`ReflectionRecorder::record`](crate::ReflectionRecorder::record) (or its steps).
 #[derive(Debug)]
 pub struct ReflectionFrame {
     plane_uniforms: wgpu::Buffer,
@@ -237,7 +237,7 @@ pub struct ReflectionFrame {
     pub(crate) generation: u64,
 }
 
-/// Where [`PreparedFrame::record`] writes GPU timestamps: the beginning and end of the `k`-th
+/// Where [`ReflectionRecorder::record`](crate::ReflectionRecorder::record) writes GPU timestamps: the beginning and end of the `k`-th
 /// pass of [`PreparedFrame::recorded_passes`] at `first_index + 2 k` and `+ 1`.
 #[derive(Clone, Copy, Debug)]
 pub struct PassTimestamps<'a> {
