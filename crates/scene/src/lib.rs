@@ -15,6 +15,7 @@ pub mod floor;
 pub mod gltf;
 mod light;
 mod limits;
+pub mod lod;
 mod mesh;
 mod noise;
 pub mod primitives;

@@ -1,0 +1,867 @@
+//! Levels of detail for the mirrored passes: a chain of coarser index lists for every object of
+//! every mesh, each with the geometric error it may show, in metres.
+//!
+//! [`build_lod`] simplifies each object ([`Mesh::objects`]) with meshoptimizer's edge-collapse
+//! simplifier, level by level, each from the one before it at half its triangles: vertex
+//! normals, texture coordinates and colours weigh in the error, and attribute seams (vertices
+//! split at one position, a UV seam) only collapse along the seam, so textures stay in place.
+//! A level keeps the mesh's own vertices (it is an index list into them), so a chain costs
+//! index memory only. Its error in metres is the larger of the simplifier's own bound, summed
+//! along the chain (each step's is against the level before it), and the largest distance of
+//! the full object's vertices (up to 16,384 of them) from the level's triangles, and never less
+//! than the level before's, so errors grow with the level.
+//! A chain is cut off once a level stops shrinking ([`LodSettings::min_shrink`]).
+//!
+//! The cathedral's chain is its own detail levels instead ([`cathedral_lod`]): the same hall
+//! built at smaller `detail`, object by object, each level's error measured as the largest
+//! distance of the finer object's vertices from the coarser object's triangles.
+//!
+//! The renderer picks a level per object and per mirrored pass from the error each level would
+//! show in the reflection buffer's texels (docs/benchmarks.md, "Reflection LOD").
+
+use crate::{Mesh, Scene, Vertex};
+use thiserror::Error;
+
+/// Most levels of a chain, the full mesh (level 0) included.
+pub const MAX_LOD_LEVELS: usize = 8;
+
+/// How chains are built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LodSettings {
+    /// Each level aims at this share of the previous level's triangles, in (0, 1).
+    pub level_ratio: f32,
+    /// A level is kept only if it has at most this share of the previous level's triangles,
+    /// in (0, 1]; the chain ends at the first level that shrinks less.
+    pub min_shrink: f32,
+    /// Objects with fewer triangles than this are not simplified (their chain is level 0).
+    pub min_triangles: usize,
+    /// Levels per chain, level 0 included, 1 to [`MAX_LOD_LEVELS`].
+    pub max_levels: usize,
+}
+
+impl Default for LodSettings {
+    fn default() -> Self {
+        Self {
+            level_ratio: 0.5,
+            min_shrink: 0.85,
+            min_triangles: 32,
+            max_levels: MAX_LOD_LEVELS,
+        }
+    }
+}
+
+/// What is wrong with [`LodSettings`] or with a chain's inputs.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum LodError {
+    /// A setting lies outside its range.
+    #[error("LOD setting `{field}` is {value}; it must lie in {range}")]
+    Setting {
+        /// The field's name.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The range it must lie in.
+        range: &'static str,
+    },
+    /// A coarser cathedral does not have the same meshes and objects as the finer one.
+    #[error(
+        "the cathedral at detail {detail} has {coarse} objects in mesh `{mesh}`, the finer one {fine}: \
+         its levels cannot be matched object by object"
+    )]
+    ObjectsDiffer {
+        /// The coarser level's detail.
+        detail: f32,
+        /// The mesh's name.
+        mesh: String,
+        /// Objects of the coarser mesh.
+        coarse: usize,
+        /// Objects of the finer mesh.
+        fine: usize,
+    },
+    /// Building the cathedral at a coarser detail failed.
+    #[error("building the cathedral at detail {detail}: {reason}")]
+    Cathedral {
+        /// The detail.
+        detail: f32,
+        /// Why.
+        reason: String,
+    },
+}
+
+impl LodSettings {
+    /// Checks every field against its range.
+    pub fn validate(&self) -> Result<(), LodError> {
+        let check = |field, value: f64, ok: bool, range| {
+            if ok {
+                Ok(())
+            } else {
+                Err(LodError::Setting {
+                    field,
+                    value,
+                    range,
+                })
+            }
+        };
+        let ratio = self.level_ratio;
+        check(
+            "level_ratio",
+            f64::from(ratio),
+            ratio > 0.0 && ratio < 1.0,
+            "(0, 1)",
+        )?;
+        let shrink = self.min_shrink;
+        check(
+            "min_shrink",
+            f64::from(shrink),
+            shrink > 0.0 && shrink <= 1.0,
+            "(0, 1]",
+        )?;
+        check(
+            "max_levels",
+            self.max_levels as f64,
+            (1..=MAX_LOD_LEVELS).contains(&self.max_levels),
+            "1 to 8",
+        )
+    }
+}
+
+/// One coarser level of an object.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LodLevel {
+    /// Three indices per triangle into the mesh's vertices followed by its
+    /// [`MeshLod::extra_vertices`].
+    pub indices: Vec<u32>,
+    /// How far, in metres, this level's surface may lie from the full object's.
+    pub error_m: f32,
+}
+
+impl LodLevel {
+    /// Triangles of this level.
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+}
+
+/// The coarser levels of one object, finest first (level 1 first; level 0 is the object's own
+/// range of [`Mesh::indices`], with error 0). Errors never decrease along the chain.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ObjectLod {
+    /// Levels 1, 2, ...; empty where the object is not simplified.
+    pub levels: Vec<LodLevel>,
+}
+
+/// The chains of one mesh's objects.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct MeshLod {
+    /// Vertices the levels use beyond the mesh's own (the cathedral's coarser builds; empty
+    /// for simplified meshes, whose levels index the mesh's vertices).
+    pub extra_vertices: Vec<Vertex>,
+    /// One chain per [`Mesh::objects`] entry, in order.
+    pub objects: Vec<ObjectLod>,
+}
+
+/// The chains of every mesh of a scene, by mesh index.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct SceneLod {
+    /// One per [`Scene::meshes`] entry.
+    pub meshes: Vec<MeshLod>,
+}
+
+impl SceneLod {
+    /// No coarser level anywhere: what `--reflection-lod off` uploads.
+    pub fn none(scene: &Scene) -> Self {
+        Self {
+            meshes: scene
+                .meshes
+                .iter()
+                .map(|m| MeshLod {
+                    extra_vertices: Vec::new(),
+                    objects: vec![ObjectLod::default(); m.objects().len()],
+                })
+                .collect(),
+        }
+    }
+
+    /// Triangles of each level summed over all objects; an object whose chain ends early counts
+    /// its last level for the levels past its end (what drawing everything at that level draws).
+    pub fn triangles_per_level(&self, scene: &Scene) -> Vec<u64> {
+        let depth = self.depth();
+        let mut totals = vec![0u64; depth];
+        for (mesh, lod) in scene.meshes.iter().zip(&self.meshes) {
+            for (range, object) in mesh.objects().into_iter().zip(&lod.objects) {
+                let full = (range.len() / 3) as u64;
+                for (level, total) in totals.iter_mut().enumerate() {
+                    *total += match level.checked_sub(1) {
+                        None => full,
+                        Some(k) => object
+                            .levels
+                            .get(k)
+                            .or(object.levels.last())
+                            .map_or(full, |l| l.triangle_count() as u64),
+                    };
+                }
+            }
+        }
+        totals
+    }
+
+    /// Levels of the longest chain, level 0 included (1 without any coarser level).
+    pub fn depth(&self) -> usize {
+        1 + self
+            .meshes
+            .iter()
+            .flat_map(|m| &m.objects)
+            .map(|o| o.levels.len())
+            .max()
+            .unwrap_or(0)
+    }
+}
+
+/// Where [`build_lod`] stands: `done` of `total` units of work (input triangles of the
+/// simplifier's calls, estimated ahead from the levels' ratio).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LodProgress {
+    /// Work done.
+    pub done: u64,
+    /// All the work; `done == total` on the last report.
+    pub total: u64,
+}
+
+/// Builds the chains of every object of every mesh of `scene`, reporting progress through
+/// `progress` (after each level of each object, and once at the end).
+pub fn build_lod(
+    scene: &Scene,
+    settings: &LodSettings,
+    progress: &mut dyn FnMut(LodProgress),
+) -> Result<SceneLod, LodError> {
+    settings.validate()?;
+    // Each level reads the one before it: the work is the geometric series of the ratio.
+    let series = 1.0 / (1.0 - f64::from(settings.level_ratio));
+    let total = (scene.triangle_count() as f64 * series).ceil() as u64;
+    let mut done = 0u64;
+    let meshes = scene
+        .meshes
+        .iter()
+        .map(|mesh| {
+            let attributes = MeshAttributes::new(mesh);
+            let objects = mesh
+                .objects()
+                .into_iter()
+                .map(|range| {
+                    let indices = &mesh.indices[range];
+                    let mut step = |triangles: usize| {
+                        done = (done + triangles as u64).min(total);
+                        progress(LodProgress { done, total });
+                    };
+                    simplify_object(mesh, &attributes, indices, settings, &mut step)
+                })
+                .collect();
+            MeshLod {
+                extra_vertices: Vec::new(),
+                objects,
+            }
+        })
+        .collect();
+    progress(LodProgress { done: total, total });
+    Ok(SceneLod { meshes })
+}
+
+/// The attributes the simplifier weighs, per vertex: normal, texture coordinate, colour.
+struct MeshAttributes {
+    values: Vec<f32>,
+    /// No vertex is locked; one entry per vertex all the same, as the simplifier reads one per
+    /// vertex where it is given any (an empty slice would hand it a dangling pointer).
+    unlocked: Vec<bool>,
+}
+
+/// Floats of [`MeshAttributes`] per vertex.
+const ATTRIBUTES: usize = 9;
+
+/// Weight of an attribute that changes by its whole range, as a share of the object's size:
+/// a normal turned by a radian, or a UV moved by a texture's width, counts as an error of 2% of
+/// the object's largest side. It orders the collapses; the recorded error includes it, so
+/// levels err on the fine side.
+const ATTRIBUTE_WEIGHT_PER_SIZE: f32 = 0.02;
+
+impl MeshAttributes {
+    fn new(mesh: &Mesh) -> Self {
+        let mut values = Vec::with_capacity(mesh.vertices.len() * ATTRIBUTES);
+        for v in &mesh.vertices {
+            values.extend_from_slice(&v.normal);
+            values.extend_from_slice(&v.uv);
+            values.extend_from_slice(&v.color_linear());
+        }
+        Self {
+            values,
+            unlocked: vec![false; mesh.vertices.len()],
+        }
+    }
+}
+
+/// The object's coarser levels, each from the one before.
+fn simplify_object(
+    mesh: &Mesh,
+    attributes: &MeshAttributes,
+    indices: &[u32],
+    settings: &LodSettings,
+    step: &mut dyn FnMut(usize),
+) -> ObjectLod {
+    let mut levels: Vec<LodLevel> = Vec::new();
+    let size_m = object_size_m(mesh, indices);
+    let mut previous = indices.to_vec();
+    let (mut error_m, mut estimate_m) = (0.0f32, 0.0f32);
+    while levels.len() + 1 < settings.max_levels {
+        let triangles = previous.len() / 3;
+        if triangles < settings.min_triangles || size_m <= 0.0 {
+            break;
+        }
+        let target = ((triangles as f32 * settings.level_ratio) as usize).max(1);
+        let simplified = simplify(mesh, attributes, &previous, target, size_m);
+        step(triangles);
+        let Some((next, step_error_m)) = simplified else {
+            break;
+        };
+        let kept = next.len() / 3;
+        if kept == 0 || kept as f32 > triangles as f32 * settings.min_shrink {
+            break;
+        }
+        // The simplifier's bound is an estimate from its quadrics, which can fall short of the
+        // true distance (by up to 40% on a sphere): the level's error is the larger of the
+        // chain's summed bounds and the distance measured from the full object's vertices.
+        estimate_m += step_error_m;
+        let measured_m = distance_to_surface_m(&mesh.vertices, indices, &mesh.vertices, &next);
+        error_m = error_m.max(estimate_m).max(measured_m);
+        levels.push(LodLevel {
+            indices: next.clone(),
+            error_m,
+        });
+        previous = next;
+    }
+    ObjectLod { levels }
+}
+
+/// Largest side of the bounds of the vertices `indices` use, in metres.
+fn object_size_m(mesh: &Mesh, indices: &[u32]) -> f32 {
+    let mut bounds = crate::Aabb::EMPTY;
+    for &i in indices {
+        if let Some(v) = mesh.vertices.get(i as usize) {
+            bounds.extend(v.position());
+        }
+    }
+    bounds.size().max_element()
+}
+
+/// One simplifier call: `indices` at about `target` triangles, and the step's error in metres.
+#[cfg(not(target_arch = "wasm32"))]
+fn simplify(
+    mesh: &Mesh,
+    attributes: &MeshAttributes,
+    indices: &[u32],
+    target: usize,
+    size_m: f32,
+) -> Option<(Vec<u32>, f32)> {
+    use meshopt::{SimplifyOptions, VertexDataAdapter};
+    let bytes: &[u8] = bytemuck::cast_slice(&mesh.vertices);
+    let vertices = VertexDataAdapter::new(bytes, std::mem::size_of::<Vertex>(), 0).ok()?;
+    let weight = ATTRIBUTE_WEIGHT_PER_SIZE * size_m;
+    let weights = [weight; ATTRIBUTES];
+    let mut error_m = 0.0f32;
+    let result = meshopt::simplify_with_attributes_and_locks(
+        indices,
+        &vertices,
+        &attributes.values,
+        &weights,
+        ATTRIBUTES * std::mem::size_of::<f32>(),
+        &attributes.unlocked,
+        target * 3,
+        // No error cap: the level is as coarse as the count asks and its error recorded; the
+        // renderer never draws a level whose error would show.
+        f32::MAX,
+        SimplifyOptions::Sparse | SimplifyOptions::ErrorAbsolute,
+        Some(&mut error_m),
+    );
+    error_m.is_finite().then_some((result, error_m))
+}
+
+/// Without meshoptimizer (wasm32) nothing is simplified.
+#[cfg(target_arch = "wasm32")]
+fn simplify(
+    _mesh: &Mesh,
+    _attributes: &MeshAttributes,
+    _indices: &[u32],
+    _target: usize,
+    _size_m: f32,
+) -> Option<(Vec<u32>, f32)> {
+    None
+}
+
+/// The cathedral's detail levels below `fine_detail` that make its chain: halving it down to
+/// [`crate::cathedral::MIN_DETAIL`], with `extra` (a level asked for by name) among them, at
+/// most [`MAX_LOD_LEVELS`]` - 1`, finest first.
+pub fn cathedral_details(fine_detail: f32, extra: Option<f32>) -> Vec<f32> {
+    let mut details = Vec::new();
+    let mut detail = fine_detail * 0.5;
+    while detail >= crate::cathedral::MIN_DETAIL && details.len() + 1 < MAX_LOD_LEVELS {
+        details.push(detail);
+        detail *= 0.5;
+    }
+    if let Some(extra) = extra.filter(|d| *d < fine_detail && !details.contains(d)) {
+        details.push(extra);
+        details.sort_by(|a, b| b.total_cmp(a));
+        details.truncate(MAX_LOD_LEVELS - 1);
+    }
+    details
+}
+
+/// Most vertices of a finer object whose distance from a coarser one is measured (evenly
+/// spaced through its vertex list), so that measuring stays linear in the object's size.
+const ERROR_SAMPLES: usize = 16384;
+
+/// The cathedral's chain: `fine` (built at `fine_detail`) with its coarser builds at `details`
+/// ([`cathedral_details`]) as levels 1, 2, ..., object by object. An object's chain ends at
+/// the first level that shrinks it less than `settings.min_shrink`.
+pub fn cathedral_lod(
+    fine: &Scene,
+    details: &[f32],
+    settings: &LodSettings,
+    progress: &mut dyn FnMut(LodProgress),
+) -> Result<SceneLod, LodError> {
+    settings.validate()?;
+    let mut lod = SceneLod::none(fine);
+    let mut previous: Vec<Mesh> = fine.meshes.clone();
+    let mut ended: Vec<Vec<bool>> = lod
+        .meshes
+        .iter()
+        .map(|m| vec![false; m.objects.len()])
+        .collect();
+    let total = details.len() as u64;
+    for (k, &detail) in details.iter().enumerate() {
+        let options = crate::cathedral::CathedralOptions { detail };
+        let coarse = crate::cathedral::cathedral(&options).map_err(|e| LodError::Cathedral {
+            detail,
+            reason: e.to_string(),
+        })?;
+        for (m, mesh) in fine.meshes.iter().enumerate() {
+            let Some(coarse_mesh) = coarse.meshes.get(m) else {
+                break;
+            };
+            let args = LevelArgs {
+                detail,
+                fine: mesh,
+                finer: &previous[m],
+                coarse: coarse_mesh,
+                settings,
+            };
+            add_cathedral_level(&mut lod.meshes[m], &mut ended[m], &args)?;
+        }
+        previous = coarse.meshes;
+        progress(LodProgress {
+            done: k as u64 + 1,
+            total,
+        });
+    }
+    progress(LodProgress { done: total, total });
+    Ok(lod)
+}
+
+/// One coarser cathedral mesh to add to a chain.
+struct LevelArgs<'a> {
+    detail: f32,
+    /// The mesh at the chain's own detail (level 0).
+    fine: &'a Mesh,
+    /// The mesh at the previous level's detail.
+    finer: &'a Mesh,
+    coarse: &'a Mesh,
+    settings: &'a LodSettings,
+}
+
+/// Appends `args.coarse`'s objects as the next level of `lod`'s chains (their vertices to its
+/// extra vertices), where the chain has not ended.
+fn add_cathedral_level(
+    lod: &mut MeshLod,
+    ended: &mut [bool],
+    args: &LevelArgs<'_>,
+) -> Result<(), LodError> {
+    let coarse_objects = args.coarse.objects();
+    let fine_objects = args.fine.objects();
+    let finer_objects = args.finer.objects();
+    if coarse_objects.len() != fine_objects.len() || finer_objects.len() != fine_objects.len() {
+        return Err(LodError::ObjectsDiffer {
+            detail: args.detail,
+            mesh: args.fine.name.clone(),
+            coarse: coarse_objects.len(),
+            fine: fine_objects.len(),
+        });
+    }
+    let base = (args.fine.vertices.len() + lod.extra_vertices.len()) as u32;
+    let mut used = false;
+    for (o, chain) in lod.objects.iter_mut().enumerate() {
+        let coarse = &args.coarse.indices[coarse_objects[o].clone()];
+        let finer_triangles = finer_objects[o].len() / 3;
+        if ended[o]
+            || coarse.len() / 3 > (finer_triangles as f32 * args.settings.min_shrink) as usize
+        {
+            ended[o] = true;
+            continue;
+        }
+        let fine_indices = &args.fine.indices[fine_objects[o].clone()];
+        let measured_m = distance_to_surface_m(
+            &args.fine.vertices,
+            fine_indices,
+            &args.coarse.vertices,
+            coarse,
+        );
+        let error_m = chain
+            .levels
+            .last()
+            .map_or(0.0, |l| l.error_m)
+            .max(measured_m);
+        chain.levels.push(LodLevel {
+            indices: coarse.iter().map(|&i| i + base).collect(),
+            error_m,
+        });
+        used = true;
+    }
+    if used {
+        lod.extra_vertices.extend_from_slice(&args.coarse.vertices);
+    }
+    Ok(())
+}
+
+/// Largest distance in metres from the vertices `fine_indices` use (at most
+/// [`ERROR_SAMPLES`] of them, evenly spaced) to the triangles `coarse_indices` of `coarse`.
+fn distance_to_surface_m(
+    fine: &[Vertex],
+    fine_indices: &[u32],
+    coarse: &[Vertex],
+    coarse_indices: &[u32],
+) -> f32 {
+    let mut points: Vec<u32> = fine_indices.to_vec();
+    points.sort_unstable();
+    points.dedup();
+    let stride = points.len().div_ceil(ERROR_SAMPLES).max(1);
+    let triangles: Vec<[glam::Vec3; 3]> = coarse_indices
+        .chunks_exact(3)
+        .filter_map(|t| {
+            let p = |i: u32| coarse.get(i as usize).map(Vertex::position);
+            Some([p(t[0])?, p(t[1])?, p(t[2])?])
+        })
+        .collect();
+    let grid = TriangleGrid::new(&triangles);
+    let mut worst = 0.0f32;
+    for &i in points.iter().step_by(stride) {
+        if let Some(p) = fine.get(i as usize).map(Vertex::position) {
+            let nearest = grid.distance_m(p, &triangles);
+            if nearest.is_finite() {
+                worst = worst.max(nearest);
+            }
+        }
+    }
+    worst
+}
+
+/// Cells along the largest side of a [`TriangleGrid`].
+const GRID_CELLS: f32 = 32.0;
+
+/// Triangles binned into a uniform grid of cubes by their bounds, for nearest-triangle queries.
+struct TriangleGrid {
+    origin: glam::Vec3,
+    cell_m: f32,
+    /// Cells per axis.
+    dims: [i32; 3],
+    cells: std::collections::HashMap<[i32; 3], Vec<u32>>,
+}
+
+impl TriangleGrid {
+    fn new(triangles: &[[glam::Vec3; 3]]) -> Self {
+        let mut bounds = crate::Aabb::EMPTY;
+        for t in triangles {
+            t.iter().for_each(|&p| bounds.extend(p));
+        }
+        let cell_m = (bounds.size().max_element() / GRID_CELLS).max(1e-6);
+        let origin = if bounds.is_empty() {
+            glam::Vec3::ZERO
+        } else {
+            bounds.min
+        };
+        let cell_of = |p: glam::Vec3| ((p - origin) / cell_m).floor().as_ivec3().to_array();
+        let dims = cell_of(bounds.max.max(origin)).map(|c| c + 1);
+        let mut cells: std::collections::HashMap<[i32; 3], Vec<u32>> = Default::default();
+        for (k, t) in triangles.iter().enumerate() {
+            let lo = cell_of(t[0].min(t[1]).min(t[2]));
+            let hi = cell_of(t[0].max(t[1]).max(t[2]));
+            for x in lo[0]..=hi[0] {
+                for y in lo[1]..=hi[1] {
+                    for z in lo[2]..=hi[2] {
+                        cells.entry([x, y, z]).or_default().push(k as u32);
+                    }
+                }
+            }
+        }
+        Self {
+            origin,
+            cell_m,
+            dims,
+            cells,
+        }
+    }
+
+    /// Distance from `p` to the nearest triangle: the shells of cells around `p`'s cell are
+    /// searched outwards until the nearest found lies within the shells searched.
+    fn distance_m(&self, p: glam::Vec3, triangles: &[[glam::Vec3; 3]]) -> f32 {
+        let c = ((p - self.origin) / self.cell_m).floor().as_ivec3();
+        let reach = self.dims.iter().copied().max().unwrap_or(1) + c.abs().max_element() + 1;
+        let mut best = f32::INFINITY;
+        for ring in 0..=reach {
+            for x in -ring..=ring {
+                for y in -ring..=ring {
+                    for z in -ring..=ring {
+                        if x.abs().max(y.abs()).max(z.abs()) != ring {
+                            continue;
+                        }
+                        let key = [c.x + x, c.y + y, c.z + z];
+                        for &k in self.cells.get(&key).map_or(&[][..], Vec::as_slice) {
+                            best = best.min(distance_to_triangle_m(p, &triangles[k as usize]));
+                        }
+                    }
+                }
+            }
+            // Everything within `ring` cells of p's cell has been searched.
+            if best <= ring as f32 * self.cell_m {
+                break;
+            }
+        }
+        best
+    }
+}
+
+/// Distance from `p` to the triangle `t` (Ericson, Real-Time Collision Detection, 5.1.5).
+fn distance_to_triangle_m(p: glam::Vec3, t: &[glam::Vec3; 3]) -> f32 {
+    let [a, b, c] = *t;
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return p.distance(a);
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return p.distance(b);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return p.distance(a + ab * (d1 / (d1 - d3)));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return p.distance(c);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return p.distance(a + ac * (d2 / (d2 - d6)));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return p.distance(b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))));
+    }
+    let denom = va + vb + vc;
+    if denom.abs() < f32::MIN_POSITIVE {
+        // A degenerate (zero-area) triangle: its nearest corner.
+        return p.distance(a).min(p.distance(b)).min(p.distance(c));
+    }
+    let (v, w) = (vb / denom, vc / denom);
+    p.distance(a + ab * v + ac * w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Material, Scene};
+    use glam::Vec3;
+    use std::f32::consts::PI;
+
+    /// A UV sphere of radius `radius_m` with a UV seam at u = 0 = 1 (duplicated vertices).
+    fn sphere(radius_m: f32, nu: u32, nv: u32) -> Mesh {
+        let mut mesh = Mesh::new("sphere", 0);
+        mesh.push_grid(nu, nv, |i, j| {
+            let (u, v) = (i as f32 / nu as f32, j as f32 / nv as f32);
+            let (theta, phi) = (PI * (1.0 - v), 2.0 * PI * u);
+            let n = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                -theta.sin() * phi.sin(),
+            );
+            (n * radius_m, n, [u, v])
+        });
+        mesh
+    }
+
+    fn scene_of(mesh: Mesh) -> Scene {
+        Scene {
+            meshes: vec![mesh],
+            materials: vec![Material::default()],
+            ..Scene::default()
+        }
+    }
+
+    #[test]
+    fn a_sphere_gets_a_chain_of_shrinking_levels_with_growing_errors() {
+        let scene = scene_of(sphere(1.0, 64, 32));
+        let mut reports = Vec::new();
+        let lod = build_lod(&scene, &LodSettings::default(), &mut |p| reports.push(p)).unwrap();
+        let chain = &lod.meshes[0].objects[0];
+        assert!(chain.levels.len() >= 4, "{} levels", chain.levels.len());
+        let mut triangles = scene.triangle_count();
+        let mut error_m = 0.0;
+        for level in &chain.levels {
+            assert!(level.triangle_count() as f32 <= triangles as f32 * 0.85);
+            assert!(level.error_m >= error_m && level.error_m.is_finite());
+            let vertices = scene.meshes[0].vertices.len() as u32;
+            assert!(level.indices.iter().all(|&i| i < vertices));
+            triangles = level.triangle_count();
+            error_m = level.error_m;
+        }
+        // The first level drops half the triangles of a smooth sphere: its error is a small
+        // share of the radius, the last one's a large one.
+        assert!(
+            chain.levels[0].error_m < 0.02,
+            "{}",
+            chain.levels[0].error_m
+        );
+        assert!(error_m > chain.levels[0].error_m * 4.0);
+        assert_eq!(
+            reports.last().map(|p| p.done),
+            reports.last().map(|p| p.total)
+        );
+        assert!(reports.windows(2).all(|w| w[0].done <= w[1].done));
+        assert_eq!(lod.depth(), chain.levels.len() + 1);
+    }
+
+    #[test]
+    fn a_level_moves_no_point_farther_than_its_error() {
+        let scene = scene_of(sphere(2.0, 48, 24));
+        let lod = build_lod(&scene, &LodSettings::default(), &mut |_| {}).unwrap();
+        let mesh = &scene.meshes[0];
+        for level in &lod.meshes[0].objects[0].levels {
+            // Every vertex against every triangle, without the grid or the sampling.
+            let measured_m = mesh
+                .vertices
+                .iter()
+                .map(|v| {
+                    level
+                        .indices
+                        .chunks_exact(3)
+                        .map(|t| {
+                            let p = |i: u32| mesh.vertices[i as usize].position();
+                            distance_to_triangle_m(v.position(), &[p(t[0]), p(t[1]), p(t[2])])
+                        })
+                        .fold(f32::INFINITY, f32::min)
+                })
+                .fold(0.0f32, f32::max);
+            assert!(
+                measured_m <= level.error_m * 1.01 + 1e-5,
+                "{measured_m} m from a level of error {} m",
+                level.error_m
+            );
+        }
+    }
+
+    #[test]
+    fn the_uv_seam_is_kept() {
+        // No triangle of any level joins a vertex on one side of the seam (u < 1/4) with one
+        // on the other (u > 3/4): the texture is not stretched back across it. The poles'
+        // vertices (v = 0 or 1: one position, every u) are left out.
+        let scene = scene_of(sphere(1.0, 64, 32));
+        let lod = build_lod(&scene, &LodSettings::default(), &mut |_| {}).unwrap();
+        let mesh = &scene.meshes[0];
+        for level in &lod.meshes[0].objects[0].levels {
+            for t in level.indices.chunks_exact(3) {
+                let uvs: Vec<[f32; 2]> = t
+                    .iter()
+                    .map(|&i| mesh.vertices[i as usize].uv)
+                    .filter(|uv| uv[1] > 0.0 && uv[1] < 1.0)
+                    .collect();
+                let low = uvs.iter().any(|uv| uv[0] < 0.25);
+                let high = uvs.iter().any(|uv| uv[0] > 0.75);
+                assert!(!(low && high), "a triangle crosses the seam: {uvs:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn small_objects_and_bad_settings() {
+        let scene = scene_of(sphere(1.0, 4, 2));
+        let lod = build_lod(&scene, &LodSettings::default(), &mut |_| {}).unwrap();
+        assert!(lod.meshes[0].objects[0].levels.is_empty());
+        assert_eq!(lod.depth(), 1);
+        for (settings, field) in [
+            (
+                LodSettings {
+                    level_ratio: 1.0,
+                    ..LodSettings::default()
+                },
+                "level_ratio",
+            ),
+            (
+                LodSettings {
+                    min_shrink: 0.0,
+                    ..LodSettings::default()
+                },
+                "min_shrink",
+            ),
+            (
+                LodSettings {
+                    max_levels: 9,
+                    ..LodSettings::default()
+                },
+                "max_levels",
+            ),
+        ] {
+            let error = build_lod(&scene, &settings, &mut |_| {}).unwrap_err();
+            assert!(error.to_string().contains(field), "{error}");
+        }
+    }
+
+    #[test]
+    fn the_cathedral_chain_is_its_detail_levels() {
+        let fine = crate::cathedral::cathedral(&Default::default()).unwrap();
+        let details = cathedral_details(1.0, Some(0.25));
+        assert_eq!(details, vec![0.5, 0.25, 0.125]);
+        let lod = cathedral_lod(&fine, &details, &LodSettings::default(), &mut |_| {}).unwrap();
+        let per_level = lod.triangles_per_level(&fine);
+        assert_eq!(per_level[0], fine.triangle_count() as u64);
+        assert!(per_level.windows(2).all(|w| w[1] < w[0]), "{per_level:?}");
+        // The columns (mesh 1): a 0.5 m shaft of 18 segments drawn with 13 sags by
+        // 0.5 (1 - cos(pi / 13)) = 14 mm at most, plus its other parts' coarsening.
+        let columns = &lod.meshes[1];
+        let first = &columns.objects[0].levels[0];
+        assert!(
+            first.error_m > 0.002 && first.error_m < 0.1,
+            "{}",
+            first.error_m
+        );
+        let count = fine.meshes[1].vertices.len() + columns.extra_vertices.len();
+        for object in &columns.objects {
+            assert!(object
+                .levels
+                .windows(2)
+                .all(|w| w[0].error_m <= w[1].error_m));
+            assert!(object
+                .levels
+                .iter()
+                .all(|l| l.indices.iter().all(|&i| (i as usize) < count)));
+        }
+    }
+
+    #[test]
+    fn the_distance_to_a_triangle() {
+        let t = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        assert!((distance_to_triangle_m(Vec3::new(0.2, 0.2, 0.5), &t) - 0.5).abs() < 1e-6);
+        assert!((distance_to_triangle_m(Vec3::new(-1.0, 0.0, 0.0), &t) - 1.0).abs() < 1e-6);
+        assert!(
+            (distance_to_triangle_m(Vec3::new(1.0, 1.0, 0.0), &t) - 0.5f32.sqrt()).abs() < 1e-6
+        );
+        assert!((distance_to_triangle_m(Vec3::new(0.5, -2.0, 0.0), &t) - 2.0).abs() < 1e-6);
+    }
+}
