@@ -197,10 +197,15 @@ pub struct SceneArgs {
     /// subfolders (absolute paths, `..`, symlinks leading out). Only for trusted files.
     #[arg(long)]
     pub allow_outside_uris: bool,
-    /// Reflection LOD: the cathedral at this detail (as --detail) in the glossy reflections'
-    /// mirrored passes, whose blur hides the coarser geometry (not in mode mirror or the peers).
-    #[arg(long, value_parser = parse_detail)]
-    pub reflection_lod: Option<f32>,
+    /// Levels of detail in the glossy reflections' mirrored passes, whose blur and lower
+    /// resolution hide coarser geometry (not in mode mirror or the peers; the main image never
+    /// changes): `auto` builds a chain of simplified levels for every mesh at load (the
+    /// cathedral: its own coarser details) and draws each object at the coarsest level whose
+    /// error stays within half a texel of the reflection buffer plus the blur it already has;
+    /// `off` draws the full scene; a number D (cathedral only) draws the cathedral at detail D
+    /// (as --detail, below it) in every mirrored pass.
+    #[arg(long, default_value = "auto", value_parser = parse_reflection_lod)]
+    pub reflection_lod: ReflectionLodArg,
     /// What the floor reflects where the mirrored scene holds nothing, and what shows behind
     /// the scene: an equirectangular linear HDR file (Radiance `.hdr` or OpenEXR `.exr`; +Y up
     /// in the top row, -Z at the left edge, +Z in the centre column), `studio` (built in), `color:r,g,b`
@@ -625,6 +630,27 @@ fn parse_detail(s: &str) -> Result<f32, String> {
         return Err(format!("detail {v} is not in [0.1, 32]"));
     }
     Ok(v)
+}
+
+/// `--reflection-lod`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ReflectionLodArg {
+    /// Each object's level from the error it would show.
+    Auto,
+    /// The full scene.
+    Off,
+    /// The cathedral at this detail.
+    Detail(f32),
+}
+
+fn parse_reflection_lod(s: &str) -> Result<ReflectionLodArg, String> {
+    match s {
+        "auto" => Ok(ReflectionLodArg::Auto),
+        "off" => Ok(ReflectionLodArg::Off),
+        _ => parse_detail(s)
+            .map(ReflectionLodArg::Detail)
+            .map_err(|e| format!("{e}; --reflection-lod takes auto, off or a cathedral detail")),
+    }
 }
 
 fn parse_environment(s: &str) -> Result<glossy_renderer::environment::EnvironmentSource, String> {

@@ -480,9 +480,11 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             drop(cached.take());
             let mut scene = load_point_scene(args, &point)?;
             scene_args::fit_to_adapter(&mut scene, &gpu.device.limits())?;
+            let detail = point.detail.unwrap_or(args.scene.detail);
+            let lod = scene_args::build_lod(&scene, &args.scene, detail)?;
             let gpu_scenes = renderers
                 .iter()
-                .map(|r| scene_args::upload(&gpu, r, &scene, &args.scene))
+                .map(|r| scene_args::upload(&gpu, r, &scene, &args.scene, lod.as_ref()))
                 .collect::<Result<Vec<_>, _>>()?;
             cached = Some((point, scene, gpu_scenes));
         }

@@ -113,7 +113,16 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         glossy_renderer::OFFSCREEN_FORMAT,
         options.clip_method,
     )?;
-    let gpu_scene = scene_args::upload(&gpu, &renderer, &scene, &args.scene)?;
+    let lod = scene_args::build_lod(&scene, &args.scene, args.scene.detail)?;
+    if let Some(build) = &lod {
+        eprintln!(
+            "reflection LOD: {} levels of {:?} triangles, built in {:.2} s",
+            build.triangles_per_level.len(),
+            build.triangles_per_level,
+            build.seconds
+        );
+    }
+    let gpu_scene = scene_args::upload(&gpu, &renderer, &scene, &args.scene, lod.as_ref())?;
     let setup_ms = start.elapsed().as_secs_f64() * 1e3;
     let camera = camera_for_view(&view, args.size);
     if scene_args::simulate_device_loss() {

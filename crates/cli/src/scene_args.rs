@@ -3,7 +3,7 @@
 
 use crate::args::{
     AttenuationArg, BackendArg, ClipArg, DebugViewArg, ModeArg, ModelArg, OrientationArg,
-    SceneArgs, ShadingArg,
+    ReflectionLodArg, SceneArgs, ShadingArg,
 };
 use anyhow::{bail, Context, Result};
 use glossy_reflect::{
@@ -32,12 +32,23 @@ pub fn load_scene(args: &SceneArgs) -> Result<Scene> {
         if args.gltf_scene.is_some() {
             bail!("--gltf-scene applies to glTF files; the cathedral is one scene");
         }
+        if let ReflectionLodArg::Detail(d) = args.reflection_lod {
+            if d >= args.detail {
+                bail!(
+                    "--reflection-lod {d} must lie below --detail {}",
+                    args.detail
+                );
+            }
+        }
         let scene = cathedral(args.detail, &floor, true)?;
         warn_over_cap(&scene, args);
         return Ok(scene);
     }
-    if args.reflection_lod.is_some() {
-        bail!("--reflection-lod takes the cathedral's detail levels; a glTF file has none");
+    if let ReflectionLodArg::Detail(d) = args.reflection_lod {
+        bail!(
+            "--reflection-lod {d} names a detail level of the cathedral; a glTF file takes auto \
+             (its meshes simplified at load) or off"
+        );
     }
     let path = Path::new(&args.scene);
     if !path.exists() {
@@ -99,24 +110,95 @@ fn cathedral(detail: f32, floor: &FloorOptions, notes: bool) -> Result<Scene> {
     Ok(scene)
 }
 
-/// Uploads `scene` for `renderer`, with its reflection LOD where `--reflection-lod` asks for
-/// one (the cathedral at that detail, with the same reflector flags), and its environment
-/// ([`environment_source`]), prefiltered once.
+/// The reflection LOD chains of a scene and what building them took.
+pub struct LodBuild {
+    /// The chains.
+    pub lod: glossy_scene::lod::SceneLod,
+    /// Wall time of the build, seconds.
+    pub seconds: f64,
+    /// Triangles of the whole scene at each level (level 0 first).
+    pub triangles_per_level: Vec<u64>,
+}
+
+/// Scenes from this many triangles show a progress bar while their chains are built.
+const LOD_PROGRESS_TRIANGLES: usize = 100_000;
+
+/// Builds the chains `--reflection-lod` asks for (`None` for `off`), once per scene: glTF
+/// meshes simplified ([`glossy_scene::lod::build_lod`]), the cathedral (built at `detail`)
+/// from its coarser details with the same reflector flags. Large scenes show a progress bar.
+pub fn build_lod(scene: &Scene, args: &SceneArgs, detail: f32) -> Result<Option<LodBuild>> {
+    use glossy_scene::lod;
+    let extra = match args.reflection_lod {
+        ReflectionLodArg::Off => return Ok(None),
+        ReflectionLodArg::Auto => None,
+        ReflectionLodArg::Detail(d) => Some(d),
+    };
+    let bar = if scene.triangle_count() >= LOD_PROGRESS_TRIANGLES {
+        indicatif::ProgressBar::new(1)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("reflection LOD {bar:30} {percent}% {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut progress = |p: lod::LodProgress| {
+        bar.set_length(p.total.max(1));
+        bar.set_position(p.done);
+    };
+    let settings = lod::LodSettings::default();
+    let start = std::time::Instant::now();
+    let chains = if args.scene == "cathedral" {
+        let floor = floor_options(args);
+        let details = lod::cathedral_details(detail, extra);
+        let mut build = |d: f32| cathedral(d, &floor, false).map_err(|e| format!("{e:#}"));
+        lod::cathedral_lod(scene, &details, &settings, &mut build, &mut progress)?
+    } else {
+        lod::build_lod(scene, &settings, &mut progress)?
+    };
+    bar.finish_and_clear();
+    Ok(Some(LodBuild {
+        seconds: start.elapsed().as_secs_f64(),
+        triangles_per_level: chains.triangles_per_level(scene),
+        lod: chains,
+    }))
+}
+
+/// The level `--reflection-lod` names for the renderer: `D` is its place among the
+/// cathedral's coarser details ([`glossy_scene::lod::cathedral_details`]) below `detail`.
+pub fn reflection_lod(args: &SceneArgs, detail: f32) -> glossy_renderer::ReflectionLod {
+    use glossy_renderer::ReflectionLod;
+    match args.reflection_lod {
+        ReflectionLodArg::Off => ReflectionLod::Off,
+        ReflectionLodArg::Auto => ReflectionLod::Auto,
+        ReflectionLodArg::Detail(d) => glossy_scene::lod::cathedral_details(detail, Some(d))
+            .iter()
+            .position(|&x| x == d)
+            .map_or(ReflectionLod::Off, |k| ReflectionLod::Level(k + 1)),
+    }
+}
+
+/// Uploads `scene` for `renderer`, with its reflection LOD chains where `lod` has them
+/// ([`build_lod`]), and its environment ([`environment_source`]), prefiltered once.
 pub fn upload(
     gpu: &glossy_renderer::Gpu,
     renderer: &glossy_renderer::Renderer,
     scene: &Scene,
     args: &SceneArgs,
+    lod: Option<&LodBuild>,
 ) -> Result<glossy_renderer::GpuScene> {
     let pipelines = renderer.pipelines();
-    let mut gpu_scene = glossy_renderer::GpuScene::new(&gpu.device, &gpu.queue, pipelines, scene)?;
+    let mut gpu_scene = match lod {
+        Some(build) => glossy_renderer::GpuScene::with_lod(
+            &gpu.device,
+            &gpu.queue,
+            pipelines,
+            scene,
+            &build.lod,
+        )?,
+        None => glossy_renderer::GpuScene::new(&gpu.device, &gpu.queue, pipelines, scene)?,
+    };
     gpu_scene.set_environment(scene_environment(gpu, renderer, args)?);
-    if let Some(detail) = args.reflection_lod {
-        let coarse = cathedral(detail, &floor_options(args), false)?;
-        let coarse = glossy_renderer::GpuScene::new(&gpu.device, &gpu.queue, pipelines, &coarse)
-            .context("uploading the reflection LOD")?;
-        gpu_scene.set_reflection_lod(coarse);
-    }
     Ok(gpu_scene)
 }
 
@@ -302,7 +384,7 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
         culling: args.culling.on(),
         max_reflectors: max_reflectors(args),
         disabled_reflectors: 0,
-        reflection_lod: args.reflection_lod.is_some(),
+        reflection_lod: reflection_lod(args, args.detail),
         // Set where the scene is known: with_floor_pbr.
         scene_materials: glossy_renderer::SceneMaterials::default(),
     }

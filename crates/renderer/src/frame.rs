@@ -14,6 +14,7 @@
 use crate::culling::{screen_rect, Frustum, NdcRect};
 use crate::environment::{Background, BackgroundPass, BLURRED_BACKGROUND_ALPHA};
 use crate::peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
+use crate::reflection_lod::{MirroredLod, ReflectionLod};
 use crate::scene_gpu::{DrawCounts, GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
 use crate::timing::GpuTimer;
 use crate::RenderError;
@@ -156,10 +157,11 @@ pub struct RenderOptions {
     /// Reflectors shown as plain surfaces, without reflection: bit `i` is the scene's
     /// reflector `i` (the viewer's switches).
     pub disabled_reflectors: u64,
-    /// Draw the scene's reflection LOD ([`GpuScene::set_reflection_lod`]) in the glossy
-    /// reflections' mirrored passes, where it has one (not in `mirror` mode, whose sharp image
-    /// would show it, nor in the peers').
-    pub reflection_lod: bool,
+    /// Which levels of detail the glossy reflections' mirrored passes draw, where the scene
+    /// was uploaded with chains ([`GpuScene::with_lod`], [`crate::reflection_lod`]); not in
+    /// `mirror` mode, whose sharp image would show them, nor in the peers'. The main pass
+    /// always draws the full scene.
+    pub reflection_lod: ReflectionLod,
     /// Which GGX parameters each reflector takes from its own glTF material
     /// ([`SceneReflector::pbr`]) instead of [`glossy`](Self::glossy), where it has one.
     pub scene_materials: SceneMaterials,
@@ -212,7 +214,7 @@ impl Default for RenderOptions {
             culling: true,
             max_reflectors: DEFAULT_MAX_REFLECTORS,
             disabled_reflectors: 0,
-            reflection_lod: false,
+            reflection_lod: ReflectionLod::Auto,
             scene_materials: SceneMaterials::default(),
         }
     }
@@ -559,6 +561,8 @@ impl Renderer {
         // Prepare (and so validate) every reflection before recording anything.
         let mut prepared: Vec<(usize, PreparedFrame<'_>)> = Vec::new();
         let mut roughness: Vec<Option<f32>> = vec![None; chosen.len()];
+        // Each drawn reflector's own settings, for its reflection LOD (issue 24).
+        let mut own_settings: Vec<GlossySettings> = vec![options.glossy; chosen.len()];
         if let Some(settings) = settings {
             for (i, frame) in self.reflections.iter_mut().enumerate() {
                 let Some(k) = chosen.iter().position(|c| c.index == i) else {
@@ -575,6 +579,7 @@ impl Renderer {
                 {
                     roughness[k] = Some(own.ggx.roughness);
                 }
+                own_settings[k] = own;
                 let inputs = FrameInputs {
                     camera: *camera,
                     plane: planes[k],
@@ -713,7 +718,13 @@ impl Renderer {
                     depth_stencil: &depth_stencil,
                     size,
                     culling: options.culling,
-                    lod: options.reflection_lod && options.mode == Mode::Glossy,
+                    settings: own_settings[k],
+                    // Only the glossy reflections' blur hides a coarser level.
+                    lod: if options.mode == Mode::Glossy {
+                        options.reflection_lod
+                    } else {
+                        ReflectionLod::Off
+                    },
                 },
                 timer,
             );
@@ -934,8 +945,10 @@ struct ReflectionDraw<'a> {
     depth_stencil: &'a wgpu::TextureView,
     size: [u32; 2],
     culling: bool,
-    /// Draw the scene's reflection LOD where it has one.
-    lod: bool,
+    /// Which levels of detail the mirrored pass draws (issue 24).
+    lod: ReflectionLod,
+    /// The reflector's settings, whose blur a coarser level may hide.
+    settings: GlossySettings,
 }
 
 /// One reflector's mirrored pass (culled and scissored to its footprint grown by the
@@ -971,7 +984,14 @@ fn record_reflection(
         (NdcRect::FULL, None)
     };
     let culled = pass.culling.then(|| mirrored_frustum(view, rect));
-    let (geometry, reflector) = pass.scene.mirrored_geometry(pass.reflector, pass.lod);
+    // Reflection LOD (issue 24): the per-pass inputs of each object's level choice.
+    let lod = MirroredLod::new(
+        pass.lod,
+        view,
+        reflection_size,
+        &pass.settings,
+        pass.scene.reflectors()[pass.reflector].plane,
+    );
     let mut counts = DrawCounts::default();
     prepared.record(
         pass.device,
@@ -986,13 +1006,14 @@ fn record_reflection(
             if let Some([x, y, width, height]) = scissor {
                 render_pass.set_scissor_rect(x, y, width, height);
             }
-            counts = geometry.draw_reflected(
+            counts = pass.scene.draw_reflected(
                 render_pass,
                 pass.pipelines,
                 &pass.view.1,
                 view,
-                reflector,
+                Some(pass.reflector),
                 culled.as_ref(),
+                Some(&lod),
             );
         },
     );
@@ -1090,6 +1111,7 @@ fn record_peer(
                 view,
                 Some(pass.reflector),
                 frustum.as_ref(),
+                None,
             );
             counts = counts + drawn;
         },

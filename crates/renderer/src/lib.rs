@@ -17,6 +17,7 @@ mod gpu;
 pub mod ibl;
 mod lighting;
 mod offscreen;
+pub mod reflection_lod;
 mod scene_gpu;
 pub mod timing;
 pub mod watchdog;
@@ -33,6 +34,7 @@ pub use offscreen::{
     create_frame_texture, read_texture, render_to_image, Readback, OFFSCREEN_FORMAT,
 };
 pub use peers::{PeerFrame, PeerInputs, PeerReflector, PeerStats, PeerTechnique};
+pub use reflection_lod::ReflectionLod;
 pub use scene_gpu::{
     scene_shader, scene_shader_with_clip_distances, DrawCounts, GpuScene, ScenePipelines,
     SceneReflector, MAIN_DEPTH_FORMAT, SCENE_CLIP_SHADER,

@@ -14,11 +14,13 @@
 //! object reflected over empty space stays transparent.
 
 use crate::culling::Frustum;
+use crate::reflection_lod::MirroredLod;
 use crate::RenderError;
 use glam::Vec3;
 use glossy_reflect::{
     ClipMethod, ReflectedView, ReflectorPlane, StencilMask, REFLECTION_DEPTH_FORMAT,
 };
+use glossy_scene::lod::{SceneLod, MAX_LOD_LEVELS};
 use glossy_scene::{AlphaMode, Filter, Material, Sampler, Scene, UvTransform, Vertex, Wrap};
 use std::collections::HashMap;
 use wgpu::util::DeviceExt;
@@ -519,6 +521,16 @@ struct Draw {
 struct DrawObject {
     indices: std::ops::Range<u32>,
     bounds: glossy_scene::Aabb,
+    /// Its coarser levels 1, 2, ... ([`glossy_scene::lod`]), drawn only in mirrored passes.
+    levels: Vec<LevelRange>,
+}
+
+/// A coarser level of a [`DrawObject`]: its range of the index buffer (after every level 0)
+/// and its geometric error.
+#[derive(Debug, Clone)]
+struct LevelRange {
+    indices: std::ops::Range<u32>,
+    error_m: f32,
 }
 
 /// What one pass drew of the scene, after culling.
@@ -532,6 +544,8 @@ pub struct DrawCounts {
     pub triangles: u64,
     /// `draw_indexed` calls issued (adjacent visible objects of one mesh share one).
     pub draw_calls: u64,
+    /// Objects drawn at each level of detail (0: full; mirrored passes only go coarser).
+    pub lod_objects: [u64; MAX_LOD_LEVELS],
 }
 
 /// Counts of several passes together (several reflectors, accum-16's mirrored renders).
@@ -543,16 +557,19 @@ impl std::ops::Add for DrawCounts {
             objects_total: self.objects_total + other.objects_total,
             triangles: self.triangles + other.triangles,
             draw_calls: self.draw_calls + other.draw_calls,
+            lod_objects: std::array::from_fn(|k| self.lod_objects[k] + other.lod_objects[k]),
         }
     }
 }
 
-/// Issues `draw`'s objects that `frustum` keeps (all without one), merging runs of adjacent
-/// visible objects into one `draw_indexed`, and counts them into `counts`.
+/// Issues `draw`'s objects that `frustum` keeps (all without one), each at the level `lod`
+/// chooses (level 0 without), merging runs of adjacent ranges into one `draw_indexed`, and
+/// counts them into `counts`.
 fn draw_culled(
     pass: &mut wgpu::RenderPass<'_>,
     draw: &Draw,
     frustum: Option<&Frustum>,
+    lod: Option<&MirroredLod>,
     counts: &mut DrawCounts,
 ) {
     let mut run: Option<std::ops::Range<u32>> = None;
@@ -565,16 +582,192 @@ fn draw_culled(
             }
             continue;
         }
-        counts.objects += 1;
-        counts.triangles += u64::from((object.indices.end - object.indices.start) / 3);
-        run = Some(match run {
-            Some(range) => range.start..object.indices.end,
-            None => object.indices.clone(),
+        let level = lod.map_or(0, |l| {
+            l.level(&object.bounds, object.levels.iter().map(|r| r.error_m))
         });
+        let range = match level.checked_sub(1) {
+            Some(k) => object.levels[k].indices.clone(),
+            None => object.indices.clone(),
+        };
+        counts.objects += 1;
+        counts.lod_objects[level.min(MAX_LOD_LEVELS - 1)] += 1;
+        counts.triangles += u64::from((range.end - range.start) / 3);
+        run = match run {
+            Some(r) if r.end == range.start => Some(r.start..range.end),
+            Some(r) => {
+                pass.draw_indexed(r, 0, 0..1);
+                counts.draw_calls += 1;
+                Some(range)
+            }
+            None => Some(range),
+        };
     }
     if let Some(range) = run {
         pass.draw_indexed(range, 0, 0..1);
         counts.draw_calls += 1;
+    }
+}
+
+/// A scene's buffers' contents and its draws: every mesh's vertices and level-0 indices in
+/// the scene's order (the same buffers as without chains), then the chains' extra vertices
+/// and coarser levels.
+struct Geometry {
+    vertices: Vec<Vertex>,
+    indices: Vec<u32>,
+    draws: Vec<Draw>,
+    reflectors: Vec<SceneReflector>,
+}
+
+impl Geometry {
+    fn new(scene: &Scene, lod: Option<&SceneLod>) -> Result<Self, RenderError> {
+        let mut geometry = Geometry {
+            vertices: Vec::new(),
+            indices: Vec::new(),
+            draws: Vec::new(),
+            reflectors: scene
+                .reflectors
+                .iter()
+                .enumerate()
+                .map(|(i, r)| SceneReflector {
+                    plane: ReflectorPlane {
+                        normal: r.plane.normal,
+                        offset: r.plane.offset,
+                    },
+                    bounds: glossy_scene::Aabb::EMPTY,
+                    triangles: 0,
+                    pbr: scene.reflector_pbr(i),
+                })
+                .collect(),
+        };
+        let mut bases = Vec::with_capacity(scene.meshes.len());
+        for (i, mesh) in scene.meshes.iter().enumerate() {
+            bases.push(geometry.push_mesh(scene, i, mesh)?);
+        }
+        if let Some(lod) = lod {
+            if lod.meshes.len() != scene.meshes.len() {
+                return Err(RenderError::Scene(format!(
+                    "LOD chains for {} meshes, but the scene has {}",
+                    lod.meshes.len(),
+                    scene.meshes.len()
+                )));
+            }
+            for (i, mesh) in scene.meshes.iter().enumerate() {
+                geometry.push_levels(i, mesh, &lod.meshes[i], bases[i])?;
+            }
+        }
+        Ok(geometry)
+    }
+
+    /// Appends mesh `i`'s vertices and indices and its draw; returns its first vertex.
+    fn push_mesh(
+        &mut self,
+        scene: &Scene,
+        i: usize,
+        mesh: &glossy_scene::Mesh,
+    ) -> Result<u32, RenderError> {
+        let base = u32::try_from(self.vertices.len())
+            .map_err(|_| RenderError::Scene("more than 2^32 vertices".into()))?;
+        let start = self.indices.len() as u32;
+        self.vertices.extend_from_slice(&mesh.vertices);
+        self.indices
+            .extend(mesh.indices.iter().map(|&ix| ix + base));
+        let mut bounds = glossy_scene::Aabb::EMPTY;
+        let objects: Vec<DrawObject> = mesh
+            .objects()
+            .into_iter()
+            .map(|range| {
+                let mut object_bounds = glossy_scene::Aabb::EMPTY;
+                for &ix in &mesh.indices[range.clone()] {
+                    if let Some(v) = mesh.vertices.get(ix as usize) {
+                        object_bounds.extend(v.position());
+                    }
+                }
+                bounds.extend_box(&object_bounds);
+                DrawObject {
+                    indices: start + range.start as u32..start + range.end as u32,
+                    bounds: object_bounds,
+                    levels: Vec::new(),
+                }
+            })
+            .collect();
+        let reflector = scene.reflectors.iter().position(|r| r.mesh == i);
+        if let Some(r) = reflector.and_then(|r| self.reflectors.get_mut(r)) {
+            r.bounds = bounds;
+            r.triangles = mesh.triangle_count() as u64;
+        }
+        self.draws.push(Draw {
+            objects,
+            material: mesh.material,
+            reflector,
+            blended: scene
+                .materials
+                .get(mesh.material)
+                .is_some_and(Material::is_blended),
+            center_world: if bounds.is_empty() {
+                Vec3::ZERO
+            } else {
+                bounds.center()
+            },
+        });
+        Ok(base)
+    }
+
+    /// Appends mesh `i`'s chains: its extra vertices, then level by level its objects'
+    /// ranges (so that neighbouring objects at one level share a draw call). Indices below
+    /// the mesh's vertex count are its own vertices (from `base`), the others its extra ones.
+    fn push_levels(
+        &mut self,
+        i: usize,
+        mesh: &glossy_scene::Mesh,
+        lod: &glossy_scene::lod::MeshLod,
+        base: u32,
+    ) -> Result<(), RenderError> {
+        let draw = &mut self.draws[i];
+        if lod.objects.len() != draw.objects.len() {
+            return Err(RenderError::Scene(format!(
+                "LOD chains for {} objects of mesh `{}`, which has {}",
+                lod.objects.len(),
+                mesh.name,
+                draw.objects.len()
+            )));
+        }
+        let own = mesh.vertices.len() as u32;
+        let extra_base = u32::try_from(self.vertices.len())
+            .map_err(|_| RenderError::Scene("more than 2^32 vertices".into()))?;
+        let count = own as usize + lod.extra_vertices.len();
+        self.vertices.extend_from_slice(&lod.extra_vertices);
+        let depth = lod
+            .objects
+            .iter()
+            .map(|o| o.levels.len())
+            .max()
+            .unwrap_or(0);
+        for level in 0..depth.min(MAX_LOD_LEVELS - 1) {
+            for (object, chain) in draw.objects.iter_mut().zip(&lod.objects) {
+                let Some(l) = chain.levels.get(level) else {
+                    continue;
+                };
+                if let Some(&bad) = l.indices.iter().find(|&&ix| ix as usize >= count) {
+                    return Err(RenderError::Scene(format!(
+                        "a LOD level of mesh `{}` uses vertex {bad} of its {count}",
+                        mesh.name
+                    )));
+                }
+                let start = self.indices.len() as u32;
+                self.indices.extend(l.indices.iter().map(|&ix| {
+                    if ix < own {
+                        base + ix
+                    } else {
+                        extra_base + (ix - own)
+                    }
+                }));
+                object.levels.push(LevelRange {
+                    indices: start..self.indices.len() as u32,
+                    error_m: l.error_m,
+                });
+            }
+        }
+        Ok(())
     }
 }
 
@@ -590,8 +783,8 @@ pub struct GpuScene {
     black_floor: wgpu::BindGroup,
     triangles: u64,
     reflectors: Vec<SceneReflector>,
-    /// Coarser geometry for the mirrored passes ([`GpuScene::set_reflection_lod`]).
-    reflection_lod: Option<ReflectionLod>,
+    /// Levels of the longest chain, level 0 included ([`GpuScene::with_lod`]; 1 without).
+    lod_depth: usize,
     /// What the floors reflect where the mirrored scene is empty, and the background
     /// ([`GpuScene::set_environment`]).
     environment: Option<crate::environment::SceneEnvironment>,
@@ -603,15 +796,6 @@ pub struct GpuScene {
     reflector_materials: HashMap<usize, wgpu::BindGroup>,
     /// Whether any material has glTF metallic-roughness factors.
     gltf_materials: bool,
-}
-
-/// A coarser upload of the same scene that mirrored passes may draw instead.
-#[derive(Debug)]
-struct ReflectionLod {
-    scene: Box<GpuScene>,
-    /// This scene's reflector `i` is the coarse scene's `reflectors[i]` (`None`: it has no
-    /// reflector in that plane, so everything of it is drawn).
-    reflectors: Vec<Option<usize>>,
 }
 
 /// A reflector of an uploaded scene, in glossy-reflect's terms.
@@ -629,78 +813,46 @@ pub struct SceneReflector {
 }
 
 impl GpuScene {
-    /// Uploads `scene` after checking it fits the device's limits.
+    /// Uploads `scene` after checking it fits the device's limits, without levels of detail.
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         pipelines: &ScenePipelines,
         scene: &Scene,
     ) -> Result<Self, RenderError> {
+        Self::upload(device, queue, pipelines, scene, None)
+    }
+
+    /// Uploads `scene` with the level-of-detail chains `lod` ([`glossy_scene::lod`]) for its
+    /// mirrored passes ([`crate::reflection_lod`]); the main pass draws the full scene.
+    pub fn with_lod(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        pipelines: &ScenePipelines,
+        scene: &Scene,
+        lod: &SceneLod,
+    ) -> Result<Self, RenderError> {
+        Self::upload(device, queue, pipelines, scene, Some(lod))
+    }
+
+    fn upload(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        pipelines: &ScenePipelines,
+        scene: &Scene,
+        lod: Option<&SceneLod>,
+    ) -> Result<Self, RenderError> {
         scene
             .validate()
             .map_err(|e| RenderError::Scene(e.to_string()))?;
         let limits = device.limits();
-        let mut vertices: Vec<Vertex> = Vec::new();
-        let mut indices: Vec<u32> = Vec::new();
-        let mut draws = Vec::new();
-        let mut reflectors: Vec<SceneReflector> = scene
-            .reflectors
-            .iter()
-            .enumerate()
-            .map(|(i, r)| SceneReflector {
-                plane: ReflectorPlane {
-                    normal: r.plane.normal,
-                    offset: r.plane.offset,
-                },
-                bounds: glossy_scene::Aabb::EMPTY,
-                triangles: 0,
-                pbr: scene.reflector_pbr(i),
-            })
-            .collect();
-        for (i, mesh) in scene.meshes.iter().enumerate() {
-            let base = u32::try_from(vertices.len())
-                .map_err(|_| RenderError::Scene("more than 2^32 vertices".into()))?;
-            let start = indices.len() as u32;
-            vertices.extend_from_slice(&mesh.vertices);
-            indices.extend(mesh.indices.iter().map(|&ix| ix + base));
-            let mut bounds = glossy_scene::Aabb::EMPTY;
-            let objects: Vec<DrawObject> = mesh
-                .objects()
-                .into_iter()
-                .map(|range| {
-                    let mut object_bounds = glossy_scene::Aabb::EMPTY;
-                    for &ix in &mesh.indices[range.clone()] {
-                        if let Some(v) = mesh.vertices.get(ix as usize) {
-                            object_bounds.extend(v.position());
-                        }
-                    }
-                    bounds.extend_box(&object_bounds);
-                    DrawObject {
-                        indices: start + range.start as u32..start + range.end as u32,
-                        bounds: object_bounds,
-                    }
-                })
-                .collect();
-            let reflector = scene.reflectors.iter().position(|r| r.mesh == i);
-            if let Some(r) = reflector.and_then(|r| reflectors.get_mut(r)) {
-                r.bounds = bounds;
-                r.triangles = mesh.triangle_count() as u64;
-            }
-            draws.push(Draw {
-                objects,
-                material: mesh.material,
-                reflector,
-                blended: scene
-                    .materials
-                    .get(mesh.material)
-                    .is_some_and(Material::is_blended),
-                center_world: if bounds.is_empty() {
-                    Vec3::ZERO
-                } else {
-                    bounds.center()
-                },
-            });
-        }
+        let Geometry {
+            mut vertices,
+            mut indices,
+            draws,
+            reflectors,
+        } = Geometry::new(scene, lod)?;
+        let lod_depth = lod.map_or(1, |l| l.depth().min(MAX_LOD_LEVELS));
         let bytes = (vertices.len() * size_of::<Vertex>()) as u64;
         if bytes > limits.max_buffer_size || indices.len() as u64 * 4 > limits.max_buffer_size {
             return Err(RenderError::Scene(format!(
@@ -837,7 +989,7 @@ impl GpuScene {
             black_floor,
             triangles: scene.triangle_count() as u64,
             reflectors,
-            reflection_lod: None,
+            lod_depth,
             environment: None,
             lighting,
             reflector_materials,
@@ -849,14 +1001,10 @@ impl GpuScene {
     }
 
     /// Writes this frame's lighting uniforms (the lights, and the environment's irradiance
-    /// where it has one); the renderer calls it before recording a frame. A reflection LOD
-    /// has no environment of its own, so it is lit by its lights alone.
+    /// where it has one); the renderer calls it before recording a frame.
     pub fn prepare_lighting(&self, queue: &wgpu::Queue) {
         let irradiance = self.environment.as_ref().map(|e| &e.irradiance);
         self.lighting.write(queue, irradiance);
-        if let Some(lod) = &self.reflection_lod {
-            lod.scene.prepare_lighting(queue);
-        }
     }
 
     /// Whether the scene draws with the metallic-roughness model: it has glTF materials and
@@ -895,34 +1043,10 @@ impl GpuScene {
         self.environment.as_mut()
     }
 
-    /// Gives the mirrored passes `coarse` to draw instead of this scene's geometry where
-    /// [`crate::RenderOptions::reflection_lod`] asks for it: the same scene at a lower level of
-    /// detail (the cathedral at a smaller `detail`), whose reflectors are matched to this
-    /// scene's by plane. Its blurred, quarter-resolution image hides the difference.
-    pub fn set_reflection_lod(&mut self, coarse: GpuScene) {
-        let reflectors = self
-            .reflectors
-            .iter()
-            .map(|r| {
-                coarse.reflectors.iter().position(|c| {
-                    c.plane.normal.dot(r.plane.normal) > 0.9999
-                        && (c.plane.offset - r.plane.offset).abs() < 1e-3
-                })
-            })
-            .collect();
-        self.reflection_lod = Some(ReflectionLod {
-            scene: Box::new(coarse),
-            reflectors,
-        });
-    }
-
-    /// The geometry reflector `index`'s mirrored pass draws, and that reflector's index in
-    /// it: the reflection LOD's where there is one and `lod`, else this scene's own.
-    pub fn mirrored_geometry(&self, index: usize, lod: bool) -> (&GpuScene, Option<usize>) {
-        match &self.reflection_lod {
-            Some(l) if lod => (&l.scene, l.reflectors.get(index).copied().flatten()),
-            _ => (self, Some(index)),
-        }
+    /// Levels of detail of the longest chain, level 0 included: 1 for a scene uploaded
+    /// without chains ([`GpuScene::new`]).
+    pub fn lod_depth(&self) -> usize {
+        self.lod_depth
     }
 
     /// The scene's reflectors, in the scene's order.
@@ -988,7 +1112,7 @@ impl GpuScene {
                 .unwrap_or(0);
             pass.set_stencil_reference(reference);
             pass.set_bind_group(1, material, &[]);
-            draw_culled(pass, draw, frustum, &mut counts);
+            draw_culled(pass, draw, frustum, None, &mut counts);
         }
         counts
     }
@@ -996,7 +1120,9 @@ impl GpuScene {
     /// Draws everything but reflector `reflector` (where `Some`) into its mirrored pass (the
     /// other reflectors show as plain surfaces); objects outside `frustum`
     /// (in world space, unmirrored: the mirrored view's volume through
-    /// `view.clip_from_world`) are skipped.
+    /// `view.clip_from_world`) are skipped, the others drawn at the level `lod` chooses
+    /// (level 0 without, or where the scene was uploaded without chains).
+    #[allow(clippy::too_many_arguments)]
     pub fn draw_reflected(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
@@ -1005,6 +1131,7 @@ impl GpuScene {
         view: &ReflectedView,
         reflector: Option<usize>,
         frustum: Option<&Frustum>,
+        lod: Option<&MirroredLod>,
     ) -> DrawCounts {
         debug_assert_eq!(view.front_face, wgpu::FrontFace::Cw);
         let set = pipelines.set(self.physical());
@@ -1027,13 +1154,13 @@ impl GpuScene {
                 let mut coverage = DrawCounts::default();
                 for d in self.draws.iter().filter(|d| d.blended).filter(drawn) {
                     pass.set_bind_group(1, &self.materials[d.material], &[]);
-                    draw_culled(pass, d, frustum, &mut coverage);
+                    draw_culled(pass, d, frustum, lod, &mut coverage);
                 }
                 pass.set_pipeline(&set.reflected_blend);
                 blending = true;
             }
             pass.set_bind_group(1, &self.materials[draw.material], &[]);
-            draw_culled(pass, draw, frustum, &mut counts);
+            draw_culled(pass, draw, frustum, lod, &mut counts);
         }
         counts
     }

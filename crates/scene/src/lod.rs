@@ -417,13 +417,15 @@ pub fn cathedral_details(fine_detail: f32, extra: Option<f32>) -> Vec<f32> {
 /// spaced through its vertex list), so that measuring stays linear in the object's size.
 const ERROR_SAMPLES: usize = 16384;
 
-/// The cathedral's chain: `fine` (built at `fine_detail`) with its coarser builds at `details`
-/// ([`cathedral_details`]) as levels 1, 2, ..., object by object. An object's chain ends at
-/// the first level that shrinks it less than `settings.min_shrink`.
+/// The cathedral's chain: `fine` with its coarser builds at `details` ([`cathedral_details`])
+/// as levels 1, 2, ..., object by object; `build` makes the cathedral at a detail (with the
+/// same reflectors as `fine`: [`cathedral_at`] where it has no others). An object's chain ends
+/// at the first level that shrinks it less than `settings.min_shrink`.
 pub fn cathedral_lod(
     fine: &Scene,
     details: &[f32],
     settings: &LodSettings,
+    build: &mut dyn FnMut(f32) -> Result<Scene, String>,
     progress: &mut dyn FnMut(LodProgress),
 ) -> Result<SceneLod, LodError> {
     settings.validate()?;
@@ -436,11 +438,7 @@ pub fn cathedral_lod(
         .collect();
     let total = details.len() as u64;
     for (k, &detail) in details.iter().enumerate() {
-        let options = crate::cathedral::CathedralOptions { detail };
-        let coarse = crate::cathedral::cathedral(&options).map_err(|e| LodError::Cathedral {
-            detail,
-            reason: e.to_string(),
-        })?;
+        let coarse = build(detail).map_err(|reason| LodError::Cathedral { detail, reason })?;
         for (m, mesh) in fine.meshes.iter().enumerate() {
             let Some(coarse_mesh) = coarse.meshes.get(m) else {
                 break;
@@ -462,6 +460,12 @@ pub fn cathedral_lod(
     }
     progress(LodProgress { done: total, total });
     Ok(lod)
+}
+
+/// The plain cathedral at `detail` ([`crate::cathedral::cathedral`]), for [`cathedral_lod`].
+pub fn cathedral_at(detail: f32) -> Result<Scene, String> {
+    crate::cathedral::cathedral(&crate::cathedral::CathedralOptions { detail })
+        .map_err(|e| e.to_string())
 }
 
 /// One coarser cathedral mesh to add to a chain.
@@ -828,7 +832,9 @@ mod tests {
         let fine = crate::cathedral::cathedral(&Default::default()).unwrap();
         let details = cathedral_details(1.0, Some(0.25));
         assert_eq!(details, vec![0.5, 0.25, 0.125]);
-        let lod = cathedral_lod(&fine, &details, &LodSettings::default(), &mut |_| {}).unwrap();
+        let settings = LodSettings::default();
+        let lod =
+            cathedral_lod(&fine, &details, &settings, &mut cathedral_at, &mut |_| {}).unwrap();
         let per_level = lod.triangles_per_level(&fine);
         assert_eq!(per_level[0], fine.triangle_count() as u64);
         assert!(per_level.windows(2).all(|w| w[1] < w[0]), "{per_level:?}");
