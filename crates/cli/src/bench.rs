@@ -253,6 +253,12 @@ pub struct CullingReport {
     pub reflectors_behind: f64,
     /// Reflectors skipped per frame past `--max-reflectors`.
     pub reflectors_over_cap: f64,
+    /// `draw_indexed` calls of the main pass.
+    pub main_draw_calls: f64,
+    /// `draw_indexed` calls of the mirrored pass(es).
+    pub reflected_draw_calls: f64,
+    /// Objects the mirrored pass(es) drew at each level of detail (level 0 first).
+    pub reflected_lod_objects: Vec<f64>,
 }
 
 impl CullingReport {
@@ -277,6 +283,11 @@ impl CullingReport {
             reflectors_hidden: mean(&|r| u64::from(r.reflectors_skipped.hidden)),
             reflectors_behind: mean(&|r| u64::from(r.reflectors_skipped.behind)),
             reflectors_over_cap: mean(&|r| u64::from(r.reflectors_skipped.over_cap)),
+            main_draw_calls: mean(&|r| r.main.draw_calls),
+            reflected_draw_calls: mean(&reflected(|c| c.draw_calls)),
+            reflected_lod_objects: (0..glossy_scene::lod::MAX_LOD_LEVELS)
+                .map(|k| mean(&|r| r.reflected.as_ref().map_or(0, |c| c.lod_objects[k])))
+                .collect(),
         }
     }
 }
@@ -289,6 +300,7 @@ pub fn culling_json(enabled: bool, report: &glossy_renderer::FrameReport) -> ser
             "objects_total": c.objects_total,
             "triangles": c.triangles,
             "draw_calls": c.draw_calls,
+            "lod_objects": c.lod_objects,
         })
     };
     let reflectors: Vec<serde_json::Value> = report
@@ -335,8 +347,19 @@ pub struct RunReport {
     pub reflectors_scene: usize,
     /// Triangles in the scene.
     pub triangles_scene: u64,
+    /// The reflection LOD chains' build (absent with `--reflection-lod off`).
+    pub lod: Option<LodReport>,
     /// One entry per mode.
     pub modes: Vec<ModeReport>,
+}
+
+/// What building a run's reflection LOD chains took and gave.
+#[derive(Clone, Debug, Serialize)]
+pub struct LodReport {
+    /// Wall time of the build, seconds (once per scene, before the frames).
+    pub build_s: f64,
+    /// Triangles of the whole scene at each level, level 0 first.
+    pub triangles_per_level: Vec<u64>,
 }
 
 /// The machine-readable result of `glossy bench`.
@@ -466,7 +489,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let mut runs = Vec::new();
     let mut camera_path = String::new();
-    let mut cached: Option<(Point, Scene, Vec<GpuScene>)> = None;
+    let mut cached: Option<(Point, Scene, Vec<GpuScene>, Option<LodReport>)> = None;
     for point in points {
         let Point {
             size,
@@ -474,7 +497,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             reflectors,
         } = point;
         let reuse =
-            matches!(&cached, Some((p, _, _)) if p.detail == detail && p.reflectors == reflectors);
+            matches!(&cached, Some((p, ..)) if p.detail == detail && p.reflectors == reflectors);
         if !reuse {
             // Free the previous scene's uploads before making the next.
             drop(cached.take());
@@ -486,9 +509,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 .iter()
                 .map(|r| scene_args::upload(&gpu, r, &scene, &args.scene, lod.as_ref()))
                 .collect::<Result<Vec<_>, _>>()?;
-            cached = Some((point, scene, gpu_scenes));
+            let lod = lod.map(|b| LodReport {
+                build_s: b.seconds,
+                triangles_per_level: b.triangles_per_level,
+            });
+            cached = Some((point, scene, gpu_scenes, lod));
         }
-        let Some((_, scene, gpu_scenes)) = &cached else {
+        let Some((_, scene, gpu_scenes, lod)) = &cached else {
             unreachable!("the scene was just loaded")
         };
         let start_view = scene_args::view(&args.scene, scene)?;
@@ -571,6 +598,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             reflectors,
             reflectors_scene: scene.reflectors.len(),
             triangles_scene: scene.triangle_count() as u64,
+            lod: lod.clone(),
             modes: reports,
         });
     }
@@ -1004,6 +1032,7 @@ fn text_table(report: &BenchReport) -> String {
                 passes_text(m)
             );
         }
+        out += &lod_table(run, false);
     }
     out
 }
@@ -1046,6 +1075,67 @@ fn markdown(report: &BenchReport) -> String {
                 gf2,
                 passes_text(m)
             );
+        }
+        out += &lod_table(run, true);
+    }
+    out
+}
+
+/// Per pass and mode: triangles, draw calls and the objects drawn at each level of detail,
+/// after the chains' build time (issue 24).
+fn lod_table(run: &RunReport, markdown: bool) -> String {
+    let mut out = match &run.lod {
+        Some(lod) => format!(
+            "\nreflection LOD: {} levels of {:?} triangles, built in {:.2} s\n",
+            lod.triangles_per_level.len(),
+            lod.triangles_per_level,
+            lod.build_s
+        ),
+        None => "\nreflection LOD: off\n".to_string(),
+    };
+    let rows = run.modes.iter().map(|m| {
+        let c = &m.culling;
+        let depth = run.lod.as_ref().map_or(1, |l| l.triangles_per_level.len());
+        let levels: Vec<String> = c.reflected_lod_objects
+            [..depth.min(c.reflected_lod_objects.len())]
+            .iter()
+            .map(|n| format!("{n:.0}"))
+            .collect();
+        [
+            m.name.clone(),
+            format!("{:.0}", c.main_triangles),
+            format!("{:.1}", c.main_draw_calls),
+            format!("{:.0}", c.reflected_triangles),
+            format!("{:.1}", c.reflected_draw_calls),
+            levels.join(" / "),
+        ]
+    });
+    let header = [
+        "mode",
+        "main triangles",
+        "main draws",
+        "mirrored triangles",
+        "mirrored draws",
+        "mirrored objects per level",
+    ];
+    if markdown {
+        out += &format!(
+            "\n| {} |\n|---|---:|---:|---:|---:|---|\n",
+            header.join(" | ")
+        );
+        for row in rows {
+            out += &format!("| {} |\n", row.join(" | "));
+        }
+    } else {
+        let line = |r: &[String]| {
+            format!(
+                "{:<16} {:>14} {:>10} {:>18} {:>14}  {}\n",
+                r[0], r[1], r[2], r[3], r[4], r[5]
+            )
+        };
+        out += &line(&header.map(String::from));
+        for row in rows {
+            out += &line(&row);
         }
     }
     out
