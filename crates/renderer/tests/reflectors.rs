@@ -414,3 +414,95 @@ fn each_reflector_can_take_its_roughness_from_its_own_material() {
         panic!("the wall's own roughness changed nothing");
     }
 }
+
+/// Lit, finely tessellated spheres of radius 0.5 m hovering at 0.7 m over the black floor at
+/// 2, 5 and 12 m from the camera: the simplified chains of [`glossy_scene::lod::build_lod`].
+fn sphere_scene() -> Scene {
+    let mut scene = box_scene(
+        &[],
+        vec![view(Vec3::new(0.0, 1.65, 1.0), Vec3::new(0.0, 0.3, -6.0))],
+    );
+    scene.materials.push(glossy_scene::Material::default());
+    for (k, z) in [-1.0f32, -4.0, -11.0].into_iter().enumerate() {
+        let mut mesh = Mesh::new(format!("sphere {k}"), 1);
+        let centre = Vec3::new(0.6 * k as f32 - 0.6, 1.2, z);
+        let (nu, nv) = (96, 48);
+        mesh.push_grid(nu, nv, |i, j| {
+            let (u, v) = (i as f32 / nu as f32, j as f32 / nv as f32);
+            let (theta, phi) = (std::f32::consts::PI * (1.0 - v), std::f32::consts::TAU * u);
+            let n = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                -theta.sin() * phi.sin(),
+            );
+            (centre + n * 0.5, n, [u, v])
+        });
+        scene.meshes.push(mesh);
+    }
+    scene.validate().expect("valid scene");
+    scene
+}
+
+/// The simplified chains of a glTF-like scene: `off` with them uploaded is byte-identical to
+/// an upload without; `auto` changes nothing off the floor, draws fewer mirrored triangles and
+/// keeps the floor within issue 24's bound, with both models.
+#[test]
+fn simplified_chains_change_only_the_floor_and_within_issue_24s_bound() {
+    let gpu = gpu();
+    let mut renderer =
+        Renderer::new(&gpu.device, OFFSCREEN_FORMAT, ClipMethod::ClipDistance).expect("renderer");
+    let scene = sphere_scene();
+    let chain =
+        glossy_scene::lod::build_lod(&scene, &Default::default(), &mut |_| {}).expect("chains");
+    let pipelines = renderer.pipelines();
+    let with =
+        GpuScene::with_lod(&gpu.device, &gpu.queue, pipelines, &scene, &chain).expect("upload");
+    let plain = GpuScene::new(&gpu.device, &gpu.queue, pipelines, &scene).expect("upload");
+    let view = scene.views[0].clone();
+    let mask = floor_mask_sized(&mut renderer, &with, &view, LOD_SIZE);
+    let paper = GlossySettings {
+        model: ReflectionModel::Paper,
+        ..GlossySettings::default()
+    };
+    for glossy in [
+        GlossySettings::ggx(glossy_reflect::DEFAULT_ROUGHNESS),
+        paper,
+    ] {
+        let options = |reflection_lod| RenderOptions {
+            glossy,
+            reflection_lod,
+            ..RenderOptions::default()
+        };
+        let off = options(ReflectionLod::Off);
+        let (image_plain, _) = render_sized(&mut renderer, &plain, &view, &off, LOD_SIZE);
+        let (image_off, report_off) = render_sized(&mut renderer, &with, &view, &off, LOD_SIZE);
+        assert!(
+            image_plain == image_off,
+            "off with chains differs from no chains"
+        );
+        let auto = options(ReflectionLod::Auto);
+        let (image, report) = render_sized(&mut renderer, &with, &view, &auto, LOD_SIZE);
+        let (full, counts) = (
+            report_off.reflected.expect("mirrored pass"),
+            report.reflected.expect("mirrored pass"),
+        );
+        let flip = flip_mean_masked(&image_off, &image, &mask);
+        eprintln!(
+            "{:?}: mirrored triangles {} / {}, levels {:?}, floor FLIP {flip:.4}",
+            glossy.model, counts.triangles, full.triangles, counts.lod_objects
+        );
+        assert!(counts.triangles < full.triangles / 2, "{counts:?}");
+        let off_floor = image_off
+            .pixels()
+            .zip(image.pixels())
+            .zip(mask.pixels())
+            .filter(|((a, b), m)| a != b && m.0[0] < 128)
+            .count();
+        assert_eq!(off_floor, 0, "pixels off the floor changed");
+        assert!(
+            flip <= AUTO_LOD_FLIP_LIMIT,
+            "{:?}: floor FLIP {flip:.4}",
+            glossy.model
+        );
+    }
+}
