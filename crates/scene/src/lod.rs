@@ -564,16 +564,19 @@ fn distance_to_surface_m(
     worst
 }
 
-/// Cells along the largest side of a [`TriangleGrid`].
-const GRID_CELLS: f32 = 32.0;
+/// Most cells of a [`TriangleGrid`] (a dense array of them).
+const MAX_GRID_CELLS: f32 = 2_097_152.0;
 
-/// Triangles binned into a uniform grid of cubes by their bounds, for nearest-triangle queries.
+/// Triangles binned into a uniform grid of cubes by their bounds (a dense array of cells,
+/// each a range of `entries`), for nearest-triangle queries.
 struct TriangleGrid {
     origin: glam::Vec3,
     cell_m: f32,
     /// Cells per axis.
-    dims: [i32; 3],
-    cells: std::collections::HashMap<[i32; 3], Vec<u32>>,
+    dims: glam::IVec3,
+    /// Cell `i`'s triangles are `entries[starts[i]..starts[i + 1]]`.
+    starts: Vec<u32>,
+    entries: Vec<u32>,
 }
 
 impl TriangleGrid {
@@ -582,51 +585,107 @@ impl TriangleGrid {
         for t in triangles {
             t.iter().for_each(|&p| bounds.extend(p));
         }
-        let cell_m = (bounds.size().max_element() / GRID_CELLS).max(1e-6);
         let origin = if bounds.is_empty() {
             glam::Vec3::ZERO
         } else {
             bounds.min
         };
-        let cell_of = |p: glam::Vec3| ((p - origin) / cell_m).floor().as_ivec3().to_array();
-        let dims = cell_of(bounds.max.max(origin)).map(|c| c + 1);
-        let mut cells: std::collections::HashMap<[i32; 3], Vec<u32>> = Default::default();
-        for (k, t) in triangles.iter().enumerate() {
-            let lo = cell_of(t[0].min(t[1]).min(t[2]));
-            let hi = cell_of(t[0].max(t[1]).max(t[2]));
-            for x in lo[0]..=hi[0] {
-                for y in lo[1]..=hi[1] {
-                    for z in lo[2]..=hi[2] {
-                        cells.entry([x, y, z]).or_default().push(k as u32);
-                    }
-                }
-            }
+        let size = bounds.size().max(glam::Vec3::splat(1e-6));
+        // A surface of T triangles crosses about n^2 cells of an n^3 grid: n = sqrt(T) along
+        // the largest side puts about one triangle in each; coarser where the cells would
+        // exceed the cap.
+        let n = (triangles.len() as f32).sqrt().max(1.0);
+        let mut cell_m = size.max_element() / n;
+        let volume = size.x * size.y * size.z;
+        if volume / cell_m.powi(3) > MAX_GRID_CELLS {
+            cell_m = (volume / MAX_GRID_CELLS).cbrt();
         }
-        Self {
+        let cell_m = cell_m.max(1e-6);
+        let dims = (size / cell_m).floor().as_ivec3() + 1;
+        let mut grid = Self {
             origin,
             cell_m,
             dims,
-            cells,
+            starts: Vec::new(),
+            entries: Vec::new(),
+        };
+        grid.fill(triangles);
+        grid
+    }
+
+    fn cell_of(&self, p: glam::Vec3) -> glam::IVec3 {
+        ((p - self.origin) / self.cell_m).floor().as_ivec3()
+    }
+
+    fn index(&self, c: glam::IVec3) -> Option<usize> {
+        let inside = c.cmpge(glam::IVec3::ZERO).all() && c.cmplt(self.dims).all();
+        inside.then(|| (c.x + self.dims.x * (c.y + self.dims.y * c.z)) as usize)
+    }
+
+    /// Each cell's triangles, counted, then placed (a compressed sparse row layout).
+    fn fill(&mut self, triangles: &[[glam::Vec3; 3]]) {
+        let cells = (self.dims.x * self.dims.y * self.dims.z) as usize;
+        let mut counts = vec![0u32; cells + 1];
+        let ranges: Vec<(glam::IVec3, glam::IVec3)> = triangles
+            .iter()
+            .map(|t| {
+                let lo = self
+                    .cell_of(t[0].min(t[1]).min(t[2]))
+                    .max(glam::IVec3::ZERO);
+                let hi = self.cell_of(t[0].max(t[1]).max(t[2])).min(self.dims - 1);
+                (lo, hi)
+            })
+            .collect();
+        let each = |lo: glam::IVec3, hi: glam::IVec3, f: &mut dyn FnMut(usize)| {
+            for z in lo.z..=hi.z {
+                for y in lo.y..=hi.y {
+                    for x in lo.x..=hi.x {
+                        if let Some(i) = self.index(glam::IVec3::new(x, y, z)) {
+                            f(i);
+                        }
+                    }
+                }
+            }
+        };
+        for &(lo, hi) in &ranges {
+            each(lo, hi, &mut |i| counts[i + 1] += 1);
         }
+        for i in 0..cells {
+            counts[i + 1] += counts[i];
+        }
+        let mut next = counts.clone();
+        let mut entries = vec![0u32; counts[cells] as usize];
+        for (k, &(lo, hi)) in ranges.iter().enumerate() {
+            each(lo, hi, &mut |i| {
+                entries[next[i] as usize] = k as u32;
+                next[i] += 1;
+            });
+        }
+        self.starts = counts;
+        self.entries = entries;
     }
 
     /// Distance from `p` to the nearest triangle: the shells of cells around `p`'s cell are
     /// searched outwards until the nearest found lies within the shells searched.
     fn distance_m(&self, p: glam::Vec3, triangles: &[[glam::Vec3; 3]]) -> f32 {
-        let c = ((p - self.origin) / self.cell_m).floor().as_ivec3();
-        let reach = self.dims.iter().copied().max().unwrap_or(1) + c.abs().max_element() + 1;
+        let c = self.cell_of(p);
+        let reach = self.dims.max_element() + c.abs().max_element() + 1;
         let mut best = f32::INFINITY;
         for ring in 0..=reach {
-            for x in -ring..=ring {
+            for z in -ring..=ring {
                 for y in -ring..=ring {
-                    for z in -ring..=ring {
-                        if x.abs().max(y.abs()).max(z.abs()) != ring {
-                            continue;
+                    // Inside the shell only its two x faces; on its y or z faces every x.
+                    let on_face = z.abs() == ring || y.abs() == ring;
+                    let step = if on_face { 1 } else { (2 * ring).max(1) };
+                    let mut x = -ring;
+                    while x <= ring {
+                        if let Some(i) = self.index(c + glam::IVec3::new(x, y, z)) {
+                            let cell = self.starts[i] as usize..self.starts[i + 1] as usize;
+                            for &k in &self.entries[cell] {
+                                best = best.min(distance_to_triangle_m(p, &triangles[k as usize]));
+                            }
                         }
-                        let key = [c.x + x, c.y + y, c.z + z];
-                        for &k in self.cells.get(&key).map_or(&[][..], Vec::as_slice) {
-                            best = best.min(distance_to_triangle_m(p, &triangles[k as usize]));
-                        }
+                        x += step;
                     }
                 }
             }
