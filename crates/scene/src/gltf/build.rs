@@ -590,19 +590,99 @@ impl<'a> Builder<'a> {
         world: Mat4,
     ) -> Result<(), GltfError> {
         let what = format!("mesh {mesh} primitive {index}");
-        let mode = match primitive.mode {
+        let Some(mode) = self.primitive_mode(&what, primitive) else {
+            return Ok(());
+        };
+        self.check_references(mesh, index, primitive)?;
+        let Some(position_accessor) = self.attribute(primitive, Semantic::Positions) else {
+            self.warn(format!("{what}: has no POSITION attribute; skipped"));
+            return Ok(());
+        };
+        let positions = self.data.read_f32(position_accessor, 3)?;
+        let positions: Vec<Vec3> = positions.chunks_exact(3).map(Vec3::from_slice).collect();
+        let vertex_count = positions.len();
+        let normals = self.read_normals(&what, primitive, vertex_count)?;
+        let material = self.material(primitive.material.map(|m| m.value()))?;
+        let textured = self.materials[material].base_color_texture.is_some()
+            || self.materials[material].emissive_texture.is_some();
+        let uv_set = self.uv_sets[material];
+        let colors = self.vertex_colors(primitive, &what, vertex_count)?;
+        if primitive.targets.as_ref().is_some_and(|t| !t.is_empty()) {
+            self.unsupported("morph targets");
+        }
+        let uvs = self.read_uvs(&what, primitive, uv_set, vertex_count, textured)?;
+        let place = (mesh, index);
+        let Some(mut triangles) =
+            self.primitive_triangles(&what, place, mode, primitive, &positions)?
+        else {
+            return Ok(());
+        };
+        let linear = Mat3::from_mat4(world);
+        let determinant = linear.determinant();
+        if determinant.abs() < 1e-30 || !determinant.is_finite() {
+            self.warn(format!("{what}: its node transform is singular; skipped"));
+            return Ok(());
+        }
+        let normal_matrix = linear.inverse().transpose();
+        // A mirroring transform turns counter-clockwise into clockwise (glTF 3.7.4).
+        if determinant < 0.0 {
+            for t in &mut triangles {
+                t.swap(1, 2);
+            }
+        }
+        let world_positions: Vec<Vec3> = positions
+            .iter()
+            .map(|&p| world.transform_point3(p))
+            .collect();
+        // Blended primitives each get a mesh of their own, which the renderer sorts back to
+        // front; opaque ones share their material's mesh, one draw per material.
+        let target = if self.materials[material].is_blended() {
+            let name = format!(
+                "{} (mesh {mesh} primitive {index})",
+                self.materials[material].name
+            );
+            self.meshes.push(Mesh::new(name, material));
+            self.meshes.len() - 1
+        } else {
+            material
+        };
+        let vertices = PrimitiveVertices {
+            triangles: &triangles,
+            world_positions: &world_positions,
+            normals: normals.as_deref(),
+            normal_matrix,
+            uvs: uvs.as_deref(),
+            colors: colors.as_deref(),
+        };
+        self.append_primitive(&what, target, &vertices);
+        Ok(())
+    }
+
+    /// The primitive's mode where it is made of triangles (`None`, with a warning, for points,
+    /// lines and unknown modes: skipped).
+    fn primitive_mode(&mut self, what: &str, primitive: &json::mesh::Primitive) -> Option<Mode> {
+        match primitive.mode {
             Checked::Valid(mode @ (Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan)) => {
-                mode
+                Some(mode)
             }
             Checked::Valid(other) => {
                 self.warn(format!("{what}: mode {other:?} is not triangles; skipped"));
-                return Ok(());
+                None
             }
             Checked::Invalid => {
                 self.warn(format!("{what}: unknown mode; skipped"));
-                return Ok(());
+                None
             }
-        };
+        }
+    }
+
+    /// Checks the primitive's material, attribute and index references.
+    fn check_references(
+        &self,
+        mesh: usize,
+        index: usize,
+        primitive: &json::mesh::Primitive,
+    ) -> Result<(), GltfError> {
         if let Some(m) = primitive
             .material
             .filter(|m| m.value() >= self.root.materials.len())
@@ -639,15 +719,18 @@ impl<'a> Builder<'a> {
                 self.root.accessors.len(),
             ));
         }
-        let Some(position_accessor) = self.attribute(primitive, Semantic::Positions) else {
-            self.warn(format!("{what}: has no POSITION attribute; skipped"));
-            return Ok(());
-        };
-        let positions = self.data.read_f32(position_accessor, 3)?;
-        let positions: Vec<Vec3> = positions.chunks_exact(3).map(Vec3::from_slice).collect();
-        let vertex_count = positions.len();
+        Ok(())
+    }
 
-        let normals = match self.attribute(primitive, Semantic::Normals) {
+    /// `NORMAL` of a primitive; `None` without it or when it does not match the vertex count
+    /// (with a warning: normals are generated).
+    fn read_normals(
+        &mut self,
+        what: &str,
+        primitive: &json::mesh::Primitive,
+        vertex_count: usize,
+    ) -> Result<Option<Vec<Vec3>>, GltfError> {
+        Ok(match self.attribute(primitive, Semantic::Normals) {
             Some(accessor) => {
                 let normals = self.data.read_f32(accessor, 3)?;
                 if normals.len() / 3 == vertex_count {
@@ -666,43 +749,60 @@ impl<'a> Builder<'a> {
                 }
             }
             None => None,
-        };
+        })
+    }
 
-        let material = self.material(primitive.material.map(|m| m.value()))?;
-        let textured = self.materials[material].base_color_texture.is_some()
-            || self.materials[material].emissive_texture.is_some();
-        let uv_set = self.uv_sets[material];
-        let colors = self.vertex_colors(primitive, &what, vertex_count)?;
-        if primitive.targets.as_ref().is_some_and(|t| !t.is_empty()) {
-            self.unsupported("morph targets");
-        }
-        let uvs = match self.attribute(primitive, Semantic::TexCoords(uv_set)) {
-            Some(accessor) => {
-                let uvs = self.data.read_f32(accessor, 2)?;
-                if uvs.len() / 2 == vertex_count {
-                    Some(
-                        uvs.chunks_exact(2)
-                            .map(|c| [c[0], c[1]])
-                            .collect::<Vec<_>>(),
-                    )
-                } else {
-                    self.warn(format!(
+    /// `TEXCOORD_n` of a primitive (the set its material reads); `None` without it or when it
+    /// does not match the vertex count (with a warning).
+    fn read_uvs(
+        &mut self,
+        what: &str,
+        primitive: &json::mesh::Primitive,
+        uv_set: u32,
+        vertex_count: usize,
+        textured: bool,
+    ) -> Result<Option<Vec<[f32; 2]>>, GltfError> {
+        Ok(
+            match self.attribute(primitive, Semantic::TexCoords(uv_set)) {
+                Some(accessor) => {
+                    let uvs = self.data.read_f32(accessor, 2)?;
+                    if uvs.len() / 2 == vertex_count {
+                        Some(
+                            uvs.chunks_exact(2)
+                                .map(|c| [c[0], c[1]])
+                                .collect::<Vec<_>>(),
+                        )
+                    } else {
+                        self.warn(format!(
                         "{what}: TEXCOORD_{uv_set} has {} elements but POSITION has {vertex_count}; ignored",
                         uvs.len() / 2
                     ));
-                    None
+                        None
+                    }
                 }
-            }
-            None => {
-                if textured {
-                    self.warn(format!(
+                None => {
+                    if textured {
+                        self.warn(format!(
                         "{what}: textured material without TEXCOORD_{uv_set}; the texture is sampled at (0, 0)"
                     ));
+                    }
+                    None
                 }
-                None
-            }
-        };
+            },
+        )
+    }
 
+    /// The primitive's triangles, with those past its vertices or at non-finite positions
+    /// dropped (with warnings), counted against the limits; `None` where none is left.
+    fn primitive_triangles(
+        &mut self,
+        what: &str,
+        (mesh, index): (usize, usize),
+        mode: Mode,
+        primitive: &json::mesh::Primitive,
+        positions: &[Vec3],
+    ) -> Result<Option<Vec<[u32; 3]>>, GltfError> {
+        let vertex_count = positions.len();
         let indices = match primitive.indices {
             Some(accessor) => self.data.read_indices(accessor.value())?,
             None => (0..vertex_count as u32).collect(),
@@ -748,7 +848,7 @@ impl<'a> Builder<'a> {
             if total > 0 {
                 self.warn(format!("{what}: no triangles left; skipped"));
             }
-            return Ok(());
+            return Ok(None);
         }
         self.triangles += triangles.len() as u64;
         if self.triangles > self.limits.max_triangles {
@@ -760,26 +860,15 @@ impl<'a> Builder<'a> {
                 },
             });
         }
+        Ok(Some(triangles))
+    }
 
-        let linear = Mat3::from_mat4(world);
-        let determinant = linear.determinant();
-        if determinant.abs() < 1e-30 || !determinant.is_finite() {
-            self.warn(format!("{what}: its node transform is singular; skipped"));
-            return Ok(());
-        }
-        let normal_matrix = linear.inverse().transpose();
-        // A mirroring transform turns counter-clockwise into clockwise (glTF 3.7.4).
-        if determinant < 0.0 {
-            for t in &mut triangles {
-                t.swap(1, 2);
-            }
-        }
-        let world_positions: Vec<Vec3> = positions
-            .iter()
-            .map(|&p| world.transform_point3(p))
-            .collect();
+    /// Appends the primitive's vertices (smooth where it has normals, flat where not) and
+    /// triangles to mesh `target`, with their vertex colours.
+    fn append_primitive(&mut self, what: &str, target: usize, p: &PrimitiveVertices<'_>) {
+        let vertex_count = p.world_positions.len();
         let uv = |i: u32| {
-            uvs.as_ref().map_or([0.0; 2], |uvs| {
+            p.uvs.map_or([0.0; 2], |uvs| {
                 let [u, v] = uvs[i as usize];
                 if u.is_finite() && v.is_finite() {
                     [u, v]
@@ -788,27 +877,16 @@ impl<'a> Builder<'a> {
                 }
             })
         };
-        // Blended primitives each get a mesh of their own, which the renderer sorts back to
-        // front; opaque ones share their material's mesh, one draw per material.
-        let target = if self.materials[material].is_blended() {
-            let name = format!(
-                "{} (mesh {mesh} primitive {index})",
-                self.materials[material].name
-            );
-            self.meshes.push(Mesh::new(name, material));
-            self.meshes.len() - 1
-        } else {
-            material
-        };
+        let (triangles, world_positions) = (p.triangles, p.world_positions);
         let first_vertex = self.meshes[target].vertices.len();
         // For each vertex appended, the primitive's vertex it came from (for COLOR_0).
         let mut source: Vec<u32> = Vec::new();
         let out = &mut self.meshes[target];
-        match normals {
+        match p.normals {
             Some(normals) => {
                 let (vertices, indices, repaired) =
-                    smooth_vertices(&triangles, &world_positions, &normals, normal_matrix, uv);
-                source = used_vertices(&triangles, vertex_count);
+                    smooth_vertices(triangles, world_positions, normals, p.normal_matrix, uv);
+                source = used_vertices(triangles, vertex_count);
                 if repaired.renormalised + repaired.replaced > 0 {
                     let message = format!(
                         "{what}: renormalised {} non-unit normals and replaced {} zero-length or non-finite normals with face normals",
@@ -826,7 +904,7 @@ impl<'a> Builder<'a> {
             }
             None => {
                 // glTF 3.7.2.1: without normals, flat normals.
-                for t in &triangles {
+                for t in triangles {
                     let [a, b, c] = t.map(|i| world_positions[i as usize]);
                     let normal = (b - a).cross(c - a).try_normalize().unwrap_or(Vec3::Y);
                     for &i in t {
@@ -837,13 +915,12 @@ impl<'a> Builder<'a> {
                 }
             }
         }
-        if let Some(colors) = colors {
+        if let Some(colors) = p.colors {
             let out = &mut self.meshes[target];
             for (vertex, &i) in out.vertices[first_vertex..].iter_mut().zip(&source) {
                 vertex.color = colors[i as usize];
             }
         }
-        Ok(())
     }
 
     /// `COLOR_0` of a primitive, encoded for [`Vertex::color`]: RGB or RGBA, float or
@@ -886,6 +963,17 @@ impl<'a> Builder<'a> {
 }
 
 /// The primitive's vertices in the order [`smooth_vertices`] compacts them to (first use).
+/// A primitive's vertex data, ready to append to a mesh.
+struct PrimitiveVertices<'a> {
+    triangles: &'a [[u32; 3]],
+    world_positions: &'a [Vec3],
+    /// In the primitive's own space (`normal_matrix` takes them to world space).
+    normals: Option<&'a [Vec3]>,
+    normal_matrix: Mat3,
+    uvs: Option<&'a [[f32; 2]]>,
+    colors: Option<&'a [[u16; 4]]>,
+}
+
 fn used_vertices(triangles: &[[u32; 3]], vertex_count: usize) -> Vec<u32> {
     let mut seen = vec![false; vertex_count];
     let mut used = Vec::new();
