@@ -106,6 +106,8 @@ fn bad_inputs_fail_with_one_line() {
     assert_rejected("ior", &["--ior", "1.0"], "refraction");
     assert_rejected("scale", &["--reflection-scale", "0"], "reflection scale");
     assert_rejected("view", &["--view", "nowhere"], "paper");
+    assert_rejected("lod_word", &["--reflection-lod", "fast"], "auto, off");
+    assert_rejected("lod_above", &["--reflection-lod", "2"], "below --detail");
     assert_rejected(
         "missing_scene",
         &["--scene", "no/such/file.gltf"],
