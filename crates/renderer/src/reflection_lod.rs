@@ -97,7 +97,8 @@ impl MirroredLod {
 
     /// The error in metres an object within `bounds` may show.
     pub fn allowed_error_m(&self, bounds: &Aabb) -> f32 {
-        if bounds.is_empty() || !(self.focal_texels > 0.0) {
+        // A focal length of 0 or NaN (a degenerate projection) allows no error.
+        if bounds.is_empty() || self.focal_texels.is_nan() || self.focal_texels <= 0.0 {
             return 0.0;
         }
         let nearest = self.mirrored_eye_world.clamp(bounds.min, bounds.max);
