@@ -206,8 +206,9 @@ pub struct SceneArgs {
     /// cathedral: its own coarser details) and draws each object at the coarsest level whose
     /// error stays within half a texel of the reflection buffer plus the blur it already has;
     /// `off` draws the full scene; a number D (cathedral only) draws the cathedral at detail D
-    /// (as --detail, below it) in every mirrored pass.
-    #[arg(long, default_value = "auto", value_parser = parse_reflection_lod)]
+    /// (as --detail, below it) in every mirrored pass. The default is `off` until the viewer and
+    /// the README pictures follow `auto` (docs/benchmarks.md, "Reflection LOD").
+    #[arg(long, default_value = "off", value_parser = parse_reflection_lod)]
     pub reflection_lod: ReflectionLodArg,
     /// What the floor reflects where the mirrored scene holds nothing, and what shows behind
     /// the scene: an equirectangular linear HDR file (Radiance `.hdr` or OpenEXR `.exr`; +Y up

@@ -29,10 +29,13 @@ fn short_bench_reports_every_mode_sanely() {
     let dir = temp_dir("bench_short");
     let json_path = dir.join("bench.json");
     let markdown_path = dir.join("bench.md");
-    // Culling off: every mode then draws the whole scene, so the counts below are exact.
+    // Culling and reflection LOD off: every mode then draws the whole scene, so the counts
+    // below are exact (`auto` would draw coarser levels in the glossy modes' mirrored passes).
     let output = glossy(&[
         "bench",
         "--culling",
+        "off",
+        "--reflection-lod",
         "off",
         "--size",
         "128x96",

@@ -63,21 +63,6 @@ pub enum LodError {
         /// The range it must lie in.
         range: &'static str,
     },
-    /// A coarser cathedral does not have the same meshes and objects as the finer one.
-    #[error(
-        "the cathedral at detail {detail} has {coarse} objects in mesh `{mesh}`, the finer one {fine}: \
-         its levels cannot be matched object by object"
-    )]
-    ObjectsDiffer {
-        /// The coarser level's detail.
-        detail: f32,
-        /// The mesh's name.
-        mesh: String,
-        /// Objects of the coarser mesh.
-        coarse: usize,
-        /// Objects of the finer mesh.
-        fine: usize,
-    },
     /// Building the cathedral at a coarser detail failed.
     #[error("building the cathedral at detail {detail}: {reason}")]
     Cathedral {
@@ -444,7 +429,6 @@ pub fn cathedral_lod(
                 break;
             };
             let args = LevelArgs {
-                detail,
                 fine: mesh,
                 finer: &previous[m],
                 coarse: coarse_mesh,
@@ -470,7 +454,6 @@ pub fn cathedral_at(detail: f32) -> Result<Scene, String> {
 
 /// One coarser cathedral mesh to add to a chain.
 struct LevelArgs<'a> {
-    detail: f32,
     /// The mesh at the chain's own detail (level 0).
     fine: &'a Mesh,
     /// The mesh at the previous level's detail.
@@ -490,12 +473,11 @@ fn add_cathedral_level(
     let fine_objects = args.fine.objects();
     let finer_objects = args.finer.objects();
     if coarse_objects.len() != fine_objects.len() || finer_objects.len() != fine_objects.len() {
-        return Err(LodError::ObjectsDiffer {
-            detail: args.detail,
-            mesh: args.fine.name.clone(),
-            coarse: coarse_objects.len(),
-            fine: fine_objects.len(),
-        });
+        // A coarser build that splits this mesh into other objects (the aisle walls below
+        // detail 0.25) cannot be matched object by object: the mesh's chains end at the last
+        // detail that could, as a chain ends where a level stops shrinking.
+        ended.fill(true);
+        return Ok(());
     }
     let base = (args.fine.vertices.len() + lod.extra_vertices.len()) as u32;
     let mut used = false;
@@ -884,6 +866,54 @@ mod tests {
             let error = build_lod(&scene, &settings, &mut |_| {}).unwrap_err();
             assert!(error.to_string().contains(field), "{error}");
         }
+    }
+
+    #[test]
+    fn a_coarser_cathedral_with_other_objects_ends_that_meshs_chains() {
+        // A coarser build that splits a mesh into other objects (seen: the aisle walls with
+        // reflectors carved out, below detail 0.25) ends that mesh's chains at the last level
+        // that matched; the other meshes' go on. Here the mesh with the most objects becomes
+        // one object from detail 0.25 down.
+        let fine = cathedral_at(1.0).unwrap();
+        let details = cathedral_details(1.0, None);
+        let (merged, _) = fine
+            .meshes
+            .iter()
+            .enumerate()
+            .map(|(m, mesh)| (m, mesh.objects().len()))
+            .max_by_key(|&(_, n)| n)
+            .unwrap();
+        assert!(fine.meshes[merged].objects().len() > 1);
+        let mut build = |detail: f32| {
+            let mut scene = cathedral_at(detail)?;
+            if detail <= 0.25 {
+                scene.meshes[merged].object_starts.clear();
+            }
+            Ok(scene)
+        };
+        let settings = LodSettings::default();
+        let lod = cathedral_lod(&fine, &details, &settings, &mut build, &mut |_| {}).unwrap();
+        // Level 1 (detail 0.5) matched, level 2 (0.25) did not: at most one level each.
+        assert!(lod.meshes[merged]
+            .objects
+            .iter()
+            .all(|o| o.levels.len() <= 1));
+        let others = (0..fine.meshes.len()).filter(|&m| m != merged);
+        let deepest = others
+            .map(|m| {
+                lod.meshes[m]
+                    .objects
+                    .iter()
+                    .map(|o| o.levels.len())
+                    .max()
+                    .unwrap_or(0)
+            })
+            .max()
+            .unwrap_or(0);
+        assert!(
+            deepest >= 2,
+            "the other meshes' chains stopped too: {deepest}"
+        );
     }
 
     #[test]
