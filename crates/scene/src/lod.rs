@@ -252,6 +252,8 @@ pub fn build_lod(
 }
 
 /// The attributes the simplifier weighs, per vertex: normal, texture coordinate, colour.
+// wasm32 has no simplifier (meshoptimizer is C++), so there nothing reads them.
+#[cfg_attr(target_arch = "wasm32", allow(dead_code))]
 struct MeshAttributes {
     values: Vec<f32>,
     /// No vertex is locked; one entry per vertex all the same, as the simplifier reads one per
@@ -266,6 +268,7 @@ const ATTRIBUTES: usize = 9;
 /// a normal turned by a radian, or a UV moved by a texture's width, counts as an error of 2% of
 /// the object's largest side. It orders the collapses; the recorded error includes it, so
 /// levels err on the fine side.
+#[cfg(not(target_arch = "wasm32"))]
 const ATTRIBUTE_WEIGHT_PER_SIZE: f32 = 0.02;
 
 impl MeshAttributes {
