@@ -26,6 +26,7 @@ pub use report::{FrameReport, ReflectorReport};
 use crate::culling::world_bounds;
 use crate::environment::BackgroundPass;
 use crate::peers::{PeerFrame, PeerInputs, PeerReflector};
+use crate::reflection_lod::ReflectionLod;
 use crate::scene_gpu::{GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
 use crate::timing::GpuTimer;
 use crate::RenderError;
@@ -327,7 +328,7 @@ impl Renderer {
             )?;
             report.add_peer(counts, stats);
         }
-        for (k, prepared) in prepared {
+        for (k, prepared, model) in prepared {
             let chosen = set.chosen()[k];
             let recorder = self.reflections[chosen.index].recorder(&self.reflector, &prepared)?;
             let (counts, scissor) = record_reflection(
@@ -346,7 +347,13 @@ impl Renderer {
                     output,
                     depth_stencil: &depth_stencil,
                     size,
-                    lod: options.reflection_lod && options.mode == Mode::Glossy,
+                    // Only the glossy reflections' blur hides a coarser level.
+                    lod: if options.mode == Mode::Glossy {
+                        options.reflection_lod
+                    } else {
+                        ReflectionLod::Off
+                    },
+                    model,
                 },
                 timer,
             )?;
@@ -521,13 +528,16 @@ struct ReflectionInputs<'a> {
     set: &'a ReflectorSet,
 }
 
+/// A chosen reflector's prepared reflection: its drawing order `k`, the frame, and the model
+/// it was prepared with (the reflector's own, which its reflection LOD reads).
+type PreparedReflection = (usize, PreparedFrame, ReflectionModel);
+
 /// The prepared reflection of every chosen reflector, by drawing order `k`, and the GGX
 /// roughness each used (`None` for the paper's model and the mirror).
-#[allow(clippy::type_complexity)]
 fn prepare_reflections(
     reflections: &mut [ReflectionFrame],
     inputs: &ReflectionInputs<'_>,
-) -> Result<(Vec<(usize, PreparedFrame)>, Vec<Option<f32>>), RenderError> {
+) -> Result<(Vec<PreparedReflection>, Vec<Option<f32>>), RenderError> {
     let chosen = inputs.set.chosen();
     let mut roughness = vec![None; chosen.len()];
     let Some(settings) = inputs.settings else {
@@ -564,8 +574,9 @@ fn prepare_reflections(
         prepared.push((
             k,
             frame.prepare(inputs.device, inputs.queue, inputs.reflector, &frame_inputs)?,
+            model,
         ));
     }
-    prepared.sort_by_key(|(k, _)| *k);
+    prepared.sort_by_key(|(k, _, _)| *k);
     Ok((prepared, roughness))
 }

@@ -6,6 +6,7 @@ use glossy_reflect::{
 };
 
 use crate::peers::PeerTechnique;
+use crate::reflection_lod::ReflectionLod;
 #[cfg(doc)]
 use crate::{GpuScene, ReflectorSkips, SceneReflector};
 #[cfg(doc)]
@@ -145,10 +146,11 @@ pub struct RenderOptions {
     /// Reflectors shown as plain surfaces, without reflection: bit `i` is the scene's
     /// reflector `i` (the viewer's switches).
     pub disabled_reflectors: u64,
-    /// Draw the scene's reflection LOD ([`GpuScene::set_reflection_lod`]) in the glossy
-    /// reflections' mirrored passes, where it has one (not in `mirror` mode, whose sharp image
-    /// would show it, nor in the peers').
-    pub reflection_lod: bool,
+    /// Which levels of detail the glossy reflections' mirrored passes draw, where the scene
+    /// was uploaded with chains ([`GpuScene::with_lod`], [`crate::reflection_lod`]); not in
+    /// `mirror` mode, whose sharp image would show them, nor in the peers'. The main pass
+    /// always draws the full scene.
+    pub reflection_lod: ReflectionLod,
     /// Which GGX parameters each reflector takes from its own glTF material
     /// ([`SceneReflector::pbr`]) instead of [`ggx`](Self::ggx), where it has one.
     pub scene_materials: SceneMaterials,
@@ -223,7 +225,7 @@ impl Default for RenderOptions {
             culling: true,
             max_reflectors: DEFAULT_MAX_REFLECTORS,
             disabled_reflectors: 0,
-            reflection_lod: false,
+            reflection_lod: ReflectionLod::Auto,
             scene_materials: SceneMaterials::default(),
         }
     }

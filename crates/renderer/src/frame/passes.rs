@@ -6,6 +6,7 @@ use super::{Peers, BACKGROUND};
 use crate::culling::Frustum;
 use crate::environment::{Background, BackgroundPass, BLURRED_BACKGROUND_ALPHA};
 use crate::peers::{PeerInputs, PeerStats};
+use crate::reflection_lod::{MirroredLod, ReflectionLod};
 use crate::scene_gpu::{DrawCounts, GpuScene, ScenePipelines, ViewUniforms, MAIN_DEPTH_FORMAT};
 use crate::timing::GpuTimer;
 use crate::RenderError;
@@ -14,7 +15,8 @@ use glossy_reflect::fullscreen::{
 };
 use glossy_reflect::{
     mirrored_frustum, CameraView, ChosenReflector, CompositeTarget, EnvironmentMap, FloorDepth,
-    GlossyReflector, NdcRect, PreparedFrame, ReflectionRecorder, ReflectorPlane, ReflectorSet,
+    GlossyReflector, NdcRect, PreparedFrame, ReflectionModel, ReflectionRecorder, ReflectorPlane,
+    ReflectorSet,
 };
 
 /// What the main pass needs.
@@ -149,8 +151,10 @@ pub(super) struct ReflectionDraw<'a> {
     pub(super) output: &'a wgpu::TextureView,
     pub(super) depth_stencil: &'a wgpu::TextureView,
     pub(super) size: [u32; 2],
-    /// Draw the scene's reflection LOD where it has one.
-    pub(super) lod: bool,
+    /// Which levels of detail the mirrored pass draws (issue 24).
+    pub(super) lod: ReflectionLod,
+    /// The reflector's own model, whose blur a coarser level may hide.
+    pub(super) model: ReflectionModel,
 }
 
 /// One reflector's mirrored pass (culled and scissored to its footprint grown by the
@@ -184,7 +188,14 @@ pub(super) fn record_reflection(
     );
     let scissor = culling.as_ref().and_then(|c| c.scissor);
     let culled = culling.map(|c| Frustum::from(c.frustum));
-    let (geometry, reflector) = pass.scene.mirrored_geometry(pass.chosen.index, pass.lod);
+    // Reflection LOD (issue 24): the per-pass inputs of each object's level choice.
+    let lod = MirroredLod::new(
+        pass.lod,
+        view,
+        reflection_size,
+        &pass.model,
+        pass.scene.reflectors()[pass.chosen.index].plane,
+    );
     let mut counts = DrawCounts::default();
     recorder.record(
         pass.device,
@@ -199,13 +210,14 @@ pub(super) fn record_reflection(
             if let Some([x, y, width, height]) = scissor {
                 render_pass.set_scissor_rect(x, y, width, height);
             }
-            counts = geometry.draw_reflected(
+            counts = pass.scene.draw_reflected(
                 render_pass,
                 pass.pipelines,
                 &pass.view.1,
                 view,
-                reflector,
+                Some(pass.chosen.index),
                 culled.as_ref(),
+                Some(&lod),
             );
         },
     )?;
@@ -305,6 +317,7 @@ pub(super) fn record_peer(
                 view,
                 Some(pass.reflector),
                 frustum.as_ref(),
+                None,
             );
             counts = counts + drawn;
         },
