@@ -692,29 +692,7 @@ impl LobeLevels<'_> {
 mod tests {
     use super::*;
 
-    /// Size and (member, offset) list of struct `name` in WGSL `source`, as naga lays it out.
-    fn wgsl_layout(source: &str, name: &str) -> (usize, Vec<(String, u32)>) {
-        let module = naga::front::wgsl::parse_str(source).expect("parses");
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::all(),
-        )
-        .validate(&module)
-        .expect("validates");
-        let (_, ty) = module
-            .types
-            .iter()
-            .find(|(_, t)| t.name.as_deref() == Some(name))
-            .unwrap_or_else(|| panic!("no struct {name}"));
-        let naga::TypeInner::Struct { members, span } = &ty.inner else {
-            panic!("{name} is not a struct");
-        };
-        let offsets = members
-            .iter()
-            .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
-            .collect();
-        (*span as usize, offsets)
-    }
+    use crate::layout_check::wgsl_layout;
 
     #[test]
     fn uniforms_match_the_wgsl() {
