@@ -333,6 +333,7 @@ fn glossy_reflections(
                 model: floor.model,
                 clip_method: ClipMethod::ObliqueNearPlane,
                 environment: None,
+                floor_textures: None,
                 // The depth mask: no stencil.
                 stencil_reference: 0,
                 background: FrameInputs::NO_BACKGROUND,

@@ -78,6 +78,7 @@ fn prepare(c: &mut Criterion) {
             model: glossy_reflect::ReflectionModel::Paper(settings),
             clip_method: ClipMethod::ClipDistance,
             environment: None,
+            floor_textures: None,
             stencil_reference: 1,
             background: FrameInputs::NO_BACKGROUND,
         };

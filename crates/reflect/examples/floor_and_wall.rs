@@ -144,6 +144,7 @@ pub fn render(size: [u32; 2], reflect: bool) -> anyhow::Result<image::RgbaImage>
             model: models[chosen.index],
             clip_method: ClipMethod::ObliqueNearPlane,
             environment: None,
+            floor_textures: None,
             stencil_reference: chosen.stencil_reference,
             background: FrameInputs::NO_BACKGROUND,
         };

@@ -370,6 +370,7 @@ pub fn render(options: &Options) -> anyhow::Result<image::RgbaImage> {
         model: ReflectionModel::Paper(PaperModel::default()),
         clip_method,
         environment: None,
+        floor_textures: None,
         // The value the floor writes in the main pass below.
         stencil_reference: stencil_mask.map_or(0, |m: StencilMask| m.reference),
         background: match options.sky {

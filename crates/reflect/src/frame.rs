@@ -4,12 +4,13 @@
 //! not by a runtime check).
 
 use crate::environment::EnvironmentMap;
+use crate::floor_textures::FloorTextures;
 use crate::ggx::{GgxFrame, GgxInputs};
 use crate::record::PreparedFrame;
 use crate::view::{CameraView, ClipMethod, DepthConvention, ReflectedView, ReflectorPlane};
 use crate::{
-    Attenuation, FloorMask, GlossyReflector, PaperModel, ReflectError, ReflectionModel, MAX_PLANES,
-    REFLECTION_DEPTH_FORMAT,
+    Attenuation, FloorMask, GgxMaterial, GlossyReflector, PaperModel, ReflectError,
+    ReflectionModel, MAX_PLANES, REFLECTION_DEPTH_FORMAT,
 };
 use glam::{Mat4, Vec3};
 use glossy_optics::{
@@ -97,6 +98,10 @@ pub struct FrameInputs<'a> {
     /// What the floor reflects where the mirrored scene holds nothing (GGX model;
     /// docs/environment.md). `None` reflects nothing there, as before the term existed.
     pub environment: Option<&'a EnvironmentMap>,
+    /// The floor's metallic-roughness texture for per-pixel roughness and metalness (GGX
+    /// model with a non-zero alpha; docs/materials.md). `None` is the material's constant
+    /// factors, with the filter that ran before textures existed.
+    pub floor_textures: Option<&'a FloorTextures>,
     /// The stencil value this floor was drawn with in the main pass, which the composite keeps
     /// under [`FloorMask::Stencil`] (within its mask's `write_mask` bits; several reflectors
     /// in one main pass each have their own: [`crate::ReflectorSet`]). Unused by
@@ -228,6 +233,8 @@ pub struct ReflectionFrame {
     pub(crate) background: wgpu::Color,
     /// The environment's bind group of the last prepare, if it had one.
     pub(crate) environment: Option<wgpu::BindGroup>,
+    /// The floor textures' bind group of the last prepare, if it filtered with them.
+    pub(crate) floor_textures: Option<wgpu::BindGroup>,
     pub(crate) stats: FrameStats,
     placement: Option<AttenuationPlacement>,
     pub(crate) ggx: GgxFrame,
@@ -348,6 +355,7 @@ impl ReflectionFrame {
             model: ReflectionModel::default(),
             background: FrameInputs::NO_BACKGROUND,
             environment: None,
+            floor_textures: None,
             stats: FrameStats::default(),
             placement: None,
             mask_uniforms: uniform_buffer(
@@ -435,7 +443,25 @@ impl ReflectionFrame {
         }
         let plane = inputs.plane.validated()?;
         let view = ReflectedView::new(&inputs.camera, &plane, inputs.clip_method)?;
-        let size = model.reflection_size(inputs.output_size);
+        // Per-pixel roughness only where the floor is rough at all: alpha 0 is the factor of
+        // every texel, a sharp mirror.
+        let textures = match &model {
+            ReflectionModel::Ggx(ggx) if ggx.alpha > 0.0 && !ggx.debug_footprint => {
+                inputs.floor_textures
+            }
+            _ => None,
+        };
+        let size = match (&model, textures) {
+            (ReflectionModel::Ggx(ggx), Some(t)) => {
+                // The smoothest texel sizes the buffer, as a floor of that alpha would.
+                let smoothest = GgxMaterial {
+                    alpha: t.smoothest_alpha(ggx),
+                    ..*ggx
+                };
+                ReflectionModel::Ggx(smoothest).reflection_size(inputs.output_size)
+            }
+            _ => model.reflection_size(inputs.output_size),
+        };
         if self.targets.size != size {
             self.targets = Self::create_targets(device, reflector, size, &self.buffers, &self.ggx);
         }
@@ -445,6 +471,7 @@ impl ReflectionFrame {
             }
             ReflectionModel::Ggx(ggx) => {
                 let prepared = self.ggx.prepare(
+                    device,
                     queue,
                     &GgxInputs {
                         camera: &inputs.camera,
@@ -453,6 +480,7 @@ impl ReflectionFrame {
                         material: ggx,
                         ior: ggx.ior,
                         size,
+                        floor_textures: textures,
                     },
                 )?;
                 let mips = if ggx.alpha > 0.0 && !ggx.debug_footprint {
@@ -504,6 +532,10 @@ impl ReflectionFrame {
             }
             _ => None,
         };
+        self.floor_textures = textures.map(|t| {
+            reflector.ggx.ensure_textured(device, &reflector.fullscreen);
+            t.bind_group.clone()
+        });
         self.model = model;
         self.background = inputs.background;
         self.stencil_reference = inputs.stencil_reference;

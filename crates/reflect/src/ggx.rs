@@ -3,6 +3,7 @@
 //! directional albedo. The lobe's numbers come from [`glossy_optics::GgxTable`], recomputed only
 //! when the roughness or the index of refraction changes.
 
+use crate::floor_textures::{FloorTextures, RoughnessTable};
 use crate::fullscreen::{Fullscreen, FullscreenPipeline};
 use crate::view::{CameraView, ReflectedView, ReflectorPlane};
 use crate::{shaders, GgxMaterial, ReflectError};
@@ -42,19 +43,27 @@ const _: () = assert!(size_of::<GgxTableUniforms>() == 64 * 3 * 16);
 impl GgxTableUniforms {
     fn pack(table: &GgxTable) -> Self {
         let mut rows = [[0.0; 4]; GGX_THETA_BINS * ROW_VEC4S];
-        for (j, row) in table.rows.iter().take(GGX_THETA_BINS).enumerate() {
-            let a = row.along_rad.map(|v| v as f32);
-            rows[j * ROW_VEC4S] = [a[0], a[1], a[2], a[3]];
-            rows[j * ROW_VEC4S + 1] = [a[4], a[5], a[6], a[7]];
-            rows[j * ROW_VEC4S + 2] = [
-                row.albedo as f32,
-                row.albedo_no_fresnel as f32,
-                row.across_sigma_rad as f32,
-                row.along_sigma_rad as f32,
-            ];
-        }
+        rows.copy_from_slice(&pack_rows(table));
         Self { rows }
     }
+}
+
+/// A table's rows as ggx_filter.wgsl reads them, ROW_VEC4S vec4s per theta bin: the uniform
+/// table, and one row of the roughness table of floor_textures.rs.
+pub(crate) fn pack_rows(table: &GgxTable) -> Vec<[f32; 4]> {
+    let mut rows = vec![[0.0; 4]; GGX_THETA_BINS * ROW_VEC4S];
+    for (j, row) in table.rows.iter().take(GGX_THETA_BINS).enumerate() {
+        let a = row.along_rad.map(|v| v as f32);
+        rows[j * ROW_VEC4S] = [a[0], a[1], a[2], a[3]];
+        rows[j * ROW_VEC4S + 1] = [a[4], a[5], a[6], a[7]];
+        rows[j * ROW_VEC4S + 2] = [
+            row.albedo as f32,
+            row.albedo_no_fresnel as f32,
+            row.across_sigma_rad as f32,
+            row.along_sigma_rad as f32,
+        ];
+    }
+    rows
 }
 
 /// Most mip levels of the reflection chain: level 7 of a quarter-resolution 1280x1024 buffer
@@ -79,6 +88,13 @@ pub(crate) struct GgxPipelines {
     /// The rough floor's filter and the sharp mirror with the environment term, compiled by
     /// the first frame with an environment ([`GgxPipelines::ensure_environment`]).
     environment_pipelines: std::sync::OnceLock<[wgpu::RenderPipeline; 2]>,
+    /// Group 2 of the textured filter: a [`FloorTextures`](crate::FloorTextures) bind group.
+    floor_textures_layout: wgpu::BindGroupLayout,
+    /// Group 3 of the textured filter: the frame's roughness table.
+    roughness_table_layout: wgpu::BindGroupLayout,
+    /// The per-pixel roughness filter without and with the environment term, compiled by the
+    /// first frame with floor textures ([`GgxPipelines::ensure_textured`]).
+    textured_pipelines: std::sync::OnceLock<[wgpu::RenderPipeline; 2]>,
     /// The rough floor's filter.
     pub(crate) filter_pipeline: wgpu::RenderPipeline,
     /// Roughness 0: the sharp mirror times the Fresnel factor (no taps).
@@ -91,12 +107,20 @@ pub(crate) struct GgxPipelines {
 }
 
 impl GgxPipelines {
-    /// The filter pipeline for `material`, with the environment term or without.
+    /// The filter pipeline for `material`, with the environment term or without, with
+    /// per-pixel roughness or without.
     pub(crate) fn filter_for(
         &self,
         material: &GgxMaterial,
         environment: bool,
+        textured: bool,
     ) -> &wgpu::RenderPipeline {
+        if textured && !material.debug_footprint && material.alpha > 0.0 {
+            return match self.textured_pipelines.get() {
+                Some(pipelines) => &pipelines[usize::from(environment)],
+                None => unreachable!("textured pipelines are made in prepare"),
+            };
+        }
         match (material.debug_footprint, material.alpha == 0.0, environment) {
             (true, _, _) => &self.footprint_pipeline,
             (false, true, false) => &self.sharp_pipeline,
@@ -123,6 +147,38 @@ impl GgxPipelines {
             [
                 pipeline("glossy ggx filter + environment", "fs_main"),
                 pipeline("glossy ggx sharp mirror + environment", "fs_sharp"),
+            ]
+        });
+    }
+
+    /// Compiles the per-pixel roughness filter's pipelines once (frames without floor textures
+    /// never pay).
+    pub(crate) fn ensure_textured(&self, device: &wgpu::Device, fullscreen: &Fullscreen) {
+        self.textured_pipelines.get_or_init(|| {
+            let layouts = [
+                &self.filter_layout,
+                &self.environment_layout,
+                &self.floor_textures_layout,
+                &self.roughness_table_layout,
+            ];
+            let pipeline = |label: &str, environment: bool| {
+                fullscreen.pipeline(
+                    device,
+                    &FullscreenPipeline {
+                        label,
+                        bind_group_layouts: &layouts,
+                        module: &self.module,
+                        fragment_entry: "fs_textured",
+                        constants: &[("ENVIRONMENT", if environment { 1.0 } else { 0.0 })],
+                        target: self.color_format.into(),
+                        depth_stencil: None,
+                        sample_count: 1,
+                    },
+                )
+            };
+            [
+                pipeline("glossy ggx textured filter", false),
+                pipeline("glossy ggx textured filter + environment", true),
             ]
         });
     }
@@ -243,6 +299,9 @@ impl GgxPipelines {
             no_environment,
             module,
             environment_pipelines: std::sync::OnceLock::new(),
+            floor_textures_layout: crate::floor_textures::floor_textures_layout(device),
+            roughness_table_layout: crate::floor_textures::roughness_table_layout(device),
+            textured_pipelines: std::sync::OnceLock::new(),
             color_format,
             filter_pipeline,
             sharp_pipeline,
@@ -260,6 +319,8 @@ pub(crate) struct GgxFrame {
     pub(crate) table: wgpu::Buffer,
     /// (roughness, ior) of the table in `table`, as bits so the key compares exactly.
     table_key: Option<(u32, u32)>,
+    /// The per-pixel roughness filter's group 3, made by the first frame with floor textures.
+    pub(crate) roughness: Option<RoughnessTable>,
 }
 
 /// What the frame learnt from [`GgxFrame::prepare`].
@@ -276,6 +337,8 @@ pub(crate) struct GgxInputs<'a> {
     pub(crate) material: &'a GgxMaterial,
     pub(crate) ior: f32,
     pub(crate) size: [u32; 2],
+    /// The floor's metallic-roughness texture, if the frame has one.
+    pub(crate) floor_textures: Option<&'a FloorTextures>,
 }
 
 fn mat(m: Mat4) -> [[f32; 4]; 4] {
@@ -296,16 +359,25 @@ impl GgxFrame {
             uniforms: buffer("glossy ggx uniforms", size_of::<GgxUniforms>()),
             table: buffer("glossy ggx lobe table", size_of::<GgxTableUniforms>()),
             table_key: None,
+            roughness: None,
         }
     }
 
     /// Recomputes the lobe table when roughness or ior changed and uploads this frame's uniforms.
     pub(crate) fn prepare(
         &mut self,
+        device: &wgpu::Device,
         queue: &wgpu::Queue,
         inputs: &GgxInputs<'_>,
     ) -> Result<GgxPrepared, ReflectError> {
         let material = inputs.material;
+        let mut textured_ms = None;
+        if let Some(textures) = inputs.floor_textures {
+            let table = self
+                .roughness
+                .get_or_insert_with(|| RoughnessTable::new(device));
+            textured_ms = table.prepare(queue, textures, material)?;
+        }
         let key = (material.alpha.to_bits(), inputs.ior.to_bits());
         let mut table_ms = None;
         if self.table_key != Some(key) {
@@ -349,7 +421,12 @@ impl GgxFrame {
             ],
         };
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
-        Ok(GgxPrepared { table_ms })
+        Ok(GgxPrepared {
+            table_ms: match (table_ms, textured_ms) {
+                (Some(a), Some(b)) => Some(a + b),
+                (a, b) => a.or(b),
+            },
+        })
     }
 }
 

@@ -78,12 +78,47 @@ override ENVIRONMENT: bool = false;
 @group(1) @binding(1) var environment_map: texture_2d<f32>;
 @group(1) @binding(2) var environment_sampler: sampler;
 
+// Keep in sync with `FloorMaterialUniforms` in floor_textures.rs (the textured entry point only).
+struct FloorMaterialUniforms {
+    // Rows of the affine map from a world point on the reflector to the texture's (u, v).
+    uv_from_world_u: vec4<f32>,
+    uv_from_world_v: vec4<f32>,
+    // x: perceptual roughness factor, y: metallic factor, z: roughness table rows - 1.
+    params: vec4<f32>,
+}
+// The floor's metallic-roughness texture (glTF layout: green roughness, blue metalness) and its
+// sampler, the engine's `FloorTextures`; read by `fs_textured` only, so the other entry points'
+// pipelines have no groups 2 and 3.
+@group(2) @binding(0) var floor_metallic_roughness: texture_2d<f32>;
+@group(2) @binding(1) var floor_sampler: sampler;
+@group(3) @binding(0) var<uniform> floor_material: FloorMaterialUniforms;
+// The lobe table over perceptual roughness: row j holds roughness j / (rows - 1), each texel x
+// = bin * ROW_VEC4S + k the k-th vec4 of that bin's row in the uniform table's packing.
+@group(3) @binding(1) var lobe_tables: texture_2d<f32>;
+
 struct LobeRow {
     along: array<f32, 8>,
     albedo: f32,
     albedo_no_fresnel: f32,
     across_sigma: f32,
     along_sigma: f32,
+}
+
+// The material of a texel's lobe: GGX alpha, metalness, and the across-streak sigma of its
+// lobe seen head-on (which maps alpha to the environment's prefiltered widths).
+struct Lobe {
+    alpha: f32,
+    metallic: f32,
+    head_on_across: f32,
+}
+
+// The lobe of the floor's uniform material (`u.params`, the uniform table).
+fn uniform_lobe() -> Lobe {
+    var lobe: Lobe;
+    lobe.alpha = u.params.w;
+    lobe.metallic = u.params.x;
+    lobe.head_on_across = lobe_row(0.0).across_sigma;
+    return lobe;
 }
 
 fn lobe_row(theta: f32) -> LobeRow {
@@ -273,16 +308,25 @@ struct Texel {
     // Texels per radian of lobe angle along the streak (a vector) and across it (a length).
     along: vec2<f32>,
     across: f32,
+    // Cosine of the view ray's incidence on the floor.
+    cos_theta: f32,
 }
 
+// The texel with the lobe of the floor's uniform material.
 fn texel_at(frag: vec4<f32>) -> Texel {
+    var t = texel_geometry(frag);
+    t.row = lobe_row(acos(t.cos_theta));
+    return t;
+}
+
+// Everything about the texel but its lobe row.
+fn texel_geometry(frag: vec4<f32>) -> Texel {
     var t: Texel;
     t.uv = frag.xy * u.target_size.zw;
     t.hit = floor_hit(t.uv);
     t.ok = t.hit.ok;
     let n = u.plane.xyz;
-    let cos_theta = clamp(-dot(n, t.hit.dir), 0.0, 1.0);
-    t.row = lobe_row(acos(cos_theta));
+    t.cos_theta = clamp(-dot(n, t.hit.dir), 0.0, 1.0);
     t.centre = reflected_at(vec2<i32>(frag.xy), t.uv, t.hit);
     // The lobe's two axes at the mirrored point: `up` lies in the plane of incidence (a lobe
     // direction with more elevation reaches a point further along -up), `side` across it.
@@ -327,15 +371,14 @@ fn with_environment(c: vec4<f32>, env: vec3<f32>) -> vec4<f32> {
 // lies below the floor). Each stratum is looked up at the prefiltered width that matches the
 // lobe's across-streak width here: alpha scaled by across sigma(theta) / across sigma(0),
 // since the prefiltered levels hold the lobe seen head-on.
-fn environment_over_lobe(row: ptr<function, LobeRow>, dir: vec3<f32>) -> vec3<f32> {
+fn environment_over_lobe(row: ptr<function, LobeRow>, dir: vec3<f32>, lobe: Lobe) -> vec3<f32> {
     if !ENVIRONMENT {
         return vec3<f32>(0.0);
     }
     let n = u.plane.xyz;
     let r = mirror_direction(dir);
     let towards_normal = normalize(n - dot(n, r) * r);
-    let head_on = lobe_row(0.0).across_sigma;
-    let alpha = u.params.w * (*row).across_sigma / max(head_on, 1e-6);
+    let alpha = lobe.alpha * (*row).across_sigma / max(lobe.head_on_across, 1e-6);
     var sum = vec3<f32>(0.0);
     for (var k = 0u; k < ALONG_TAPS; k++) {
         let delta = (*row).along[k];
@@ -347,9 +390,9 @@ fn environment_over_lobe(row: ptr<function, LobeRow>, dir: vec3<f32>) -> vec3<f3
     return sum / f32(ALONG_TAPS);
 }
 
-fn energy(row: LobeRow) -> vec3<f32> {
+fn energy(row: LobeRow, metallic: f32) -> vec3<f32> {
     let metal = row.albedo_no_fresnel * u.metal_color.rgb;
-    return mix(vec3<f32>(row.albedo), metal, u.params.x);
+    return mix(vec3<f32>(row.albedo), metal, metallic);
 }
 
 // Most samples per along-streak stratum: the strata in the lobe's tails are wider than its
@@ -420,7 +463,12 @@ fn probe_scale(h: Heights, uv: vec2<f32>, cos_theta: f32) -> f32 {
 // scaled by the energy.
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    var t = texel_at(frag);
+    return rough_floor(frag, texel_at(frag), uniform_lobe());
+}
+
+// The rough floor's gather (fs_main) for texel `t_in` with the lobe `lobe`.
+fn rough_floor(frag: vec4<f32>, t_in: Texel, lobe: Lobe) -> vec4<f32> {
+    var t = t_in;
     if !t.ok {
         return vec4<f32>(0.0);
     }
@@ -431,9 +479,9 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let span_texels = (row.along[ALONG_TAPS - 1u] - row.along[0]) * along_len;
     if span_texels < SHARP_SPAN_TEXELS && across_box <= 1.0 {
         // The whole lobe falls inside one texel (a smooth floor, or content touching it).
-        let env = environment_mirrored(t.hit.dir, u.params.w);
+        let env = environment_mirrored(t.hit.dir, lobe.alpha);
         let color = with_environment(textureLoad(reflection, vec2<i32>(frag.xy), 0), env);
-        return vec4<f32>(color.rgb * energy(row), color.a);
+        return vec4<f32>(color.rgb * energy(row, lobe.metallic), color.a);
     }
     let h = heights();
     let cos_theta = clamp(-dot(u.plane.xyz, t.hit.dir), 0.0, 1.0);
@@ -445,8 +493,8 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         let reach = max(abs(row.along[0] - 0.5 * stratum_width(&row, 0u)),
             abs(row.along[ALONG_TAPS - 1u] + 0.5 * stratum_width(&row, ALONG_TAPS - 1u)));
         if nothing_within(t.uv, reach * along_len + 2.0 * across_box) {
-            let color = with_environment(vec4<f32>(0.0), environment_over_lobe(&row, t.hit.dir));
-            return vec4<f32>(color.rgb * energy(row), color.a);
+            let color = with_environment(vec4<f32>(0.0), environment_over_lobe(&row, t.hit.dir, lobe));
+            return vec4<f32>(color.rgb * energy(row, lobe.metallic), color.a);
         }
         // Otherwise gather at the footprint of the farthest geometry the probes find, the widest
         // that can scatter into this texel (footprints scale with L / (D + L)). Where they find
@@ -455,8 +503,8 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         // the coarse levels' blocks (ghosts).
         let scale = nearby_scale(h, t, &row, side, cos_theta);
         if scale <= 0.0 {
-            let color = with_environment(vec4<f32>(0.0), environment_over_lobe(&row, t.hit.dir));
-            return vec4<f32>(color.rgb * energy(row), color.a);
+            let color = with_environment(vec4<f32>(0.0), environment_over_lobe(&row, t.hit.dir, lobe));
+            return vec4<f32>(color.rgb * energy(row, lobe.metallic), color.a);
         }
         if scale < t.centre.scale {
             let shrink = scale / t.centre.scale;
@@ -500,8 +548,73 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     if weight < 1e-3 {
         color = textureSampleLevel(reflection, trilinear, t.uv, 0.0);
     }
-    color = with_environment(color, environment_over_lobe(&row, t.hit.dir));
-    return vec4<f32>(color.rgb * energy(row), color.a);
+    color = with_environment(color, environment_over_lobe(&row, t.hit.dir, lobe));
+    return vec4<f32>(color.rgb * energy(row, lobe.metallic), color.a);
+}
+
+// One vec4 of the roughness lobe table: bin i's k-th vec4 in row j.
+fn table_texel(j: u32, i: u32, k: u32) -> vec4<f32> {
+    return textureLoad(lobe_tables, vec2<i32>(i32(i * ROW_VEC4S + k), i32(j)), 0);
+}
+
+// The lobe row at incidence `theta` and perceptual roughness `roughness`: bilinear in the
+// theta bins and the table's roughness rows (lobe_row's packing).
+fn lobe_row_rough(theta: f32, roughness: f32) -> LobeRow {
+    let f = clamp(theta / HALF_PI, 0.0, 1.0) * f32(THETA_BINS - 1u);
+    let i0 = min(u32(floor(f)), THETA_BINS - 1u);
+    let i1 = min(i0 + 1u, THETA_BINS - 1u);
+    let t = f - f32(i0);
+    let last = u32(floor_material.params.z);
+    let g = clamp(roughness, 0.0, 1.0) * floor_material.params.z;
+    let j0 = min(u32(floor(g)), last);
+    let j1 = min(j0 + 1u, last);
+    let s = g - f32(j0);
+    var v: array<vec4<f32>, 3>;
+    for (var k = 0u; k < ROW_VEC4S; k++) {
+        let low = mix(table_texel(j0, i0, k), table_texel(j0, i1, k), t);
+        let high = mix(table_texel(j1, i0, k), table_texel(j1, i1, k), t);
+        v[k] = mix(low, high, s);
+    }
+    var row: LobeRow;
+    row.along = array<f32, 8>(v[0].x, v[0].y, v[0].z, v[0].w, v[1].x, v[1].y, v[1].z, v[1].w);
+    row.albedo = v[2].x;
+    row.albedo_no_fresnel = v[2].y;
+    row.across_sigma = v[2].z;
+    row.along_sigma = v[2].w;
+    return row;
+}
+
+// The floor texture's coordinates of the world point where the eye ray through `uv` meets the
+// reflector.
+fn floor_texture_uv(uv: vec2<f32>) -> vec2<f32> {
+    let p = vec4<f32>(floor_hit(uv).point, 1.0);
+    return vec2<f32>(dot(floor_material.uv_from_world_u, p), dot(floor_material.uv_from_world_v, p));
+}
+
+// (perceptual roughness, metalness) of the floor under the texel at `frag`: the texture's mean
+// over the texel's footprint on the floor (the gradients are the coordinates' change to the
+// neighbouring texels, exact for a plane), times the factors.
+fn floor_material_at(frag: vec2<f32>) -> vec2<f32> {
+    let texel = u.target_size.zw;
+    let uv = floor_texture_uv(frag * texel);
+    let ddx = floor_texture_uv((frag + vec2<f32>(1.0, 0.0)) * texel) - uv;
+    let ddy = floor_texture_uv((frag + vec2<f32>(0.0, 1.0)) * texel) - uv;
+    let s = textureSampleGrad(floor_metallic_roughness, floor_sampler, uv, ddx, ddy);
+    return clamp(vec2<f32>(s.g, s.b) * floor_material.params.xy, vec2<f32>(0.0), vec2<f32>(1.0));
+}
+
+// The rough floor with per-pixel roughness and metalness (docs/materials.md): each texel takes
+// its own lobe, footprint, mip level and E(theta, a), from the floor texture under it.
+@fragment
+fn fs_textured(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    var t = texel_geometry(frag);
+    let material = floor_material_at(frag.xy);
+    t.row = lobe_row_rough(acos(t.cos_theta), material.x);
+    var lobe: Lobe;
+    lobe.alpha = material.x * material.x;
+    lobe.metallic = material.y;
+    lobe.head_on_across = lobe_row_rough(0.0, material.x).across_sigma;
+    return rough_floor(frag, t, lobe);
 }
 
 // The smooth floor (roughness 0): the sharp mirror times the exact Fresnel factor of the view

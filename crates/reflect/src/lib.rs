@@ -53,6 +53,7 @@
 //!     model: ReflectionModel::default(), // GGX, polished stone
 //!     clip_method: ClipMethod::for_device(device),
 //!     environment: None,
+//!     floor_textures: None,
 //!     stencil_reference: StencilMask::DEFAULT.reference,
 //!     background: FrameInputs::NO_BACKGROUND,
 //! })?;
@@ -171,6 +172,7 @@
 
 pub mod culling;
 mod environment;
+mod floor_textures;
 mod frame;
 pub mod fullscreen;
 mod ggx;
@@ -187,6 +189,7 @@ pub use environment::{
     EnvironmentMap, EnvironmentSettings, EquirectImage, ENVIRONMENT_FORMAT, ENVIRONMENT_LEVELS,
     MAX_ENVIRONMENT_SIDE, PREFILTER_SAMPLES,
 };
+pub use floor_textures::{FloorTextures, FloorTexturesDescriptor, ROUGHNESS_ROWS};
 pub use frame::{
     AttenuationPlacement, FrameInputs, FrameStats, PassTimestamps, ReflectionFrame, ReflectionPass,
     ReflectionTargets,

@@ -491,9 +491,21 @@ impl Chain<'_> {
                 self.writes(timestamps.as_ref(), ReflectionPass::Filter),
             );
             let environment = frame.environment.as_ref();
-            pass.set_pipeline(reflector.ggx.filter_for(ggx, environment.is_some()));
+            let textures = frame
+                .floor_textures
+                .as_ref()
+                .zip(frame.ggx.roughness.as_ref());
+            pass.set_pipeline(reflector.ggx.filter_for(
+                ggx,
+                environment.is_some(),
+                textures.is_some(),
+            ));
             pass.set_bind_group(0, &targets.ggx_filter, &[]);
             pass.set_bind_group(1, environment.unwrap_or(&reflector.ggx.no_environment), &[]);
+            if let Some((floor, table)) = textures {
+                pass.set_bind_group(2, floor, &[]);
+                pass.set_bind_group(3, &table.bind_group, &[]);
+            }
             pass.draw(0..3, 0..1);
         });
     }

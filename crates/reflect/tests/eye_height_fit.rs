@@ -65,6 +65,7 @@ fn a_camera_moving_in_height_scales_the_fit_instead_of_refitting() {
                     model: glossy_reflect::ReflectionModel::Paper(settings),
                     clip_method: ClipMethod::ObliqueNearPlane,
                     environment: None,
+                    floor_textures: None,
                     stencil_reference: 1,
                     background: FrameInputs::NO_BACKGROUND,
                 },

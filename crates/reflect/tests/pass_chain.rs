@@ -31,6 +31,7 @@ fn inputs(eye_height_m: f32) -> FrameInputs<'static> {
         model: ReflectionModel::default(),
         clip_method: ClipMethod::ObliqueNearPlane,
         environment: None,
+        floor_textures: None,
         stencil_reference: StencilMask::DEFAULT.reference,
         background: FrameInputs::NO_BACKGROUND,
     }

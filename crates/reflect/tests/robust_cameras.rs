@@ -271,6 +271,7 @@ fn degenerate_cameras_record_without_validation_errors() {
                 model,
                 clip_method: ClipMethod::ObliqueNearPlane,
                 environment: None,
+                floor_textures: None,
                 stencil_reference: StencilMask::DEFAULT.reference,
                 background: FrameInputs::NO_BACKGROUND,
             };

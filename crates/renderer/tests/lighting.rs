@@ -215,6 +215,7 @@ fn a_diffuse_box_under_a_constant_sky_reflects_radiance_times_albedo() {
         metallic_roughness: Some(MetallicRoughness {
             perceptual_roughness: 1.0,
             metallic: 0.0,
+            texture: None,
         }),
         ..Material::default()
     };
@@ -315,6 +316,7 @@ fn the_mirrored_pass_lights_the_materials_from_the_mirrored_eye() {
         metallic_roughness: Some(MetallicRoughness {
             perceptual_roughness: 0.15,
             metallic: 1.0,
+            texture: None,
         }),
         ..Material::default()
     });

@@ -371,6 +371,7 @@ fn each_reflector_can_take_its_roughness_from_its_own_material() {
     wall_material.metallic_roughness = Some(glossy_scene::MetallicRoughness {
         perceptual_roughness: 0.7,
         metallic: 0.0,
+        texture: None,
     });
     scene.materials.push(wall_material);
     let wall_mesh = scene.reflectors[1].mesh;

@@ -29,7 +29,7 @@ pub use limits::{fit_to_limits, gpu_bytes, LimitError, SceneLimits};
 pub use mesh::{Mesh, Vertex};
 pub use scene::{
     Aabb, AlphaMode, Filter, FloorPbr, Material, MetallicRoughness, NamedView, Plane, Reflector,
-    Sampler, Scene, UvTransform, Wrap,
+    Sampler, Scene, TextureBinding, UvTransform, Wrap,
 };
 pub use texture::{
     linear_to_srgb, linear_to_srgb8, solid_color_texture, srgb_to_linear, MipLevel, Texture,

@@ -197,13 +197,28 @@ impl Default for Sampler {
     }
 }
 
-/// glTF's `pbrMetallicRoughness` factors of a material (textures not included).
+/// glTF's `pbrMetallicRoughness` factors of a material, and its metallic-roughness texture.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MetallicRoughness {
     /// `roughnessFactor` in [0, 1] (perceptual roughness; GGX alpha is its square).
     pub perceptual_roughness: f32,
     /// `metallicFactor` in [0, 1].
     pub metallic: f32,
+    /// `metallicRoughnessTexture` (linear; green is roughness, blue metalness, each times its
+    /// factor), when it loaded. It reads the vertices' UV set, as the base colour does.
+    pub texture: Option<TextureBinding>,
+}
+
+/// A material texture: which of [`Scene::textures`], how it is sampled, and how the vertex UVs
+/// map to its coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureBinding {
+    /// Index into [`Scene::textures`].
+    pub texture: usize,
+    /// How it is sampled.
+    pub sampler: Sampler,
+    /// Maps the vertex UV to the texture's coordinates (`KHR_texture_transform`).
+    pub uv: UvTransform,
 }
 
 /// The PBR description of the reflector's own material, for a physically based reflection
@@ -216,6 +231,8 @@ pub struct FloorPbr {
     pub metallic: f32,
     /// glTF `baseColorFactor`, linear RGBA (the base colour texture is not folded in).
     pub base_color: [f32; 4],
+    /// The metallic-roughness texture, for per-pixel roughness and metalness.
+    pub metallic_roughness_texture: Option<TextureBinding>,
 }
 
 /// An infinite plane: the points `p` with `normal.dot(p) + offset == 0`.
@@ -474,6 +491,7 @@ impl Scene {
             perceptual_roughness: pbr.perceptual_roughness,
             metallic: pbr.metallic,
             base_color: material.base_color_factor,
+            metallic_roughness_texture: pbr.texture,
         })
     }
 

@@ -228,6 +228,7 @@ fn the_floor_pbr_factors_come_from_the_gltf_floor_only() {
             perceptual_roughness: 0.35,
             metallic: 0.1,
             base_color: [0.2, 0.3, 0.4, 1.0],
+            metallic_roughness_texture: None,
         })
     );
 

@@ -566,6 +566,7 @@ fn prepare_reflections(
             model,
             clip_method: inputs.clip_method,
             environment: inputs.scene.environment().map(|e| &e.map),
+            floor_textures: None,
             stencil_reference: chosen[k].stencil_reference,
             // The default transparent background: scenes are closed or their sky is not
             // reflected (the GGX model's environment term fills the holes).

@@ -8,7 +8,7 @@ use super::data::Data;
 use super::{images, GltfError};
 use crate::{
     AlphaMode, Filter, Light, LightKind, LimitError, Material, Mesh, MetallicRoughness, NamedView,
-    Sampler, SceneLimits, Texture, UvTransform, Vertex, Wrap,
+    Sampler, SceneLimits, Texture, TextureBinding, UvTransform, Vertex, Wrap,
 };
 use ::gltf::json;
 use ::gltf::json::mesh::{Mode, Semantic};
@@ -412,6 +412,7 @@ impl<'a> Builder<'a> {
             material.metallic_roughness = Some(MetallicRoughness {
                 perceptual_roughness: unit(pbr.roughness_factor.0, 1.0),
                 metallic: unit(pbr.metallic_factor.0, 1.0),
+                texture: None,
             });
             material.alpha_mode = match json.alpha_mode {
                 Checked::Valid(json::material::AlphaMode::Mask) => AlphaMode::Mask {
@@ -469,8 +470,11 @@ impl<'a> Builder<'a> {
                     material.emissive_uv = uv;
                 }
             }
-            if pbr.metallic_roughness_texture.is_some() {
-                self.unsupported("metallic-roughness textures");
+            if let Some(info) = &pbr.metallic_roughness_texture {
+                let texture = self.metallic_roughness_texture(m, info, uv_set)?;
+                if let (Some(texture), Some(pbr)) = (texture, &mut material.metallic_roughness) {
+                    pbr.texture = Some(texture);
+                }
             }
             if json.normal_texture.is_some() {
                 self.unsupported("normal textures");
@@ -563,6 +567,42 @@ impl<'a> Builder<'a> {
             None => (UvTransform::IDENTITY, info.tex_coord),
         };
         Ok(Some((self.texture(image)?, sampler, uv, set)))
+    }
+
+    /// Material `m`'s metallic-roughness texture, read on the vertices' UV set `uv_set`.
+    /// A texture that is missing or cannot be decoded is one warning, and the material keeps
+    /// its factors: per-pixel roughness is a refinement, unlike a base colour.
+    fn metallic_roughness_texture(
+        &mut self,
+        m: usize,
+        info: &json::texture::Info,
+        uv_set: u32,
+    ) -> Result<Option<TextureBinding>, GltfError> {
+        let member = format!("materials[{m}].pbrMetallicRoughness.metallicRoughnessTexture");
+        let found = match self.texture_info(info, &member) {
+            Ok(found) => found,
+            // A missing or undecodable image; a dangling index or a path outside the folder is
+            // a broken file, refused as for any texture.
+            Err(e @ (GltfError::Io { .. } | GltfError::Image { .. })) => {
+                self.warn(format!("{member}: {e}; the material uses its factors"));
+                return Ok(None);
+            }
+            Err(e) => return Err(e),
+        };
+        let Some((texture, sampler, uv, set)) = found else {
+            return Ok(None);
+        };
+        if set != uv_set {
+            self.warn(format!(
+                "{member} reads TEXCOORD_{set}, but the vertices carry TEXCOORD_{uv_set}; the material uses its factors"
+            ));
+            return Ok(None);
+        }
+        Ok(Some(TextureBinding {
+            texture,
+            sampler,
+            uv,
+        }))
     }
 
     fn texture(&mut self, image: usize) -> Result<usize, GltfError> {
