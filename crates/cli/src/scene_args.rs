@@ -84,6 +84,12 @@ pub fn load_scene(args: &SceneArgs) -> Result<Scene> {
         eprintln!("note: {}: {note}", path.display());
     }
     fit(&mut scene, &SceneLimits::default())?;
+    for index in 0..scene.reflectors.len() {
+        // The renderer binds the texture where this succeeds, and keeps the factors otherwise.
+        if let Err(warning) = scene.floor_texture_map(index) {
+            eprintln!("warning: {}: {warning}", path.display());
+        }
+    }
     warn_over_cap(&scene, args);
     Ok(scene)
 }

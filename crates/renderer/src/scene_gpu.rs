@@ -796,6 +796,8 @@ pub struct GpuScene {
     reflector_materials: HashMap<usize, wgpu::BindGroup>,
     /// Whether any material has glTF metallic-roughness factors.
     gltf_materials: bool,
+    /// Per reflector, its metallic-roughness texture bound for per-pixel roughness.
+    floor_textures: Vec<Option<glossy_reflect::FloorTextures>>,
 }
 
 /// A reflector of an uploaded scene, in glossy-reflect's terms.
@@ -981,7 +983,9 @@ impl GpuScene {
             false,
         );
         let lighting = crate::lighting::SceneLighting::new(device, pipelines, &scene.lights);
+        let floor_textures = upload_floor_textures(device, queue, scene, anisotropy)?;
         Ok(Self {
+            floor_textures,
             vertices: vertex_buffer,
             indices: index_buffer,
             draws,
@@ -1047,6 +1051,11 @@ impl GpuScene {
     /// without chains ([`GpuScene::new`]).
     pub fn lod_depth(&self) -> usize {
         self.lod_depth
+    }
+
+    /// Reflector `index`'s metallic-roughness texture for per-pixel roughness, if it has one.
+    pub fn floor_textures(&self, index: usize) -> Option<&glossy_reflect::FloorTextures> {
+        self.floor_textures.get(index)?.as_ref()
     }
 
     /// The scene's reflectors, in the scene's order.
@@ -1219,7 +1228,57 @@ fn upload_texture(
     queue: &wgpu::Queue,
     texture: &glossy_scene::Texture,
 ) -> wgpu::TextureView {
-    let mips = texture.mip_chain();
+    upload_texture_as(device, queue, texture, wgpu::TextureFormat::Rgba8UnormSrgb)
+}
+
+/// Every reflector's metallic-roughness texture where it has one that maps onto its plane
+/// ([`Scene::floor_texture_map`]; the CLI warns where it does not), uploaded as linear data and
+/// bound for glossy-reflect's per-pixel roughness.
+fn upload_floor_textures(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    scene: &Scene,
+    anisotropy: u16,
+) -> Result<Vec<Option<glossy_reflect::FloorTextures>>, RenderError> {
+    let mut floors = Vec::with_capacity(scene.reflectors.len());
+    for index in 0..scene.reflectors.len() {
+        let map = scene.floor_texture_map(index).ok().flatten();
+        let Some((map, texture)) = map.and_then(|m| Some((m, scene.textures.get(m.texture)?)))
+        else {
+            floors.push(None);
+            continue;
+        };
+        let view = upload_texture_as(device, queue, texture, wgpu::TextureFormat::Rgba8Unorm);
+        let sampler = create_sampler(device, &map.sampler, anisotropy);
+        let floor = glossy_reflect::FloorTextures::new(
+            device,
+            &glossy_reflect::FloorTexturesDescriptor {
+                label: &texture.name,
+                metallic_roughness: &view,
+                sampler: &sampler,
+                uv_from_world: map.uv_from_world,
+                roughness_range: map.roughness_range,
+            },
+        )
+        .map_err(|e| RenderError::Scene(format!("floor texture `{}`: {e}", texture.name)))?;
+        floors.push(Some(floor));
+    }
+    Ok(floors)
+}
+
+/// Uploads `texture` with its mip chain in `format`: sRGB colour (the chain averages linear
+/// light) or linear data (the chain averages the bytes).
+fn upload_texture_as(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &glossy_scene::Texture,
+    format: wgpu::TextureFormat,
+) -> wgpu::TextureView {
+    let mips = if format.is_srgb() {
+        texture.mip_chain()
+    } else {
+        texture.linear_mip_chain()
+    };
     let gpu = device.create_texture(&wgpu::TextureDescriptor {
         label: Some(&texture.name),
         size: wgpu::Extent3d {
@@ -1230,7 +1289,7 @@ fn upload_texture(
         mip_level_count: mips.len() as u32,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+        format,
         usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
     });

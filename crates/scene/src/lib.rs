@@ -12,6 +12,7 @@
 pub mod cathedral;
 mod error;
 pub mod floor;
+mod floor_material;
 pub mod gltf;
 mod light;
 mod limits;
@@ -23,6 +24,7 @@ mod scene;
 mod texture;
 
 pub use error::SceneError;
+pub use floor_material::{FloorTextureMap, MAX_UV_FIT_ERROR_TEXELS};
 pub use glam::{Mat4, Vec3};
 pub use light::{distance_attenuation, spot_attenuation, Light, LightError, LightKind, MAX_LIGHTS};
 pub use limits::{fit_to_limits, gpu_bytes, LimitError, SceneLimits};

@@ -52,6 +52,16 @@ impl Texture {
     /// A texture whose pixel buffer has the wrong size (see [`crate::Scene::validate`]) yields
     /// just level 0 as it is, rather than panicking.
     pub fn mip_chain(&self) -> Vec<MipLevel> {
+        self.chain(Encoding::Srgb)
+    }
+
+    /// [`Texture::mip_chain`] for data that is not colour (a metallic-roughness or normal
+    /// texture, whose bytes are linear values): every channel is averaged as it is stored.
+    pub fn linear_mip_chain(&self) -> Vec<MipLevel> {
+        self.chain(Encoding::Linear)
+    }
+
+    fn chain(&self, encoding: Encoding) -> Vec<MipLevel> {
         let mut levels = vec![MipLevel {
             width: self.width,
             height: self.height,
@@ -60,20 +70,30 @@ impl Texture {
         if self.width == 0 || self.height == 0 || self.rgba8.len() != self.expected_byte_len() {
             return levels;
         }
-        let decode = srgb_decode_table();
+        let decode = match encoding {
+            Encoding::Srgb => srgb_decode_table(),
+            Encoding::Linear => std::array::from_fn(|v| v as f32 / 255.0),
+        };
         while let Some(previous) = levels.last() {
             if previous.width == 1 && previous.height == 1 {
                 break;
             }
-            let next = downsample(previous, &decode);
+            let next = downsample(previous, &decode, encoding);
             levels.push(next);
         }
         levels
     }
 }
 
+/// How a texture's colour bytes encode their values.
+#[derive(Clone, Copy)]
+enum Encoding {
+    Srgb,
+    Linear,
+}
+
 /// Halves a level with a 2x2 box filter in linear light.
-fn downsample(source: &MipLevel, decode: &[f32; 256]) -> MipLevel {
+fn downsample(source: &MipLevel, decode: &[f32; 256], encoding: Encoding) -> MipLevel {
     let (sw, sh) = (source.width as usize, source.height as usize);
     let (dw, dh) = ((sw / 2).max(1), (sh / 2).max(1));
     let mut rgba8 = Vec::with_capacity(dw * dh * 4);
@@ -92,7 +112,10 @@ fn downsample(source: &MipLevel, decode: &[f32; 256]) -> MipLevel {
                 }
             }
             for &sum in &linear[..3] {
-                rgba8.push(linear_to_srgb8(sum * 0.25));
+                rgba8.push(match encoding {
+                    Encoding::Srgb => linear_to_srgb8(sum * 0.25),
+                    Encoding::Linear => unit_to_u8(sum * 0.25),
+                });
             }
             rgba8.push(unit_to_u8(linear[3] * 0.25));
         }

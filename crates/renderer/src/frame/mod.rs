@@ -558,6 +558,13 @@ fn prepare_reflections(
             }
             _ => settings,
         };
+        // The texture scales both factors, so it applies where both come from the file.
+        let floor_textures = match model {
+            ReflectionModel::Ggx(_) if options.scene_materials.textures() => {
+                inputs.scene.floor_textures(i)
+            }
+            _ => None,
+        };
         let frame_inputs = FrameInputs {
             camera: *inputs.camera,
             depth: DepthConvention::Standard,
@@ -566,7 +573,7 @@ fn prepare_reflections(
             model,
             clip_method: inputs.clip_method,
             environment: inputs.scene.environment().map(|e| &e.map),
-            floor_textures: None,
+            floor_textures,
             stencil_reference: chosen[k].stencil_reference,
             // The default transparent background: scenes are closed or their sky is not
             // reflected (the GGX model's environment term fills the holes).

@@ -167,6 +167,13 @@ pub struct SceneMaterials {
 }
 
 impl SceneMaterials {
+    /// Whether a floor's metallic-roughness texture applies: it scales both factors, so only
+    /// where both come from the file (`--roughness` or `--metallic` replace the material,
+    /// its texture included).
+    pub fn textures(self) -> bool {
+        self.roughness && self.metallic
+    }
+
     /// `settings` with the parts of `pbr` these switches select.
     pub fn apply(self, settings: &GgxMaterial, pbr: Option<glossy_scene::FloorPbr>) -> GgxMaterial {
         let mut settings = *settings;
