@@ -1,0 +1,269 @@
+//! Per-pixel roughness from the floor's glTF `metallicRoughnessTexture` (issue 23,
+//! docs/materials.md), through `glossy render` with the GGX model. Each test writes its own
+//! glTF: a 20 x 20 m floor at y = 0 whose UVs span it once (u = (x + 10) / 20), and a thin
+//! bright bar standing behind it, whose reflection is sharp on a smooth floor and spread on a
+//! rough one. Rendered at 128x96 with the floor's own colour off, so below the horizon only the
+//! reflection shows, on black.
+
+use glam::{Mat4, Vec3};
+use image::RgbaImage;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+mod common;
+use common::{errors, glossy, temp_dir};
+
+#[path = "../../scene/tests/support/gltf_doc.rs"]
+mod gltf_doc;
+use gltf_doc::{write_png, Doc};
+
+#[allow(dead_code)]
+#[path = "../../reflect/tests/support/golden.rs"]
+mod golden;
+
+const SIZE: (u32, u32) = (128, 96);
+const EYE: Vec3 = Vec3::new(0.0, 1.2, 6.0);
+const TARGET: Vec3 = Vec3::new(0.0, 0.0, 0.0);
+const FOV_DEG: f32 = 55.0;
+/// Texels of the floor texture across its 20 m (one per 0.3125 m).
+const TEXELS: u32 = 64;
+/// The rough stripe: texture columns 28..36, world x from -1.25 to 1.25 m.
+const STRIPE: std::ops::Range<u32> = 28..36;
+/// The smooth part's green byte and the factor: 51 / 255 * 0.625 = 0.125, a row of the lobe
+/// table; the stripe's 255 gives perceptual roughness 0.625 (GGX alpha 0.39).
+const SMOOTH_GREEN: u8 = 51;
+const ROUGHNESS_FACTOR: f32 = 0.625;
+
+/// The floor with `material`, and the bright bar behind it.
+fn scene(material: serde_json::Value, texture: Option<&str>) -> Doc {
+    let mut doc = Doc::default();
+    let mut pbr = material;
+    if let Some(uri) = texture {
+        let t = doc.texture(uri, None);
+        pbr["metallicRoughnessTexture"] = json!({"index": t});
+    }
+    let floor = doc.material(json!({ "pbrMetallicRoughness": pbr }));
+    doc.quad(
+        [
+            [-10.0, 0.0, 10.0],
+            [10.0, 0.0, 10.0],
+            [10.0, 0.0, -10.0],
+            [-10.0, 0.0, -10.0],
+        ],
+        [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
+        Some(floor),
+        json!({}),
+    );
+    let bar = doc.material(json!({
+        "pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.9, 0.6, 1.0]},
+    }));
+    doc.quad(
+        [
+            [-10.0, 0.6, -4.0],
+            [10.0, 0.6, -4.0],
+            [10.0, 0.8, -4.0],
+            [-10.0, 0.8, -4.0],
+        ],
+        [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
+        Some(bar),
+        json!({}),
+    );
+    doc
+}
+
+/// The smooth floor's factors with a texture whose green is `green(column)`.
+fn textured_floor(dir: &Path, name: &str, green: impl Fn(u32) -> u8) -> PathBuf {
+    let texels: Vec<[u8; 4]> = (0..TEXELS * TEXELS)
+        .map(|i| [0, green(i % TEXELS), 0, 255])
+        .collect();
+    write_png(&dir.join(format!("{name}.png")), TEXELS, TEXELS, &texels);
+    let doc = scene(
+        json!({"roughnessFactor": ROUGHNESS_FACTOR, "metallicFactor": 0.0}),
+        Some(&format!("{name}.png")),
+    );
+    doc.write(dir, name)
+}
+
+/// The floor with a constant roughness and no texture.
+fn constant_floor(dir: &Path, name: &str, perceptual_roughness: f32) -> PathBuf {
+    let doc = scene(
+        json!({"roughnessFactor": perceptual_roughness, "metallicFactor": 0.0}),
+        None,
+    );
+    doc.write(dir, name)
+}
+
+fn render(dir: &Path, scene: &Path) -> (RgbaImage, Vec<String>) {
+    let out = dir.join(format!(
+        "{}.out.png",
+        scene.file_stem().unwrap().to_string_lossy()
+    ));
+    let size = format!("{}x{}", SIZE.0, SIZE.1);
+    let eye = format!("{},{},{}", EYE.x, EYE.y, EYE.z);
+    let target = format!("{},{},{}", TARGET.x, TARGET.y, TARGET.z);
+    let fov = FOV_DEG.to_string();
+    let output = glossy(&[
+        "render",
+        "--environment",
+        "none",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--size",
+        &size,
+        "--floor-texture",
+        "off",
+        "--shading",
+        "unlit",
+        "--eye",
+        &eye,
+        "--target",
+        &target,
+        "--fov-deg",
+        &fov,
+    ]);
+    let lines = errors(&output);
+    assert!(output.status.success(), "{}: {lines:?}", scene.display());
+    (image::open(&out).unwrap().to_rgba8(), lines)
+}
+
+/// World x of the floor point under pixel `(column, row)`, if the pixel sees the floor in front
+/// of the bar's plane.
+fn floor_x(column: u32, row: u32) -> Option<f32> {
+    let aspect = SIZE.0 as f32 / SIZE.1 as f32;
+    let clip_from_world = Mat4::perspective_rh(FOV_DEG.to_radians(), aspect, 0.05, 500.0)
+        * Mat4::look_at_rh(EYE, TARGET, Vec3::Y);
+    let world_from_clip = clip_from_world.inverse();
+    let ndc_x = (column as f32 + 0.5) / SIZE.0 as f32 * 2.0 - 1.0;
+    let ndc_y = 1.0 - (row as f32 + 0.5) / SIZE.1 as f32 * 2.0;
+    let near = world_from_clip.project_point3(Vec3::new(ndc_x, ndc_y, 0.0));
+    let far = world_from_clip.project_point3(Vec3::new(ndc_x, ndc_y, 1.0));
+    let dir = (far - near).normalize();
+    if dir.y >= -1e-4 {
+        return None;
+    }
+    let p = near + dir * (-near.y / dir.y);
+    (p.z > -4.0).then_some(p.x)
+}
+
+/// Whether the pixel shows a reflection (the floor's own colour is off: black otherwise).
+fn lit(image: &RgbaImage, column: u32, row: u32) -> bool {
+    image.get_pixel(column, row).0[..3].iter().any(|&c| c > 16)
+}
+
+/// Largest channel difference between two pixels.
+fn difference(a: &RgbaImage, b: &RgbaImage, column: u32, row: u32) -> u8 {
+    let (p, q) = (a.get_pixel(column, row).0, b.get_pixel(column, row).0);
+    (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap_or(0)
+}
+
+/// Each texture input changes the floor where, and only where, the texture varies: a floor
+/// with one rough stripe equals the smooth floor of the same roughness away from the stripe
+/// (within 2 of 255: the lobe table's interpolation), and spreads the bar's reflection inside
+/// it. The margin beside the stripe is what its lobe reaches: the filter gathers the stripe's
+/// reflection over the rough lobe's footprint, which for these texels is up to ~0.6 m across.
+#[test]
+fn a_rough_stripe_changes_the_floor_where_and_only_where_it_lies() {
+    let dir = temp_dir("floor_material_stripe");
+    let striped = textured_floor(&dir, "striped", |column| {
+        if STRIPE.contains(&column) {
+            255
+        } else {
+            SMOOTH_GREEN
+        }
+    });
+    let smooth = constant_floor(&dir, "smooth", 0.125);
+    let (striped, lines) = render(&dir, &striped);
+    assert!(!lines.iter().any(|l| l.starts_with("warning:")), "{lines:?}");
+    let (smooth, _) = render(&dir, &smooth);
+    let texel_m = 20.0 / TEXELS as f32;
+    let stripe_x = [
+        -10.0 + STRIPE.start as f32 * texel_m,
+        -10.0 + STRIPE.end as f32 * texel_m,
+    ];
+    let (mut outside, mut inside_changed, mut inside) = (0u32, 0u32, 0u32);
+    let mut worst_outside = 0u8;
+    for row in 0..SIZE.1 {
+        for column in 0..SIZE.0 {
+            let Some(x) = floor_x(column, row) else {
+                continue;
+            };
+            let d = difference(&striped, &smooth, column, row);
+            if x < stripe_x[0] - 1.0 || x > stripe_x[1] + 1.0 {
+                outside += 1;
+                worst_outside = worst_outside.max(d);
+            } else if x > stripe_x[0] + 0.3 && x < stripe_x[1] - 0.3 && lit(&smooth, column, row)
+            {
+                inside += 1;
+                inside_changed += u32::from(d > 8);
+            }
+        }
+    }
+    assert!(outside > 1000 && inside > 20, "{outside} {inside}");
+    assert!(
+        worst_outside <= 2,
+        "away from the stripe the floor changed by {worst_outside}"
+    );
+    // The bar's sharp reflection spreads on the rough stripe: most of its pixels change.
+    assert!(
+        inside_changed * 2 >= inside,
+        "only {inside_changed} of {inside} stripe pixels changed"
+    );
+}
+
+/// A constant texture gives the image of the constant roughness it multiplies out to, within
+/// FLIP 0.002 (issue 23's target): the lobe table's rows against the exact table.
+#[test]
+fn a_constant_texture_equals_the_constant_roughness() {
+    let dir = temp_dir("floor_material_constant");
+    // Green 204 with the factor 0.625 is perceptual roughness 0.5, between no table rows'
+    // worth of error: 0.5 is row 8; and 0.3 (green 122.4, not a row) for the interpolation.
+    let mut worst = 0.0f32;
+    for (green, roughness) in [(204u8, 0.5f32), (122, 122.0 / 255.0 * ROUGHNESS_FACTOR)] {
+        let name = format!("constant-{green}");
+        let textured = textured_floor(&dir, &name, |_| green);
+        let plain = constant_floor(&dir, &format!("plain-{green}"), roughness);
+        let (textured, _) = render(&dir, &textured);
+        let (plain, _) = render(&dir, &plain);
+        let flip = golden::flip_mean(&plain, &textured);
+        worst = worst.max(flip);
+        assert!(flip <= 0.002, "green {green}: FLIP {flip}");
+    }
+    eprintln!("constant textures: FLIP at most {worst:.5}");
+}
+
+/// A floor texture that is missing gives one `warning:` line naming it, and the floor takes
+/// its factors: the image equals the untextured floor's.
+#[test]
+fn a_missing_floor_texture_warns_once_and_keeps_the_factors() {
+    let dir = temp_dir("floor_material_missing");
+    let doc = scene(
+        json!({"roughnessFactor": 0.5, "metallicFactor": 0.0}),
+        Some("no-such-texture.png"),
+    );
+    let missing = doc.write(&dir, "missing");
+    let (image, lines) = render(&dir, &missing);
+    let warnings: Vec<_> = lines
+        .iter()
+        .filter(|l| l.contains("metallicRoughnessTexture"))
+        .collect();
+    assert_eq!(warnings.len(), 1, "{lines:?}");
+    assert!(warnings[0].starts_with("warning:"), "{warnings:?}");
+    let (plain, _) = render(&dir, &constant_floor(&dir, "plain", 0.5));
+    assert_eq!(golden::flip_mean(&plain, &image), 0.0);
+
+    // An image that is not PNG or JPEG: the same.
+    std::fs::write(dir.join("garbage.png"), b"not an image").unwrap();
+    let doc = scene(
+        json!({"roughnessFactor": 0.5, "metallicFactor": 0.0}),
+        Some("garbage.png"),
+    );
+    let (image, lines) = render(&dir, &doc.write(&dir, "garbage"));
+    let warnings = lines
+        .iter()
+        .filter(|l| l.starts_with("warning:") && l.contains("metallicRoughnessTexture"))
+        .count();
+    assert_eq!(warnings, 1, "{lines:?}");
+    assert_eq!(golden::flip_mean(&plain, &image), 0.0);
+}
