@@ -1,7 +1,8 @@
 //! Per-pixel roughness from the floor's glTF `metallicRoughnessTexture` (issue 23,
 //! docs/materials.md), through `glossy render` with the GGX model. Each test writes its own
-//! glTF: a 20 x 20 m floor at y = 0 whose UVs span it once (u = (x + 10) / 20), and a thin
-//! bright bar standing behind it, whose reflection is sharp on a smooth floor and spread on a
+//! glTF: a 20 x 20 m floor at y = 0 whose UVs span it once (u = (x + 10) / 20), and a bright
+//! bar 1 m high floating behind it (tall enough to stay a few texels high in the quarter-resolution
+//! buffer of a rough floor), whose reflection is sharp on a smooth floor and spread on a
 //! rough one. Rendered at 128x96 with the floor's own colour off, so below the horizon only the
 //! reflection shows, on black.
 
@@ -59,10 +60,10 @@ fn scene(material: serde_json::Value, texture: Option<&str>) -> Doc {
     }));
     doc.quad(
         [
-            [-10.0, 0.6, -4.0],
-            [10.0, 0.6, -4.0],
-            [10.0, 0.8, -4.0],
-            [-10.0, 0.8, -4.0],
+            [-10.0, 0.5, -4.0],
+            [10.0, 0.5, -4.0],
+            [10.0, 1.5, -4.0],
+            [-10.0, 1.5, -4.0],
         ],
         [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
         Some(bar),
@@ -175,7 +176,10 @@ fn a_rough_stripe_changes_the_floor_where_and_only_where_it_lies() {
     });
     let smooth = constant_floor(&dir, "smooth", 0.125);
     let (striped, lines) = render(&dir, &striped);
-    assert!(!lines.iter().any(|l| l.starts_with("warning:")), "{lines:?}");
+    assert!(
+        !lines.iter().any(|l| l.starts_with("warning:")),
+        "{lines:?}"
+    );
     let (smooth, _) = render(&dir, &smooth);
     let texel_m = 20.0 / TEXELS as f32;
     let stripe_x = [
@@ -193,8 +197,7 @@ fn a_rough_stripe_changes_the_floor_where_and_only_where_it_lies() {
             if x < stripe_x[0] - 1.0 || x > stripe_x[1] + 1.0 {
                 outside += 1;
                 worst_outside = worst_outside.max(d);
-            } else if x > stripe_x[0] + 0.3 && x < stripe_x[1] - 0.3 && lit(&smooth, column, row)
-            {
+            } else if x > stripe_x[0] + 0.3 && x < stripe_x[1] - 0.3 && lit(&smooth, column, row) {
                 inside += 1;
                 inside_changed += u32::from(d > 8);
             }
@@ -226,6 +229,15 @@ fn a_constant_texture_equals_the_constant_roughness() {
         let plain = constant_floor(&dir, &format!("plain-{green}"), roughness);
         let (textured, _) = render(&dir, &textured);
         let (plain, _) = render(&dir, &plain);
+        // Not black against black: the rough floor shows the bar's reflection.
+        let lit_pixels = (0..SIZE.1)
+            .flat_map(|row| (0..SIZE.0).map(move |column| (column, row)))
+            .filter(|&(column, row)| floor_x(column, row).is_some() && lit(&plain, column, row))
+            .count();
+        assert!(
+            lit_pixels > 200,
+            "green {green}: {lit_pixels} lit floor pixels"
+        );
         let flip = golden::flip_mean(&plain, &textured);
         worst = worst.max(flip);
         assert!(flip <= 0.002, "green {green}: FLIP {flip}");

@@ -13,11 +13,12 @@
 use crate::{GgxMaterial, ReflectError};
 use glossy_optics::{GgxTable, GGX_THETA_BINS};
 
-/// Perceptual roughness values the lobe table holds, evenly from 0 to 1. A lobe's quantiles
-/// grow as alpha = roughness^2, so linear interpolation between rows 1/16 apart errs by at
-/// most (1/16)^2 / 4 = 0.001 in alpha, below a tenth of a texel of footprint at every
-/// footprint the table serves (docs/materials.md).
-pub const ROUGHNESS_ROWS: u32 = 17;
+/// Perceptual roughness values the lobe table holds, evenly from 0 to 1. Between two rows the
+/// filter interpolates linearly in alpha = roughness^2; with rows 1/32 apart the result is
+/// within 1 to 3% of a lobe sigma of the exact table at every incidence (measured at
+/// roughness 0.1, 0.3 and 0.6), the level of each table's own sampling error (about 1%,
+/// docs/ggx.md). 17 rows gave up to 50% at roughness 0.1 (docs/materials.md).
+pub const ROUGHNESS_ROWS: u32 = 33;
 /// vec4 texels per theta bin in a row of the lobe table (as in the uniform table of ggx.rs).
 const TEXELS_PER_BIN: u32 = 3;
 
@@ -53,6 +54,10 @@ pub struct FloorTexturesDescriptor<'a> {
     /// texture holds, in [0, 1]: the smoothest sizes the reflection buffer. `[0, 1]` when
     /// unknown, which sizes it for a mirror.
     pub roughness_range: [f32; 2],
+    /// The smallest and largest blue value (metalness before the factor), in [0, 1]; `[0, 1]`
+    /// when unknown. A texture constant in both channels is the constant material it
+    /// multiplies out to: the frame filters it exactly as that material, at no cost.
+    pub metallic_range: [f32; 2],
 }
 
 /// A GGX floor's metallic-roughness texture, bound for the filter (group 2 of
@@ -63,6 +68,7 @@ pub struct FloorTextures {
     pub(crate) bind_group: wgpu::BindGroup,
     uv_from_world: [[f32; 4]; 2],
     roughness_range: [f32; 2],
+    metallic_range: [f32; 2],
 }
 
 /// The layout of group 2 of `fs_textured`: the engine's texture and sampler.
@@ -141,13 +147,23 @@ impl FloorTextures {
                 range: "finite numbers".into(),
             });
         }
-        let [low, high] = descriptor.roughness_range;
-        if !(0.0..=1.0).contains(&low) || !(low..=1.0).contains(&high) {
-            return Err(ReflectError::OutOfRange {
-                field: "FloorTexturesDescriptor::roughness_range",
-                value: format!("{:?}", descriptor.roughness_range),
-                range: "[low, high] with 0 <= low <= high <= 1".into(),
-            });
+        for (field, [low, high]) in [
+            (
+                "FloorTexturesDescriptor::roughness_range",
+                descriptor.roughness_range,
+            ),
+            (
+                "FloorTexturesDescriptor::metallic_range",
+                descriptor.metallic_range,
+            ),
+        ] {
+            if !(0.0..=1.0).contains(&low) || !(low..=1.0).contains(&high) {
+                return Err(ReflectError::OutOfRange {
+                    field,
+                    value: format!("{:?}", [low, high]),
+                    range: "[low, high] with 0 <= low <= high <= 1".into(),
+                });
+            }
         }
         let layout = floor_textures_layout(device);
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -168,6 +184,19 @@ impl FloorTextures {
             bind_group,
             uv_from_world: descriptor.uv_from_world,
             roughness_range: descriptor.roughness_range,
+            metallic_range: descriptor.metallic_range,
+        })
+    }
+
+    /// The constant material a texture constant in both channels multiplies out to with
+    /// `material`'s factors; `None` where the texture varies.
+    pub fn constant_material(&self, material: &GgxMaterial) -> Option<GgxMaterial> {
+        let [r_low, r_high] = self.roughness_range;
+        let [m_low, m_high] = self.metallic_range;
+        (r_low == r_high && m_low == m_high).then(|| GgxMaterial {
+            alpha: material.alpha * r_low * r_low,
+            metallic: material.metallic * m_low,
+            ..*material
         })
     }
 

@@ -424,7 +424,17 @@ impl ReflectionFrame {
         reflector: &GlossyReflector,
         inputs: &FrameInputs<'_>,
     ) -> Result<PreparedFrame, ReflectError> {
-        let model = inputs.model;
+        // A constant texture is the constant material it multiplies out to; per-pixel
+        // roughness only where the floor is rough at all (alpha 0 is every texel's factor).
+        let (model, textures) = match (inputs.model, inputs.floor_textures) {
+            (ReflectionModel::Ggx(ggx), Some(t)) if ggx.alpha > 0.0 && !ggx.debug_footprint => {
+                match t.constant_material(&ggx) {
+                    Some(constant) => (ReflectionModel::Ggx(constant), None),
+                    None => (inputs.model, Some(t)),
+                }
+            }
+            (model, _) => (model, None),
+        };
         model.validate()?;
         if let FloorMask::Stencil(mask) = reflector.descriptor.floor_mask {
             let reference = inputs.stencil_reference;
@@ -443,14 +453,6 @@ impl ReflectionFrame {
         }
         let plane = inputs.plane.validated()?;
         let view = ReflectedView::new(&inputs.camera, &plane, inputs.clip_method)?;
-        // Per-pixel roughness only where the floor is rough at all: alpha 0 is the factor of
-        // every texel, a sharp mirror.
-        let textures = match &model {
-            ReflectionModel::Ggx(ggx) if ggx.alpha > 0.0 && !ggx.debug_footprint => {
-                inputs.floor_textures
-            }
-            _ => None,
-        };
         let size = match (&model, textures) {
             (ReflectionModel::Ggx(ggx), Some(t)) => {
                 // The smoothest texel sizes the buffer, as a floor of that alpha would.

@@ -564,11 +564,16 @@ fn lobe_row_rough(theta: f32, roughness: f32) -> LobeRow {
     let i0 = min(u32(floor(f)), THETA_BINS - 1u);
     let i1 = min(i0 + 1u, THETA_BINS - 1u);
     let t = f - f32(i0);
-    let last = u32(floor_material.params.z);
-    let g = clamp(roughness, 0.0, 1.0) * floor_material.params.z;
-    let j0 = min(u32(floor(g)), last);
+    // Rows are even in roughness; between two, the weight is linear in alpha = roughness^2,
+    // in which a lobe's angles grow linearly while it is narrow (docs/materials.md).
+    let rows = floor_material.params.z;
+    let r = clamp(roughness, 0.0, 1.0);
+    let last = u32(rows);
+    let j0 = min(u32(floor(r * rows)), last);
     let j1 = min(j0 + 1u, last);
-    let s = g - f32(j0);
+    let r0 = f32(j0) / rows;
+    let r1 = f32(j1) / rows;
+    let s = select(0.0, clamp((r * r - r0 * r0) / max(r1 * r1 - r0 * r0, 1e-12), 0.0, 1.0), j1 > j0);
     var v: array<vec4<f32>, 3>;
     for (var k = 0u; k < ROW_VEC4S; k++) {
         let low = mix(table_texel(j0, i0, k), table_texel(j0, i1, k), t);
@@ -591,15 +596,33 @@ fn floor_texture_uv(uv: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(dot(floor_material.uv_from_world_u, p), dot(floor_material.uv_from_world_v, p));
 }
 
+// Most fetches of the floor texture per texel along the major axis of its footprint.
+const MATERIAL_TAPS: u32 = 4u;
+
 // (perceptual roughness, metalness) of the floor under the texel at `frag`: the texture's mean
-// over the texel's footprint on the floor (the gradients are the coordinates' change to the
-// neighbouring texels, exact for a plane), times the factors.
+// over the texel's footprint on the floor, times the factors. The footprint is the coordinates'
+// change to the neighbouring texels (exact for a plane); towards the horizon it is long and
+// thin, so the mean is taken anisotropically here, by up to MATERIAL_TAPS fetches along its
+// major axis at the minor axis's level, rather than left to the sampler (whose anisotropy
+// is 1 on drivers where 8x hangs, and which would then blur a texel's roughness over its
+// footprint's long side: a rough stripe's roughness bleeding sideways near the horizon).
 fn floor_material_at(frag: vec2<f32>) -> vec2<f32> {
     let texel = u.target_size.zw;
     let uv = floor_texture_uv(frag * texel);
     let ddx = floor_texture_uv((frag + vec2<f32>(1.0, 0.0)) * texel) - uv;
     let ddy = floor_texture_uv((frag + vec2<f32>(0.0, 1.0)) * texel) - uv;
-    let s = textureSampleGrad(floor_metallic_roughness, floor_sampler, uv, ddx, ddy);
+    let lx = length(ddx);
+    let ly = length(ddy);
+    let major = select(ddy, ddx, lx >= ly);
+    let minor = select(ddx, ddy, lx >= ly);
+    let taps = u32(clamp(ceil(length(major) / max(length(minor), 1e-12)), 1.0, f32(MATERIAL_TAPS)));
+    let step = major / f32(taps);
+    var sum = vec4<f32>(0.0);
+    for (var k = 0u; k < taps; k++) {
+        let offset = (f32(k) + 0.5) / f32(taps) - 0.5;
+        sum += textureSampleGrad(floor_metallic_roughness, floor_sampler, uv + major * offset, step, minor);
+    }
+    let s = sum / f32(taps);
     return clamp(vec2<f32>(s.g, s.b) * floor_material.params.xy, vec2<f32>(0.0), vec2<f32>(1.0));
 }
 

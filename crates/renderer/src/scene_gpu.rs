@@ -1258,6 +1258,7 @@ fn upload_floor_textures(
                 sampler: &sampler,
                 uv_from_world: map.uv_from_world,
                 roughness_range: map.roughness_range,
+                metallic_range: map.metallic_range,
             },
         )
         .map_err(|e| RenderError::Scene(format!("floor texture `{}`: {e}", texture.name)))?;

@@ -19,6 +19,8 @@ pub struct FloorTextureMap {
     pub uv_from_world: [[f32; 4]; 2],
     /// The smallest and largest green value of the texture, in [0, 1].
     pub roughness_range: [f32; 2],
+    /// The smallest and largest blue value (metalness), in [0, 1].
+    pub metallic_range: [f32; 2],
 }
 
 /// Largest error of the affine fit at a vertex, in texels of the texture's larger side: within
@@ -65,7 +67,8 @@ impl Scene {
             texture: binding.texture,
             sampler: binding.sampler,
             uv_from_world: rows,
-            roughness_range: green_range(&texture.rgba8),
+            roughness_range: channel_range(&texture.rgba8, 1),
+            metallic_range: channel_range(&texture.rgba8, 2),
         }))
     }
 }
@@ -131,9 +134,9 @@ fn max_error(points: &[(Vec3, [f32; 2])], rows: &[[f32; 4]; 2]) -> f32 {
         .fold(0.0, f32::max)
 }
 
-/// The smallest and largest green byte of RGBA8 texels, in [0, 1] ([0, 1] when empty).
-fn green_range(rgba8: &[u8]) -> [f32; 2] {
-    let greens = rgba8.chunks_exact(4).map(|t| t[1]);
+/// The smallest and largest byte of `channel` of RGBA8 texels, in [0, 1] ([0, 1] when empty).
+fn channel_range(rgba8: &[u8], channel: usize) -> [f32; 2] {
+    let greens = rgba8.chunks_exact(4).map(|t| t[channel]);
     match (greens.clone().min(), greens.max()) {
         (Some(low), Some(high)) => [f32::from(low) / 255.0, f32::from(high) / 255.0],
         _ => [0.0, 1.0],
@@ -172,8 +175,10 @@ mod tests {
     }
 
     #[test]
-    fn the_green_range_is_the_roughness_range() {
-        assert_eq!(green_range(&[0, 51, 0, 255, 9, 204, 9, 255]), [0.2, 0.8]);
-        assert_eq!(green_range(&[]), [0.0, 1.0]);
+    fn the_green_and_blue_ranges_are_roughness_and_metalness() {
+        let texels = [0, 51, 0, 255, 9, 204, 255, 255];
+        assert_eq!(channel_range(&texels, 1), [0.2, 0.8]);
+        assert_eq!(channel_range(&texels, 2), [0.0, 1.0]);
+        assert_eq!(channel_range(&[], 1), [0.0, 1.0]);
     }
 }
