@@ -253,6 +253,7 @@ pub fn write_export(
                 "perceptual_roughness": p.perceptual_roughness,
                 "metallic": p.metallic,
                 "base_color": p.base_color,
+                "metallic_roughness_texture": floor_texture_json(scene, &texture_files),
             })),
         })
     });
@@ -335,8 +336,44 @@ fn sampler_json(s: &Sampler) -> serde_json::Value {
 /// The emissive texture's UV transform relative to the exported (already base-transformed)
 /// UVs: `emissive_uv * base_color_uv^-1`; `None` when it is the identity or the base
 /// transform cannot be inverted (a zero scale).
+/// The floor's metallic-roughness texture as the reference needs it: its file, and its UV
+/// transform relative to the PLY's UVs (which carry the base colour's); `null` without one, or
+/// where its UVs are not affine in the plane (glossy then uses the factors too).
+fn floor_texture_json(scene: &Scene, texture_files: &[String]) -> serde_json::Value {
+    let Ok(Some(map)) = scene.floor_texture_map(0) else {
+        return serde_json::Value::Null;
+    };
+    let Some(material) = scene
+        .reflector_mesh()
+        .and_then(|m| scene.materials.get(m.material))
+    else {
+        return serde_json::Value::Null;
+    };
+    let binding = material.metallic_roughness.and_then(|p| p.texture);
+    let relative = binding.and_then(|b| uv_relative(material.base_color_uv, b.uv));
+    json!({
+        "file": texture_files.get(map.texture),
+        "uv_transform": relative.map(|t| t.rows),
+        "roughness_range": map.roughness_range,
+        "metallic_range": map.metallic_range,
+    })
+}
+
 fn emissive_uv_relative(m: &Material) -> Option<UvTransform> {
-    let [[a, b, c], [d, e, f]] = m.base_color_uv.rows;
+    let relative = uv_relative(m.base_color_uv, m.emissive_uv)?;
+    let identity = relative
+        .rows
+        .iter()
+        .flatten()
+        .zip(UvTransform::IDENTITY.rows.iter().flatten())
+        .all(|(x, y)| (x - y).abs() < 1e-6);
+    (!identity).then_some(relative)
+}
+
+/// `other` after the inverse of `base`: the map from UVs that carry `base` to `other`'s
+/// coordinates; `None` where `base` is singular.
+fn uv_relative(base: UvTransform, other: UvTransform) -> Option<UvTransform> {
+    let [[a, b, c], [d, e, f]] = base.rows;
     let det = a * e - b * d;
     if det.abs() < 1e-12 {
         return None;
@@ -346,8 +383,8 @@ fn emissive_uv_relative(m: &Material) -> Option<UvTransform> {
         [e / det, -b / det, (b * f - c * e) / det],
         [-d / det, a / det, (c * d - a * f) / det],
     ];
-    let [[p, q, r], [s, t, u]] = m.emissive_uv.rows;
-    let relative = UvTransform {
+    let [[p, q, r], [s, t, u]] = other.rows;
+    Some(UvTransform {
         rows: [
             [
                 p * inv[0][0] + q * inv[1][0],
@@ -360,14 +397,7 @@ fn emissive_uv_relative(m: &Material) -> Option<UvTransform> {
                 s * inv[0][2] + t * inv[1][2] + u,
             ],
         ],
-    };
-    let identity = relative
-        .rows
-        .iter()
-        .flatten()
-        .zip(UvTransform::IDENTITY.rows.iter().flatten())
-        .all(|(x, y)| (x - y).abs() < 1e-6);
-    (!identity).then_some(relative)
+    })
 }
 
 /// A mesh as binary little-endian PLY: `x y z nx ny nz u v` floats per vertex (with `uv`, the

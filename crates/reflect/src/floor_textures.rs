@@ -338,10 +338,10 @@ mod tests {
         let row = GGX_THETA_BINS * TEXELS_PER_BIN as usize;
         assert_eq!(texels.len(), row * ROUGHNESS_ROWS as usize);
         // Row 0 is the mirror: no spread. The spread grows with roughness up to alpha 0.25
-        // (row 8); rougher lobes saturate, clipped by the horizon.
+        // (row 16, roughness 0.5); rougher lobes saturate, clipped by the horizon.
         let along_sigma = |j: usize| texels[j * row + 2][3];
         assert_eq!(along_sigma(0), 0.0);
-        for j in 1..=8 {
+        for j in 1..=16 {
             assert!(along_sigma(j) > along_sigma(j - 1), "row {j}");
         }
         // A middle row equals the uniform table of its alpha.
