@@ -2,7 +2,7 @@
 `metallicRoughnessTexture` against a Mitsuba reference with the same texture.
 
     python -m glossy_validation.materials --glossy BIN --scene FILE.gltf --out DIR
-        [--eye X,Y,Z --target X,Y,Z] [--quick] [--spp N] [--cache DIR]
+        [--eye X,Y,Z --target X,Y,Z] [--quick] [--spp N] [--cache DIR] [--check]
 
 The reference's floor is exact for a texture of two roughness values (tiles and grout, as
 `scripts/make-floor-gltf` writes): Mitsuba's `blendbsdf` of two GGX dielectrics over a perfect
@@ -130,6 +130,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="300x240, 24 spp (full: 640x512, 64 spp)")
     ap.add_argument("--spp", type=int)
     ap.add_argument("--cache", type=Path)
+    ap.add_argument("--check", action="store_true",
+                    help="exit 1 unless the textured floor is nearer the reference (floor FLIP) than its mean "
+                         "roughness as one constant (CI's check: the texture must help)")
     ap.add_argument("--environment", default=None, help="glossy's --environment (default: glossy's, studio for glTF files)")
     args = ap.parse_args(cli.join_coordinate_values(sys.argv[1:] if argv is None else argv))
     if (args.eye is None) != (args.target is None):
@@ -203,6 +206,13 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(f"| {c['ours']} {' '.join(c['flags'])} | {c['flip_floor']:.4f} | {noise + FLIP_MARGIN:.4f} | {thirds} | {'yes' if c['met'] else 'no'} |")
     (out / "materials.md").write_text("\n".join(lines) + "\n")
     log(f"wrote {out / 'materials.md'}")
+    if args.check:
+        textured, constant = (c["flip_floor"] for c in cases)
+        if not textured < constant:
+            print(f"materials check: the textured floor's FLIP {textured:.4f} is not below the constant "
+                  f"roughness's {constant:.4f}", file=sys.stderr)
+            return 1
+        print(f"materials check: textured floor FLIP {textured:.4f} < constant {constant:.4f}")
     return 0
 
 
