@@ -347,7 +347,7 @@ mod tests {
         // A middle row equals the uniform table of its alpha.
         let table = GgxTable::compute(0.25, 1.5).expect("table");
         assert_eq!(
-            &texels[8 * row..9 * row],
+            &texels[16 * row..17 * row],
             &crate::ggx::pack_rows(&table)[..]
         );
     }

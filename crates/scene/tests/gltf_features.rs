@@ -202,13 +202,22 @@ fn what_is_unsupported_is_named_in_one_warning() {
     for what in [
         "normal textures",
         "occlusion textures",
-        "metallic-roughness textures",
         "doubleSided",
         "KHR_materials_clearcoat",
         "EXT_foo",
     ] {
         assert!(unsupported[0].contains(what), "{what}: {}", unsupported[0]);
     }
+    // The metallic-roughness texture is read (a floor's reflection uses it, docs/materials.md).
+    assert!(
+        !unsupported[0].contains("metallic-roughness"),
+        "{}",
+        unsupported[0]
+    );
+    let pbr = loaded.scene.materials[0]
+        .metallic_roughness
+        .expect("factors");
+    assert!(pbr.texture.is_some(), "{pbr:?}");
 }
 
 /// The reflector's glTF PBR factors: a file's own floor gives its material's roughness,
