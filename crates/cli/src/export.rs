@@ -343,6 +343,9 @@ fn floor_texture_json(scene: &Scene, texture_files: &[String]) -> serde_json::Va
     let Ok(Some(map)) = scene.floor_texture_map(0) else {
         return serde_json::Value::Null;
     };
+    let Some(mapped) = map.metallic_roughness else {
+        return serde_json::Value::Null;
+    };
     let Some(material) = scene
         .reflector_mesh()
         .and_then(|m| scene.materials.get(m.material))
@@ -352,7 +355,7 @@ fn floor_texture_json(scene: &Scene, texture_files: &[String]) -> serde_json::Va
     let binding = material.metallic_roughness.and_then(|p| p.texture);
     let relative = binding.and_then(|b| uv_relative(material.base_color_uv, b.uv));
     json!({
-        "file": texture_files.get(map.texture),
+        "file": texture_files.get(mapped.texture),
         "uv_transform": relative.map(|t| t.rows),
         "roughness_range": map.roughness_range,
         "metallic_range": map.metallic_range,

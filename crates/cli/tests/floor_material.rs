@@ -6,7 +6,7 @@
 //! rough one. Rendered at 128x96 with the floor's own colour off, so below the horizon only the
 //! reflection shows, on black.
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 use image::RgbaImage;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -278,4 +278,154 @@ fn a_missing_floor_texture_warns_once_and_keeps_the_factors() {
         .count();
     assert_eq!(warnings, 1, "{lines:?}");
     assert_eq!(golden::flip_mean(&plain, &image), 0.0);
+}
+
+/// The floor with a constant normal map of texel `rgb` (no metallic-roughness texture), GGX
+/// alpha 0.0025 (a sharp mirror, at full resolution), and a small marker standing behind it.
+fn normal_mapped_floor(dir: &Path, name: &str, rgb: Option<[u8; 3]>) -> PathBuf {
+    let mut doc = Doc::default();
+    let mut material =
+        json!({"pbrMetallicRoughness": {"roughnessFactor": 0.05, "metallicFactor": 0.0}});
+    if let Some([r, g, b]) = rgb {
+        write_png(
+            &dir.join(format!("{name}.png")),
+            4,
+            4,
+            &[[r, g, b, 255]; 16],
+        );
+        let t = doc.texture(&format!("{name}.png"), None);
+        material["normalTexture"] = json!({"index": t});
+    }
+    let floor = doc.material(material);
+    doc.quad(
+        [
+            [-10.0, 0.0, 10.0],
+            [10.0, 0.0, 10.0],
+            [10.0, 0.0, -10.0],
+            [-10.0, 0.0, -10.0],
+        ],
+        [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
+        Some(floor),
+        json!({}),
+    );
+    let marker =
+        doc.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.1, 0.1, 1.0]}}));
+    let (x, y, z) = (MARKER_X, MARKER_Y, MARKER_Z);
+    doc.quad(
+        [
+            [x[0], y[0], z],
+            [x[1], y[0], z],
+            [x[1], y[1], z],
+            [x[0], y[1], z],
+        ],
+        [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
+        Some(marker),
+        json!({}),
+    );
+    doc.write(dir, name)
+}
+
+const MARKER_X: [f32; 2] = [-0.3, 0.3];
+const MARKER_Y: [f32; 2] = [0.3, 0.9];
+const MARKER_Z: f32 = -4.0;
+
+/// The eye ray through the centre of pixel `(column, row)`: its origin and unit direction.
+fn eye_ray(column: u32, row: u32) -> (Vec3, Vec3) {
+    let aspect = SIZE.0 as f32 / SIZE.1 as f32;
+    let clip_from_world = Mat4::perspective_rh(FOV_DEG.to_radians(), aspect, 0.05, 500.0)
+        * Mat4::look_at_rh(EYE, TARGET, Vec3::Y);
+    let world_from_clip = clip_from_world.inverse();
+    let ndc_x = (column as f32 + 0.5) / SIZE.0 as f32 * 2.0 - 1.0;
+    let ndc_y = 1.0 - (row as f32 + 0.5) / SIZE.1 as f32 * 2.0;
+    let near = world_from_clip.project_point3(Vec3::new(ndc_x, ndc_y, 0.0));
+    let far = world_from_clip.project_point3(Vec3::new(ndc_x, ndc_y, 1.0));
+    (near, (far - near).normalize())
+}
+
+/// Mean (column, row) of the floor pixels whose ray, reflected about `normal`, meets the
+/// marker.
+fn predicted_centre(normal: Vec3) -> Vec2 {
+    let (mut sum, mut count) = (Vec2::ZERO, 0u32);
+    for row in 0..SIZE.1 {
+        for column in 0..SIZE.0 {
+            let (origin, dir) = eye_ray(column, row);
+            if dir.y >= -1e-4 {
+                continue;
+            }
+            let p = origin + dir * (-origin.y / dir.y);
+            if p.z < MARKER_Z {
+                continue;
+            }
+            let r = dir - 2.0 * dir.dot(normal) * normal;
+            if r.z >= -1e-4 {
+                continue;
+            }
+            let q = p + r * ((MARKER_Z - p.z) / r.z);
+            if (MARKER_X[0]..MARKER_X[1]).contains(&q.x)
+                && (MARKER_Y[0]..MARKER_Y[1]).contains(&q.y)
+            {
+                sum += Vec2::new(column as f32, row as f32);
+                count += 1;
+            }
+        }
+    }
+    assert!(
+        count > 10,
+        "the marker's predicted reflection has {count} pixels"
+    );
+    sum / count as f32
+}
+
+/// Mean (column, row) of the reflection's marker-red pixels below the horizon.
+fn measured_centre(image: &RgbaImage) -> Vec2 {
+    let (mut sum, mut count) = (Vec2::ZERO, 0u32);
+    for row in 0..SIZE.1 {
+        for column in 0..SIZE.0 {
+            let (origin, dir) = eye_ray(column, row);
+            let on_floor = dir.y < -1e-4 && (origin + dir * (-origin.y / dir.y)).z > MARKER_Z;
+            let [r, g, b, _] = image.get_pixel(column, row).0;
+            if on_floor && r > 24 && u16::from(g) + u16::from(b) < u16::from(r) {
+                sum += Vec2::new(column as f32, row as f32);
+                count += 1;
+            }
+        }
+    }
+    assert!(count > 10, "the marker's reflection has {count} pixels");
+    sum / count as f32
+}
+
+/// A normal map tilted by a known angle moves a marker's reflection to where the geometry
+/// says, within 2 px: a constant map tilting the normal 4 degrees towards the texture's +Y
+/// (world -z here, away from the eye) turns every reflected ray, and the marker's reflection
+/// moves towards the eye by several pixels.
+#[test]
+fn a_tilted_normal_map_moves_the_reflection_where_the_geometry_says() {
+    let dir = temp_dir("floor_material_normal");
+    let tilt = 4.0f32.to_radians();
+    let encode = |v: f32| ((v * 0.5 + 0.5) * 255.0).round() as u8;
+    let rgb = [128, encode(tilt.sin()), encode(tilt.cos())];
+    // What the shader decodes: the quantised texel, in the frame T = +x (u grows with x),
+    // B = N x T = -z, N = +y.
+    let decoded = rgb.map(|c| f32::from(c) / 255.0 * 2.0 - 1.0);
+    let normal = Vec3::new(decoded[0], decoded[2], -decoded[1]).normalize();
+    let (tilted, _) = render(&dir, &normal_mapped_floor(&dir, "tilted", Some(rgb)));
+    let (plain, _) = render(&dir, &normal_mapped_floor(&dir, "plain", None));
+    let flat_expected = predicted_centre(Vec3::Y);
+    let tilted_expected = predicted_centre(normal);
+    let (flat_seen, tilted_seen) = (measured_centre(&plain), measured_centre(&tilted));
+    eprintln!(
+        "marker reflection (column, row): flat {flat_seen:.2} (geometry {flat_expected:.2}), tilted {tilted_seen:.2} (geometry {tilted_expected:.2})"
+    );
+    assert!(
+        tilted_expected.distance(flat_expected) > 4.0,
+        "the tilt moves too little to test"
+    );
+    assert!(
+        flat_seen.distance(flat_expected) <= 2.0,
+        "flat: {flat_seen} against {flat_expected}"
+    );
+    assert!(
+        tilted_seen.distance(tilted_expected) <= 2.0,
+        "tilted: seen at {tilted_seen:.2}, the geometry says {tilted_expected:.2}"
+    );
 }

@@ -31,8 +31,13 @@ pub(crate) struct FloorMaterialUniforms {
     uv_from_world_v: [f32; 4],
     /// Perceptual roughness factor, metallic factor, table rows - 1, unused.
     params: [f32; 4],
+    /// Rows of the affine map from a world point to the normal map's (u, v).
+    normal_uv_from_world_u: [f32; 4],
+    normal_uv_from_world_v: [f32; 4],
+    /// The normal map's scale (glTF `normalTexture.scale`), unused x3.
+    normal_params: [f32; 4],
 }
-const _: () = assert!(size_of::<FloorMaterialUniforms>() == 48);
+const _: () = assert!(size_of::<FloorMaterialUniforms>() == 96);
 
 /// What [`FloorTextures::new`] binds.
 #[derive(Clone, Copy, Debug)]
@@ -55,9 +60,28 @@ pub struct FloorTexturesDescriptor<'a> {
     /// unknown, which sizes it for a mirror.
     pub roughness_range: [f32; 2],
     /// The smallest and largest blue value (metalness before the factor), in [0, 1]; `[0, 1]`
-    /// when unknown. A texture constant in both channels is the constant material it
-    /// multiplies out to: the frame filters it exactly as that material, at no cost.
+    /// when unknown. A texture constant in both channels (and no normal map) is the constant
+    /// material it multiplies out to: the frame filters it exactly as that material, at no cost.
     pub metallic_range: [f32; 2],
+    /// The floor's normal map, if it has one: the reflected direction of each texel follows
+    /// the perturbed normal.
+    pub normal: Option<FloorNormalMap<'a>>,
+}
+
+/// A floor's tangent-space normal map (glTF's `normalTexture`: +X along the texture's u, +Y
+/// along the normal crossed with it, as the Khronos sample viewer builds the frame without
+/// tangents), for [`FloorTexturesDescriptor::normal`].
+#[derive(Clone, Copy, Debug)]
+pub struct FloorNormalMap<'a> {
+    /// A linear 2D texture, RGB = normal * 0.5 + 0.5, with mips.
+    pub view: &'a wgpu::TextureView,
+    /// How it is sampled.
+    pub sampler: &'a wgpu::Sampler,
+    /// The affine map from a world point on the reflector to its coordinates (as
+    /// [`FloorTexturesDescriptor::uv_from_world`]).
+    pub uv_from_world: [[f32; 4]; 2],
+    /// glTF's `scale` of the normal's X and Y.
+    pub scale: f32,
 }
 
 /// A GGX floor's metallic-roughness texture, bound for the filter (group 2 of
@@ -69,6 +93,8 @@ pub struct FloorTextures {
     uv_from_world: [[f32; 4]; 2],
     roughness_range: [f32; 2],
     metallic_range: [f32; 2],
+    /// The normal map's map and scale, if there is one.
+    normal: Option<([[f32; 4]; 2], f32)>,
 }
 
 /// The layout of group 2 of `fs_textured`: the engine's texture and sampler.
@@ -93,8 +119,51 @@ pub(crate) fn floor_textures_layout(device: &wgpu::Device) -> wgpu::BindGroupLay
                 ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                 count: None,
             },
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: fragment,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 3,
+                visibility: fragment,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
         ],
     })
+}
+
+/// A flat normal map (one texel pointing along the normal) and its sampler: what group 2
+/// binds for a floor without one (its pipelines never read it).
+fn flat_normal_map(device: &wgpu::Device) -> (wgpu::TextureView, wgpu::Sampler) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("glossy flat normal map"),
+        size: wgpu::Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8Unorm,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("glossy flat normal map"),
+        ..Default::default()
+    });
+    (
+        texture.create_view(&wgpu::TextureViewDescriptor::default()),
+        sampler,
+    )
 }
 
 /// The layout of group 3 of `fs_textured`: the frame's uniform and lobe table.
@@ -135,10 +204,18 @@ impl FloorTextures {
         device: &wgpu::Device,
         descriptor: &FloorTexturesDescriptor<'_>,
     ) -> Result<Self, ReflectError> {
-        if !descriptor
-            .uv_from_world
-            .iter()
-            .flatten()
+        let normal_map = descriptor.normal.map(|n| n.uv_from_world);
+        let maps = std::iter::once(descriptor.uv_from_world).chain(normal_map);
+        let scale = descriptor.normal.map_or(1.0, |n| n.scale);
+        if !scale.is_finite() {
+            return Err(ReflectError::OutOfRange {
+                field: "FloorNormalMap::scale",
+                value: scale.to_string(),
+                range: "finite numbers".into(),
+            });
+        }
+        if !maps
+            .flat_map(|m| m.into_iter().flatten())
             .all(|v| v.is_finite())
         {
             return Err(ReflectError::OutOfRange {
@@ -166,6 +243,12 @@ impl FloorTextures {
             }
         }
         let layout = floor_textures_layout(device);
+        let flat = descriptor.normal.is_none().then(|| flat_normal_map(device));
+        let (normal_view, normal_sampler) = match (&descriptor.normal, &flat) {
+            (Some(n), _) => (n.view, n.sampler),
+            (None, Some((view, sampler))) => (view, sampler),
+            (None, None) => unreachable!("a flat map is made where there is no normal map"),
+        };
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(descriptor.label),
             layout: &layout,
@@ -178,6 +261,14 @@ impl FloorTextures {
                     binding: 1,
                     resource: wgpu::BindingResource::Sampler(descriptor.sampler),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(normal_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(normal_sampler),
+                },
             ],
         });
         Ok(Self {
@@ -185,7 +276,13 @@ impl FloorTextures {
             uv_from_world: descriptor.uv_from_world,
             roughness_range: descriptor.roughness_range,
             metallic_range: descriptor.metallic_range,
+            normal: descriptor.normal.map(|n| (n.uv_from_world, n.scale)),
         })
+    }
+
+    /// Whether the floor has a normal map (its filter runs the `NORMAL_MAP` pipelines).
+    pub fn has_normal_map(&self) -> bool {
+        self.normal.is_some()
     }
 
     /// The constant material a texture constant in both channels multiplies out to with
@@ -193,7 +290,8 @@ impl FloorTextures {
     pub fn constant_material(&self, material: &GgxMaterial) -> Option<GgxMaterial> {
         let [r_low, r_high] = self.roughness_range;
         let [m_low, m_high] = self.metallic_range;
-        (r_low == r_high && m_low == m_high).then(|| GgxMaterial {
+        let constant = r_low == r_high && m_low == m_high && self.normal.is_none();
+        constant.then(|| GgxMaterial {
             alpha: material.alpha * r_low * r_low,
             metallic: material.metallic * m_low,
             ..*material
@@ -290,6 +388,7 @@ impl RoughnessTable {
             self.ior_key = Some(material.ior.to_bits());
         }
         let [u_row, v_row] = textures.uv_from_world;
+        let ([normal_u, normal_v], scale) = textures.normal.unwrap_or(([[0.0; 4]; 2], 0.0));
         let uniforms = FloorMaterialUniforms {
             uv_from_world_u: u_row,
             uv_from_world_v: v_row,
@@ -299,6 +398,9 @@ impl RoughnessTable {
                 (ROUGHNESS_ROWS - 1) as f32,
                 0.0,
             ],
+            normal_uv_from_world_u: normal_u,
+            normal_uv_from_world_v: normal_v,
+            normal_params: [scale, 0.0, 0.0, 0.0],
         };
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
         Ok(table_ms)
@@ -328,7 +430,14 @@ mod tests {
             FloorMaterialUniforms,
             crate::shaders::GGX_FILTER,
             "FloorMaterialUniforms",
-            [uv_from_world_u, uv_from_world_v, params]
+            [
+                uv_from_world_u,
+                uv_from_world_v,
+                params,
+                normal_uv_from_world_u,
+                normal_uv_from_world_v,
+                normal_params
+            ]
         );
     }
 

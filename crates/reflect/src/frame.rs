@@ -233,8 +233,9 @@ pub struct ReflectionFrame {
     pub(crate) background: wgpu::Color,
     /// The environment's bind group of the last prepare, if it had one.
     pub(crate) environment: Option<wgpu::BindGroup>,
-    /// The floor textures' bind group of the last prepare, if it filtered with them.
-    pub(crate) floor_textures: Option<wgpu::BindGroup>,
+    /// The floor textures' bind group of the last prepare, if it filtered with them, and
+    /// whether they hold a normal map.
+    pub(crate) floor_textures: Option<(wgpu::BindGroup, crate::ggx::FloorTexturing)>,
     pub(crate) stats: FrameStats,
     placement: Option<AttenuationPlacement>,
     pub(crate) ggx: GgxFrame,
@@ -536,7 +537,10 @@ impl ReflectionFrame {
         };
         self.floor_textures = textures.map(|t| {
             reflector.ggx.ensure_textured(device, &reflector.fullscreen);
-            t.bind_group.clone()
+            let texturing = crate::ggx::FloorTexturing {
+                normal_map: t.has_normal_map(),
+            };
+            (t.bind_group.clone(), texturing)
         });
         self.model = model;
         self.background = inputs.background;

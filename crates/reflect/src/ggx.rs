@@ -75,6 +75,13 @@ pub(crate) fn mip_levels(size: [u32; 2]) -> u32 {
     (32 - size[0].max(size[1]).max(1).leading_zeros()).min(MAX_MIP_LEVELS)
 }
 
+/// How a frame's floor textures select the textured filter's pipeline.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FloorTexturing {
+    /// The floor has a normal map.
+    pub(crate) normal_map: bool,
+}
+
 /// The immutable GPU objects of the model.
 #[derive(Debug)]
 pub(crate) struct GgxPipelines {
@@ -92,9 +99,10 @@ pub(crate) struct GgxPipelines {
     floor_textures_layout: wgpu::BindGroupLayout,
     /// Group 3 of the textured filter: the frame's roughness table.
     roughness_table_layout: wgpu::BindGroupLayout,
-    /// The per-pixel roughness filter without and with the environment term, compiled by the
-    /// first frame with floor textures ([`GgxPipelines::ensure_textured`]).
-    textured_pipelines: std::sync::OnceLock<[wgpu::RenderPipeline; 2]>,
+    /// The per-pixel roughness filter without and with the environment term (index bit 0),
+    /// without and with a normal map (bit 1), compiled by the first frame with floor textures
+    /// ([`GgxPipelines::ensure_textured`]).
+    textured_pipelines: std::sync::OnceLock<[wgpu::RenderPipeline; 4]>,
     /// The rough floor's filter.
     pub(crate) filter_pipeline: wgpu::RenderPipeline,
     /// Roughness 0: the sharp mirror times the Fresnel factor (no taps).
@@ -113,11 +121,14 @@ impl GgxPipelines {
         &self,
         material: &GgxMaterial,
         environment: bool,
-        textured: bool,
+        textures: Option<FloorTexturing>,
     ) -> &wgpu::RenderPipeline {
-        if textured && !material.debug_footprint && material.alpha > 0.0 {
+        if let Some(textures) =
+            textures.filter(|_| !material.debug_footprint && material.alpha > 0.0)
+        {
+            let index = usize::from(environment) + 2 * usize::from(textures.normal_map);
             return match self.textured_pipelines.get() {
-                Some(pipelines) => &pipelines[usize::from(environment)],
+                Some(pipelines) => &pipelines[index],
                 None => unreachable!("textured pipelines are made in prepare"),
             };
         }
@@ -161,7 +172,8 @@ impl GgxPipelines {
                 &self.floor_textures_layout,
                 &self.roughness_table_layout,
             ];
-            let pipeline = |label: &str, environment: bool| {
+            let flag = |on: bool| if on { 1.0 } else { 0.0 };
+            let pipeline = |label: &str, environment: bool, normal_map: bool| {
                 fullscreen.pipeline(
                     device,
                     &FullscreenPipeline {
@@ -169,7 +181,10 @@ impl GgxPipelines {
                         bind_group_layouts: &layouts,
                         module: &self.module,
                         fragment_entry: "fs_textured",
-                        constants: &[("ENVIRONMENT", if environment { 1.0 } else { 0.0 })],
+                        constants: &[
+                            ("ENVIRONMENT", flag(environment)),
+                            ("NORMAL_MAP", flag(normal_map)),
+                        ],
                         target: self.color_format.into(),
                         depth_stencil: None,
                         sample_count: 1,
@@ -177,8 +192,14 @@ impl GgxPipelines {
                 )
             };
             [
-                pipeline("glossy ggx textured filter", false),
-                pipeline("glossy ggx textured filter + environment", true),
+                pipeline("glossy ggx textured filter", false, false),
+                pipeline("glossy ggx textured filter + environment", true, false),
+                pipeline("glossy ggx textured filter + normal map", false, true),
+                pipeline(
+                    "glossy ggx textured filter + environment + normal map",
+                    true,
+                    true,
+                ),
             ]
         });
     }

@@ -85,12 +85,22 @@ struct FloorMaterialUniforms {
     uv_from_world_v: vec4<f32>,
     // x: perceptual roughness factor, y: metallic factor, z: roughness table rows - 1.
     params: vec4<f32>,
+    // Rows of the affine map from a world point to the normal map's (u, v).
+    normal_uv_from_world_u: vec4<f32>,
+    normal_uv_from_world_v: vec4<f32>,
+    // x: the normal map's scale (glTF normalTexture.scale).
+    normal_params: vec4<f32>,
 }
+// Whether the floor has a normal map (groups 2's bindings 2 and 3): a pipeline constant of the
+// textured entry point.
+override NORMAL_MAP: bool = false;
 // The floor's metallic-roughness texture (glTF layout: green roughness, blue metalness) and its
 // sampler, the engine's `FloorTextures`; read by `fs_textured` only, so the other entry points'
 // pipelines have no groups 2 and 3.
 @group(2) @binding(0) var floor_metallic_roughness: texture_2d<f32>;
 @group(2) @binding(1) var floor_sampler: sampler;
+@group(2) @binding(2) var floor_normal: texture_2d<f32>;
+@group(2) @binding(3) var floor_normal_sampler: sampler;
 @group(3) @binding(0) var<uniform> floor_material: FloorMaterialUniforms;
 // The lobe table over perceptual roughness: row j holds roughness j / (rows - 1), each texel x
 // = bin * ROW_VEC4S + k the k-th vec4 of that bin's row in the uniform table's packing.
@@ -310,6 +320,9 @@ struct Texel {
     across: f32,
     // Cosine of the view ray's incidence on the floor.
     cos_theta: f32,
+    // The texel's (perturbed) reflected ray meets nothing the buffer holds: the environment
+    // alone (normal maps, `perturbed`).
+    miss: bool,
 }
 
 // The texel with the lobe of the floor's uniform material.
@@ -321,13 +334,21 @@ fn texel_at(frag: vec4<f32>) -> Texel {
 
 // Everything about the texel but its lobe row.
 fn texel_geometry(frag: vec4<f32>) -> Texel {
+    let uv = frag.xy * u.target_size.zw;
+    return texel_from(uv, floor_hit(uv), vec2<i32>(frag.xy));
+}
+
+// The texel whose gather is centred on `uv` (reflection texel `texel`), for the floor point of
+// `hit` and the reflected ray that is the mirror image of `hit.dir`.
+fn texel_from(uv: vec2<f32>, hit: FloorHit, texel: vec2<i32>) -> Texel {
     var t: Texel;
-    t.uv = frag.xy * u.target_size.zw;
-    t.hit = floor_hit(t.uv);
+    t.uv = uv;
+    t.hit = hit;
     t.ok = t.hit.ok;
     let n = u.plane.xyz;
     t.cos_theta = clamp(-dot(n, t.hit.dir), 0.0, 1.0);
-    t.centre = reflected_at(vec2<i32>(frag.xy), t.uv, t.hit);
+    t.miss = false;
+    t.centre = reflected_at(texel, t.uv, t.hit);
     // The lobe's two axes at the mirrored point: `up` lies in the plane of incidence (a lobe
     // direction with more elevation reaches a point further along -up), `side` across it.
     let up = normalize(n - dot(n, t.hit.dir) * t.hit.dir);
@@ -480,7 +501,7 @@ fn rough_floor(frag: vec4<f32>, t_in: Texel, lobe: Lobe) -> vec4<f32> {
     if span_texels < SHARP_SPAN_TEXELS && across_box <= 1.0 {
         // The whole lobe falls inside one texel (a smooth floor, or content touching it).
         let env = environment_mirrored(t.hit.dir, lobe.alpha);
-        let color = with_environment(textureLoad(reflection, vec2<i32>(frag.xy), 0), env);
+        let color = with_environment(textureLoad(reflection, texel_index(t.uv), 0), env);
         return vec4<f32>(color.rgb * energy(row, lobe.metallic), color.a);
     }
     let h = heights();
@@ -626,17 +647,151 @@ fn floor_material_at(frag: vec2<f32>) -> vec2<f32> {
     return clamp(vec2<f32>(s.g, s.b) * floor_material.params.xy, vec2<f32>(0.0), vec2<f32>(1.0));
 }
 
+// The normal map's coordinates of the floor point under reflection texel `frag`.
+fn normal_uv(frag: vec2<f32>) -> vec2<f32> {
+    let p = vec4<f32>(floor_hit(frag * u.target_size.zw).point, 1.0);
+    return vec2<f32>(dot(floor_material.normal_uv_from_world_u, p), dot(floor_material.normal_uv_from_world_v, p));
+}
+
+// The floor's perturbed normal (world space) under the texel at `frag`: the normal map's mean
+// over the texel's footprint, scaled as glTF says (X and Y by `scale`), in the frame the Khronos
+// sample viewer builds without tangents: T along increasing u in the plane, B = N x T.
+fn floor_normal_at(frag: vec2<f32>) -> vec3<f32> {
+    let uv = normal_uv(frag);
+    let ddx = normal_uv(frag + vec2<f32>(1.0, 0.0)) - uv;
+    let ddy = normal_uv(frag + vec2<f32>(0.0, 1.0)) - uv;
+    let c = textureSampleGrad(floor_normal, floor_normal_sampler, uv, ddx, ddy).xyz * 2.0 - 1.0;
+    let tangent_space = vec3<f32>(c.xy * floor_material.normal_params.x, max(c.z, 1e-3));
+    let n = u.plane.xyz;
+    // dP/du within the plane: orthogonal to the gradient of v, one unit of u along it.
+    let grad_u = floor_material.normal_uv_from_world_u.xyz;
+    let grad_v = floor_material.normal_uv_from_world_v.xyz;
+    let across_v = cross(n, grad_v - n * dot(n, grad_v));
+    let tangent = normalize(across_v * sign(dot(grad_u, across_v)) + vec3<f32>(1e-12, 0.0, 0.0));
+    let bitangent = cross(n, tangent);
+    return normalize(mat3x3<f32>(tangent, bitangent, n) * tangent_space);
+}
+
+// Depth of a (mirrored) world point along the main camera's view: clip w for a perspective
+// camera, clip z for an orthographic one; either is affine along a ray.
+fn view_depth(p: vec3<f32>) -> f32 {
+    let clip = u.clip_from_world * vec4<f32>(p, 1.0);
+    return select(clip.z, clip.w, u.eye_world.w > 0.5);
+}
+
+// The search along the perturbed ray (see `perturbed`): steps doubling from FIRST_STEP_M.
+const NORMAL_STEPS: u32 = 16u;
+const FIRST_STEP_M: f32 = 0.02;
+
+// How far behind the buffer's content the ray may be at the crossing, as a fraction of its
+// depth, for the crossing to be a hit rather than the ray passing behind a silhouette.
+const HIT_THICKNESS: f32 = 0.1;
+
+// The ray's depth behind the buffer's content where its point at distance `s` projects
+// (negative in front; -1 where the buffer holds nothing).
+fn ray_gap(hit: FloorHit, s: f32) -> f32 {
+    let point = hit.point + hit.dir * s;
+    let uv = texel_of(point) * u.target_size.zw;
+    let seen = reflected_at(texel_index(uv), uv, hit);
+    if seen.empty {
+        return -1.0;
+    }
+    return view_depth(point) - view_depth(seen.mirrored);
+}
+
+// Bisection steps that narrow the bracket of a crossing before its secant.
+const REFINE_STEPS: u32 = 4u;
+
+// The crossing of the ray with the buffer's content between distances `low` (in front) and
+// `high` (behind): bisection, then the secant's zero in the last bracket.
+fn refined(hit: FloorHit, low_in: f32, high_in: f32) -> f32 {
+    var low = low_in;
+    var high = high_in;
+    for (var k = 0u; k < REFINE_STEPS; k++) {
+        let mid = 0.5 * (low + high);
+        if ray_gap(hit, mid) >= 0.0 {
+            high = mid;
+        } else {
+            low = mid;
+        }
+    }
+    let gap_low = min(ray_gap(hit, low), 0.0);
+    let gap_high = max(ray_gap(hit, high), 0.0);
+    return mix(low, high, clamp(-gap_low / max(gap_high - gap_low, 1e-9), 0.0, 1.0));
+}
+
+// Texel `t` seen through the perturbed normal `normal`: the reflected ray r' of the view ray
+// about it reaches the mirrored scene elsewhere than the plane's mirror ray, by an offset that
+// grows with the reflected point's distance. In the mirrored scene the ray is P + s m (m the
+// mirror image of r'), and it is searched as screen-space reflections search: at distances
+// doubling from 2 cm, the first point whose depth lies behind what the buffer holds where it
+// projects brackets the hit, and bisection then a secant step within the bracket place it
+// (depth is affine along the ray). The gather is centred there, with the lobe's axes following r'.
+// Without a hit (the ray leaves the screen or passes behind everything) the texel reflects the
+// environment alone (`Texel::miss`).
+fn perturbed(t: Texel, normal: vec3<f32>) -> Texel {
+    let n = u.plane.xyz;
+    let d = t.hit.dir;
+    var r = d - 2.0 * dot(d, normal) * normal;
+    // A ray turned below the floor grazes it instead.
+    r = normalize(r + n * max(1e-3 - dot(r, n), 0.0));
+    var hit = t.hit;
+    // The eye ray whose mirror image is r': the filter's geometry follows it.
+    hit.dir = r - 2.0 * dot(r, n) * n;
+    var before = 0.0;
+    var found = false;
+    var along = 0.0;
+    var s = FIRST_STEP_M;
+    for (var k = 0u; k < NORMAL_STEPS && !found; k++) {
+        let point = hit.point + hit.dir * s;
+        let uv = texel_of(point) * u.target_size.zw;
+        if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) {
+            break;
+        }
+        let seen = reflected_at(texel_index(uv), uv, hit);
+        let depth = view_depth(point);
+        if !seen.empty {
+            let gap = depth - view_depth(seen.mirrored);
+            if gap >= 0.0 {
+                along = refined(hit, before, s);
+                found = gap <= HIT_THICKNESS * depth || k == 0u;
+            }
+        }
+        before = s;
+        s *= 2.0;
+    }
+    var uv = texel_of(hit.point + hit.dir * EMPTY_DISTANCE_M) * u.target_size.zw;
+    if found {
+        uv = texel_of(hit.point + hit.dir * along) * u.target_size.zw;
+    }
+    var out = texel_from(uv, hit, texel_index(uv));
+    out.miss = !found;
+    return out;
+}
+
 // The rough floor with per-pixel roughness and metalness (docs/materials.md): each texel takes
 // its own lobe, footprint, mip level and E(theta, a), from the floor texture under it.
 @fragment
 fn fs_textured(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     var t = texel_geometry(frag);
     let material = floor_material_at(frag.xy);
-    t.row = lobe_row_rough(acos(t.cos_theta), material.x);
+    var cos_theta = t.cos_theta;
+    if NORMAL_MAP && t.ok {
+        let normal = floor_normal_at(frag.xy);
+        // Fresnel and the lobe see the view ray against the perturbed normal.
+        cos_theta = clamp(-dot(t.hit.dir, normal), 0.0, 1.0);
+        t = perturbed(t, normal);
+    }
+    t.row = lobe_row_rough(acos(cos_theta), material.x);
     var lobe: Lobe;
     lobe.alpha = material.x * material.x;
     lobe.metallic = material.y;
     lobe.head_on_across = lobe_row_rough(0.0, material.x).across_sigma;
+    if t.miss {
+        var row = t.row;
+        let color = with_environment(vec4<f32>(0.0), environment_over_lobe(&row, t.hit.dir, lobe));
+        return vec4<f32>(color.rgb * energy(row, lobe.metallic), color.a);
+    }
     return rough_floor(frag, t, lobe);
 }
 

@@ -189,7 +189,7 @@ pub use environment::{
     EnvironmentMap, EnvironmentSettings, EquirectImage, ENVIRONMENT_FORMAT, ENVIRONMENT_LEVELS,
     MAX_ENVIRONMENT_SIDE, PREFILTER_SAMPLES,
 };
-pub use floor_textures::{FloorTextures, FloorTexturesDescriptor, ROUGHNESS_ROWS};
+pub use floor_textures::{FloorNormalMap, FloorTextures, FloorTexturesDescriptor, ROUGHNESS_ROWS};
 pub use frame::{
     AttenuationPlacement, FrameInputs, FrameStats, PassTimestamps, ReflectionFrame, ReflectionPass,
     ReflectionTargets,

@@ -495,14 +495,15 @@ impl Chain<'_> {
                 .floor_textures
                 .as_ref()
                 .zip(frame.ggx.roughness.as_ref());
-            pass.set_pipeline(reflector.ggx.filter_for(
-                ggx,
-                environment.is_some(),
-                textures.is_some(),
-            ));
+            let texturing = textures.map(|((_, texturing), _)| *texturing);
+            pass.set_pipeline(
+                reflector
+                    .ggx
+                    .filter_for(ggx, environment.is_some(), texturing),
+            );
             pass.set_bind_group(0, &targets.ggx_filter, &[]);
             pass.set_bind_group(1, environment.unwrap_or(&reflector.ggx.no_environment), &[]);
-            if let Some((floor, table)) = textures {
+            if let Some(((floor, _), table)) = textures {
                 pass.set_bind_group(2, floor, &[]);
                 pass.set_bind_group(3, &table.bind_group, &[]);
             }

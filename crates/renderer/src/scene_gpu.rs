@@ -1231,9 +1231,9 @@ fn upload_texture(
     upload_texture_as(device, queue, texture, wgpu::TextureFormat::Rgba8UnormSrgb)
 }
 
-/// Every reflector's metallic-roughness texture where it has one that maps onto its plane
-/// ([`Scene::floor_texture_map`]; the CLI warns where it does not), uploaded as linear data and
-/// bound for glossy-reflect's per-pixel roughness.
+/// Every reflector's metallic-roughness texture and normal map where it has them and they map
+/// onto its plane ([`Scene::floor_texture_map`]; the CLI warns where they do not), uploaded as
+/// linear data and bound for glossy-reflect's per-pixel roughness and normals.
 fn upload_floor_textures(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
@@ -1242,29 +1242,72 @@ fn upload_floor_textures(
 ) -> Result<Vec<Option<glossy_reflect::FloorTextures>>, RenderError> {
     let mut floors = Vec::with_capacity(scene.reflectors.len());
     for index in 0..scene.reflectors.len() {
-        let map = scene.floor_texture_map(index).ok().flatten();
-        let Some((map, texture)) = map.and_then(|m| Some((m, scene.textures.get(m.texture)?)))
-        else {
-            floors.push(None);
-            continue;
+        let floor = match scene.floor_texture_map(index).ok().flatten() {
+            Some(map) => Some(bind_floor_textures(device, queue, scene, &map, anisotropy)?),
+            None => None,
         };
-        let view = upload_texture_as(device, queue, texture, wgpu::TextureFormat::Rgba8Unorm);
-        let sampler = create_sampler(device, &map.sampler, anisotropy);
-        let floor = glossy_reflect::FloorTextures::new(
-            device,
-            &glossy_reflect::FloorTexturesDescriptor {
-                label: &texture.name,
-                metallic_roughness: &view,
-                sampler: &sampler,
-                uv_from_world: map.uv_from_world,
-                roughness_range: map.roughness_range,
-                metallic_range: map.metallic_range,
-            },
-        )
-        .map_err(|e| RenderError::Scene(format!("floor texture `{}`: {e}", texture.name)))?;
-        floors.push(Some(floor));
+        floors.push(floor);
     }
     Ok(floors)
+}
+
+/// One reflector's textures bound for glossy-reflect: a floor with a normal map and no
+/// metallic-roughness texture gets a white one (the factors everywhere).
+fn bind_floor_textures(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    scene: &Scene,
+    map: &glossy_scene::FloorTextureMap,
+    anisotropy: u16,
+) -> Result<glossy_reflect::FloorTextures, RenderError> {
+    let linear = |m: &glossy_scene::MappedTexture| {
+        let texture = &scene.textures[m.texture];
+        (
+            upload_texture_as(device, queue, texture, wgpu::TextureFormat::Rgba8Unorm),
+            create_sampler(device, &m.sampler, anisotropy),
+        )
+    };
+    let white = glossy_scene::solid_color_texture("floor factors", [255, 255, 255, 255]);
+    let (mr_view, mr_sampler) = match &map.metallic_roughness {
+        Some(m) => linear(m),
+        None => (
+            upload_texture_as(device, queue, &white, wgpu::TextureFormat::Rgba8Unorm),
+            create_sampler(device, &Sampler::default(), anisotropy),
+        ),
+    };
+    let normal = map
+        .normal
+        .map(|(m, scale)| (linear(&m), m.uv_from_world, scale));
+    let label = map
+        .metallic_roughness
+        .or(map.normal.map(|(m, _)| m))
+        .map_or("floor textures", |m| {
+            scene.textures[m.texture].name.as_str()
+        });
+    glossy_reflect::FloorTextures::new(
+        device,
+        &glossy_reflect::FloorTexturesDescriptor {
+            label,
+            metallic_roughness: &mr_view,
+            sampler: &mr_sampler,
+            uv_from_world: map
+                .metallic_roughness
+                .map_or([[0.0; 4]; 2], |m| m.uv_from_world),
+            roughness_range: map.roughness_range,
+            metallic_range: map.metallic_range,
+            normal: normal
+                .as_ref()
+                .map(
+                    |((view, sampler), uv_from_world, scale)| glossy_reflect::FloorNormalMap {
+                        view,
+                        sampler,
+                        uv_from_world: *uv_from_world,
+                        scale: *scale,
+                    },
+                ),
+        },
+    )
+    .map_err(|e| RenderError::Scene(format!("floor texture `{label}`: {e}")))
 }
 
 /// Uploads `texture` with its mip chain in `format`: sRGB colour (the chain averages linear

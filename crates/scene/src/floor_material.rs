@@ -1,26 +1,37 @@
 //! The floor's per-pixel material (docs/materials.md): where a reflector is made of a glTF
-//! file's own triangles and its material has a `metallicRoughnessTexture`, the affine map from
-//! a world point on the reflector to that texture's coordinates, fitted to the mesh's vertices
-//! (a floor's UVs are affine in its plane: a planar quad, a tiled grid), and the range of
-//! roughness the texture holds. The renderer binds the texture with this map for the GGX
-//! filter; a floor whose UVs are not affine keeps its factors, with one warning.
+//! file's own triangles and its material has a `metallicRoughnessTexture` or a
+//! `normalTexture`, the affine map from a world point on the reflector to each texture's
+//! coordinates, fitted to the mesh's vertices (a floor's UVs are affine in its plane: a planar
+//! quad, a tiled grid), and the range of roughness and metalness the texture holds. The
+//! renderer binds the textures with these maps for the GGX filter; a floor whose UVs are not
+//! affine keeps its factors, with one warning.
 
 use crate::{Sampler, Scene, Vec3};
 
-/// A reflector's metallic-roughness texture, mapped onto its plane.
+/// A texture mapped onto a reflector's plane.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FloorTextureMap {
-    /// Index into [`Scene::textures`] (linear data: green roughness, blue metalness).
+pub struct MappedTexture {
+    /// Index into [`Scene::textures`] (linear data).
     pub texture: usize,
     /// How it is sampled.
     pub sampler: Sampler,
     /// The texture's coordinates of a world point `p` on the reflector: `u = dot(rows[0],
     /// (p, 1))`, `v = dot(rows[1], (p, 1))` (the vertex UVs and the texture transform).
     pub uv_from_world: [[f32; 4]; 2],
-    /// The smallest and largest green value of the texture, in [0, 1].
+}
+
+/// A reflector's metallic-roughness texture and normal map, mapped onto its plane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloorTextureMap {
+    /// The metallic-roughness texture (green roughness, blue metalness), if the floor has one.
+    pub metallic_roughness: Option<MappedTexture>,
+    /// The smallest and largest green value of that texture, in [0, 1] (`[1, 1]` without one:
+    /// the factor everywhere).
     pub roughness_range: [f32; 2],
-    /// The smallest and largest blue value (metalness), in [0, 1].
+    /// The smallest and largest blue value (metalness), in [0, 1] (`[1, 1]` without one).
     pub metallic_range: [f32; 2],
+    /// The normal map and its `scale`, if the floor has one.
+    pub normal: Option<(MappedTexture, f32)>,
 }
 
 /// Largest error of the affine fit at a vertex, in texels of the texture's larger side: within
@@ -28,47 +39,62 @@ pub struct FloorTextureMap {
 pub const MAX_UV_FIT_ERROR_TEXELS: f32 = 0.5;
 
 impl Scene {
-    /// The metallic-roughness texture of reflector `index`, mapped onto its plane: `Ok(None)`
-    /// where its material has no such texture, `Err` (a message for a warning) where its UVs
-    /// are not affine in its plane or its vertices do not span it.
+    /// The metallic-roughness texture and normal map of reflector `index`, mapped onto its
+    /// plane: `Ok(None)` where its material has neither, `Err` (a message for a warning) where
+    /// its UVs are not affine in its plane or its vertices do not span it.
     pub fn floor_texture_map(&self, index: usize) -> Result<Option<FloorTextureMap>, String> {
-        let Some(binding) = self
-            .reflector_pbr(index)
-            .and_then(|p| p.metallic_roughness_texture)
-        else {
+        let Some(pbr) = self.reflector_pbr(index) else {
             return Ok(None);
         };
-        let (Some(reflector), Some(texture)) = (
-            self.reflectors.get(index),
-            self.textures.get(binding.texture),
-        ) else {
+        if pbr.metallic_roughness_texture.is_none() && pbr.normal_texture.is_none() {
+            return Ok(None);
+        }
+        let Some(reflector) = self.reflectors.get(index) else {
             return Ok(None);
         };
         let mesh = &self.meshes[reflector.mesh];
-        let points: Vec<(Vec3, [f32; 2])> = mesh
-            .vertices
-            .iter()
-            .map(|v| (Vec3::from(v.position), binding.uv.apply(v.uv)))
-            .collect();
-        let rows = fit_affine(&points, reflector.plane.normal).ok_or_else(|| {
-            format!(
-                "the floor `{}` has vertices that do not span its plane; its metallic-roughness texture is not used",
-                mesh.name
-            )
-        })?;
-        let error = max_error(&points, &rows) * texture.width.max(texture.height) as f32;
-        if !(error <= MAX_UV_FIT_ERROR_TEXELS) {
-            return Err(format!(
-                "the floor `{}` has UVs that are not an affine function of position (a vertex is {error:.1} texels off the best affine map, above {MAX_UV_FIT_ERROR_TEXELS}); its metallic-roughness texture is not used, the floor takes its factors",
-                mesh.name
-            ));
-        }
+        let map = |binding: crate::TextureBinding| -> Result<Option<MappedTexture>, String> {
+            let Some(texture) = self.textures.get(binding.texture) else {
+                return Ok(None);
+            };
+            let points: Vec<(Vec3, [f32; 2])> = mesh
+                .vertices
+                .iter()
+                .map(|v| (Vec3::from(v.position), binding.uv.apply(v.uv)))
+                .collect();
+            let rows = fit_affine(&points, reflector.plane.normal).ok_or_else(|| {
+                format!(
+                    "the floor `{}` has vertices that do not span its plane; its textures are not used",
+                    mesh.name
+                )
+            })?;
+            let error = max_error(&points, &rows) * texture.width.max(texture.height) as f32;
+            if !(error <= MAX_UV_FIT_ERROR_TEXELS) {
+                return Err(format!(
+                    "the floor `{}` has UVs that are not an affine function of position (a vertex is {error:.1} texels off the best affine map, above {MAX_UV_FIT_ERROR_TEXELS}); its metallic-roughness and normal textures are not used, the floor takes its factors",
+                    mesh.name
+                ));
+            }
+            Ok(Some(MappedTexture {
+                texture: binding.texture,
+                sampler: binding.sampler,
+                uv_from_world: rows,
+            }))
+        };
+        let metallic_roughness = match pbr.metallic_roughness_texture {
+            Some(binding) => map(binding)?,
+            None => None,
+        };
+        let normal = match pbr.normal_texture {
+            Some(n) => map(n.binding)?.map(|m| (m, n.scale)),
+            None => None,
+        };
+        let texels = metallic_roughness.map(|m| &self.textures[m.texture].rgba8);
         Ok(Some(FloorTextureMap {
-            texture: binding.texture,
-            sampler: binding.sampler,
-            uv_from_world: rows,
-            roughness_range: channel_range(&texture.rgba8, 1),
-            metallic_range: channel_range(&texture.rgba8, 2),
+            metallic_roughness,
+            roughness_range: texels.map_or([1.0, 1.0], |t| channel_range(t, 1)),
+            metallic_range: texels.map_or([1.0, 1.0], |t| channel_range(t, 2)),
+            normal,
         }))
     }
 }

@@ -24,14 +24,14 @@ mod scene;
 mod texture;
 
 pub use error::SceneError;
-pub use floor_material::{FloorTextureMap, MAX_UV_FIT_ERROR_TEXELS};
+pub use floor_material::{FloorTextureMap, MappedTexture, MAX_UV_FIT_ERROR_TEXELS};
 pub use glam::{Mat4, Vec3};
 pub use light::{distance_attenuation, spot_attenuation, Light, LightError, LightKind, MAX_LIGHTS};
 pub use limits::{fit_to_limits, gpu_bytes, LimitError, SceneLimits};
 pub use mesh::{Mesh, Vertex};
 pub use scene::{
-    Aabb, AlphaMode, Filter, FloorPbr, Material, MetallicRoughness, NamedView, Plane, Reflector,
-    Sampler, Scene, TextureBinding, UvTransform, Wrap,
+    Aabb, AlphaMode, Filter, FloorPbr, Material, MetallicRoughness, NamedView, NormalMap, Plane,
+    Reflector, Sampler, Scene, TextureBinding, UvTransform, Wrap,
 };
 pub use texture::{
     linear_to_srgb, linear_to_srgb8, solid_color_texture, srgb_to_linear, MipLevel, Texture,

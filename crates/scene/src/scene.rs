@@ -39,6 +39,18 @@ pub struct Material {
     /// glTF's `pbrMetallicRoughness` factors where the material came from a glTF file
     /// (`None` for the cathedral and for added ground planes); see [`Scene::floor_pbr`].
     pub metallic_roughness: Option<MetallicRoughness>,
+    /// glTF's `normalTexture` (tangent space, +Y up), when it loaded; a floor's reflection
+    /// follows it (docs/materials.md), the objects' shading does not.
+    pub normal_texture: Option<NormalMap>,
+}
+
+/// A material's normal map: the texture and glTF's `scale` of its X and Y.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NormalMap {
+    /// The texture (linear; RGB is the tangent-space normal times 0.5 plus 0.5).
+    pub binding: TextureBinding,
+    /// `normalTexture.scale`.
+    pub scale: f32,
 }
 
 impl Default for Material {
@@ -57,6 +69,7 @@ impl Default for Material {
             emissive_sampler: Sampler::default(),
             alpha_mode: AlphaMode::Opaque,
             metallic_roughness: None,
+            normal_texture: None,
         }
     }
 }
@@ -233,6 +246,8 @@ pub struct FloorPbr {
     pub base_color: [f32; 4],
     /// The metallic-roughness texture, for per-pixel roughness and metalness.
     pub metallic_roughness_texture: Option<TextureBinding>,
+    /// The normal map, for the reflection's per-pixel direction.
+    pub normal_texture: Option<NormalMap>,
 }
 
 /// An infinite plane: the points `p` with `normal.dot(p) + offset == 0`.
@@ -492,6 +507,7 @@ impl Scene {
             metallic: pbr.metallic,
             base_color: material.base_color_factor,
             metallic_roughness_texture: pbr.texture,
+            normal_texture: material.normal_texture,
         })
     }
 

@@ -200,7 +200,6 @@ fn what_is_unsupported_is_named_in_one_warning() {
         .collect();
     assert_eq!(unsupported.len(), 1, "{:?}", loaded.warnings);
     for what in [
-        "normal textures",
         "occlusion textures",
         "doubleSided",
         "KHR_materials_clearcoat",
@@ -208,7 +207,8 @@ fn what_is_unsupported_is_named_in_one_warning() {
     ] {
         assert!(unsupported[0].contains(what), "{what}: {}", unsupported[0]);
     }
-    // The metallic-roughness texture is read (a floor's reflection uses it, docs/materials.md).
+    // The metallic-roughness and normal textures are read (a floor's reflection uses them,
+    // docs/materials.md).
     assert!(
         !unsupported[0].contains("metallic-roughness"),
         "{}",
@@ -238,6 +238,7 @@ fn the_floor_pbr_factors_come_from_the_gltf_floor_only() {
             metallic: 0.1,
             base_color: [0.2, 0.3, 0.4, 1.0],
             metallic_roughness_texture: None,
+            normal_texture: None,
         })
     );
 

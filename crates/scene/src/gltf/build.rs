@@ -8,7 +8,7 @@ use super::data::Data;
 use super::{images, GltfError};
 use crate::{
     AlphaMode, Filter, Light, LightKind, LimitError, Material, Mesh, MetallicRoughness, NamedView,
-    Sampler, SceneLimits, Texture, TextureBinding, UvTransform, Vertex, Wrap,
+    NormalMap, Sampler, SceneLimits, Texture, TextureBinding, UvTransform, Vertex, Wrap,
 };
 use ::gltf::json;
 use ::gltf::json::mesh::{Mode, Semantic};
@@ -476,8 +476,23 @@ impl<'a> Builder<'a> {
                     pbr.texture = Some(texture);
                 }
             }
-            if json.normal_texture.is_some() {
-                self.unsupported("normal textures");
+            if let Some(normal) = &json.normal_texture {
+                let info = json::texture::Info {
+                    index: normal.index,
+                    tex_coord: normal.tex_coord,
+                    extensions: None,
+                    extras: Default::default(),
+                };
+                let member = format!("materials[{m}].normalTexture");
+                if let Some(binding) = self.optional_texture(&member, &info, uv_set)? {
+                    let scale = if normal.scale.is_finite() {
+                        normal.scale
+                    } else {
+                        self.warn(format!("{member}.scale is not finite; 1 is used"));
+                        1.0
+                    };
+                    material.normal_texture = Some(NormalMap { binding, scale });
+                }
             }
             if json.occlusion_texture.is_some() {
                 self.unsupported("occlusion textures");
@@ -579,12 +594,24 @@ impl<'a> Builder<'a> {
         uv_set: u32,
     ) -> Result<Option<TextureBinding>, GltfError> {
         let member = format!("materials[{m}].pbrMetallicRoughness.metallicRoughnessTexture");
-        let found = match self.texture_info(info, &member) {
+        self.optional_texture(&member, info, uv_set)
+    }
+
+    /// A texture that refines a material (metallic-roughness, normal) at JSON path `member`:
+    /// a missing or undecodable image, or another UV set than the vertices carry, is one
+    /// warning and `None`.
+    fn optional_texture(
+        &mut self,
+        member: &str,
+        info: &json::texture::Info,
+        uv_set: u32,
+    ) -> Result<Option<TextureBinding>, GltfError> {
+        let found = match self.texture_info(info, member) {
             Ok(found) => found,
             // A missing or undecodable image; a dangling index or a path outside the folder is
             // a broken file, refused as for any texture.
             Err(e @ (GltfError::Io { .. } | GltfError::Image { .. })) => {
-                self.warn(format!("{member}: {e}; the material uses its factors"));
+                self.warn(format!("{member}: {e}; it is not used"));
                 return Ok(None);
             }
             Err(e) => return Err(e),
@@ -594,7 +621,7 @@ impl<'a> Builder<'a> {
         };
         if set != uv_set {
             self.warn(format!(
-                "{member} reads TEXCOORD_{set}, but the vertices carry TEXCOORD_{uv_set}; the material uses its factors"
+                "{member} reads TEXCOORD_{set}, but the vertices carry TEXCOORD_{uv_set}; it is not used"
             ));
             return Ok(None);
         }
