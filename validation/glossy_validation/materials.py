@@ -1,5 +1,6 @@
-"""Validation of per-pixel roughness (issue 23, docs/materials.md): a glTF floor with its own
-`metallicRoughnessTexture` against a Mitsuba reference with the same texture.
+"""Validation of per-pixel roughness and normal maps (issue 23, docs/materials.md): a glTF floor
+with its own `metallicRoughnessTexture` and/or `normalTexture` against a Mitsuba reference with
+the same textures.
 
     python -m glossy_validation.materials --glossy BIN --scene FILE.gltf --out DIR
         [--eye X,Y,Z --target X,Y,Z] [--quick] [--spp N] [--cache DIR] [--check]
@@ -8,10 +9,11 @@ The reference's floor is exact for a texture of two roughness values (tiles and 
 `scripts/make-floor-gltf` writes): Mitsuba's `blendbsdf` of two GGX dielectrics over a perfect
 absorber (`roughplastic` with a black substrate, as every reference here), weighted per point by
 the texture's mask, bilinearly filtered as glossy samples it. A texture of more than two values
-is refused (a blend of two lobes would not be that floor).
+is refused (a blend of two lobes would not be that floor). A normal map wraps the floor in
+Mitsuba's `normalmap` (its tangent frame, like glossy's, is +u and the normal crossed with it).
 
 Ours: `glossy render` with the file's material (textures on), and, as the baseline of what glossy
-did before, the floor's mean roughness as one constant (`--roughness`). The report gives each
+did before, the floor's mean roughness as one constant without textures (`--roughness`). The report gives each
 one's floor FLIP against the reference, the reference's own noise (two seeds), and the floor's
 light against the reference's in each third of the floor (near, middle, far).
 Writes DIR/materials.json, DIR/materials.md and DIR/materials-*.png (ours | Mitsuba | FLIP).
@@ -51,22 +53,23 @@ def two_levels(green: np.ndarray) -> tuple[float, float, np.ndarray]:
 
 
 def floor_bsdf(ex: export.Export) -> tuple[dict, dict]:
-    """The Mitsuba BSDF of the export's textured floor, and what it was built from."""
+    """The Mitsuba BSDF of the export's textured floor, and what it was built from: a blend of
+    two lobes by a two-valued roughness texture, or one lobe of the factor's roughness, inside
+    Mitsuba's `normalmap` where the floor has a normal map (its X and Y scaled as glTF says)."""
     import mitsuba as mi
 
     floor = ex.floor or {}
     pbr = floor.get("pbr") or {}
     tex = pbr.get("metallic_roughness_texture")
-    if not tex or not tex.get("file"):
-        raise ValueError("the export's floor has no metallic-roughness texture (is the floor the file's own material?)")
-    if tex.get("uv_transform") not in (None, [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]):
-        raise ValueError("the floor's metallic-roughness texture has its own UV transform; the reference takes none")
-    if float(pbr.get("metallic", 0.0)) * float(tex["metallic_range"][1]) > 0.0:
-        raise ValueError("the reference's floor is a dielectric; this floor is partly metal")
-    srgb_bytes = reference.read_png_srgb(ex.root / tex["file"])  # raw bytes / 255: data, not colour
-    low, high, mask = two_levels(srgb_bytes[..., 1])
+    normal = pbr.get("normal_texture")
+    if not (tex and tex.get("file")) and not (normal and normal.get("file")):
+        raise ValueError("the export's floor has neither a metallic-roughness texture nor a normal map "
+                         "(is the floor the file's own material?)")
+    identity = (None, [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    for t in (tex, normal):
+        if t and t.get("uv_transform") not in identity:
+            raise ValueError("a floor texture has its own UV transform; the reference takes none")
     factor = float(pbr["perceptual_roughness"])
-    alphas = [(factor * low) ** 2, (factor * high) ** 2]
     ior = float(floor.get("material", {}).get("ior", 1.5))
     black = {"type": "rgb", "value": [0.0, 0.0, 0.0]}
 
@@ -76,21 +79,41 @@ def floor_bsdf(ex: export.Export) -> tuple[dict, dict]:
         return {"type": "roughplastic", "distribution": "ggx", "alpha": alpha, "int_ior": ior,
                 "ext_ior": 1.0, "diffuse_reflectance": black}
 
-    bsdf = {
-        "type": "blendbsdf",
-        "weight": {
-            "type": "bitmap",
-            "bitmap": mi.Bitmap(np.ascontiguousarray(mask[..., None])),
-            "raw": True,
-            "filter_type": "bilinear",
-            "wrap_mode": "repeat",
-        },
-        "bsdf_0": lobe(alphas[0]),
-        "bsdf_1": lobe(alphas[1]),
-    }
-    info = {"perceptual_roughness": [factor * low, factor * high], "ggx_alpha": alphas,
-            "grout_fraction": float(mask.mean()), "ior": ior}
+    if tex and tex.get("file"):
+        if float(pbr.get("metallic", 0.0)) * float(tex["metallic_range"][1]) > 0.0:
+            raise ValueError("the reference's floor is a dielectric; this floor is partly metal")
+        srgb_bytes = reference.read_png_srgb(ex.root / tex["file"])  # raw bytes / 255: data, not colour
+        low, high, mask = two_levels(srgb_bytes[..., 1])
+        roughness = [factor * low, factor * high]
+        bsdf = {
+            "type": "blendbsdf",
+            "weight": _raw_bitmap(mask[..., None]),
+            "bsdf_0": lobe(roughness[0] ** 2),
+            "bsdf_1": lobe(roughness[1] ** 2),
+        }
+        rough_fraction = float(mask.mean())
+    else:
+        if float(pbr.get("metallic", 0.0)) > 0.0:
+            raise ValueError("the reference's floor is a dielectric; this floor is partly metal")
+        roughness = [factor, factor]
+        bsdf = lobe(factor ** 2)
+        rough_fraction = 0.0
+    if normal and normal.get("file"):
+        n = reference.read_png_srgb(ex.root / normal["file"]) * 2.0 - 1.0
+        n[..., :2] *= float(normal.get("scale", 1.0))
+        n /= np.linalg.norm(n, axis=-1, keepdims=True)
+        bsdf = {"type": "normalmap", "normalmap": _raw_bitmap((n * 0.5 + 0.5).astype(np.float32)), "bsdf": bsdf}
+    info = {"perceptual_roughness": roughness, "ggx_alpha": [r * r for r in roughness],
+            "rough_fraction": rough_fraction, "ior": ior, "normal_map": bool(normal and normal.get("file"))}
     return bsdf, info
+
+
+def _raw_bitmap(values: np.ndarray) -> dict:
+    """A Mitsuba bitmap texture of linear data (no colour decoding), bilinear, repeating."""
+    import mitsuba as mi
+
+    return {"type": "bitmap", "bitmap": mi.Bitmap(np.ascontiguousarray(values.astype(np.float32))),
+            "raw": True, "filter_type": "bilinear", "wrap_mode": "repeat"}
 
 
 def render_reference(ex: export.Export, spp: int, seed: int, cache: Path) -> np.ndarray:
@@ -101,7 +124,7 @@ def render_reference(ex: export.Export, spp: int, seed: int, cache: Path) -> np.
     key = hashlib.sha256(json.dumps({
         "export": export.reference_hash(ex), "texture": export.content_hash(ex.root),
         "mitsuba": reference.mitsuba_version(), "variant": reference.init_mitsuba(),
-        "spp": spp, "seed": seed, "floor": "blendbsdf of two roughplastic by the roughness mask",
+        "spp": spp, "seed": seed, "floor": "blendbsdf of two roughplastic by the roughness mask, in normalmap",
     }, sort_keys=True).encode()).hexdigest()[:24]
     path = cache / f"material-ref-{key}.npy"
     if path.exists():
@@ -172,8 +195,10 @@ def main(argv: list[str] | None = None) -> int:
         log(f"references rendered ({spp} spp, two seeds)")
         noise = compare.mean_flip(compare.flip_map(refs[0], refs[1]), mask)
         # The baseline: the floor's mean perceptual roughness as one constant.
-        mean_r = info["perceptual_roughness"][0] * (1 - info["grout_fraction"]) + info["perceptual_roughness"][1] * info["grout_fraction"]
-        runs = {"textured": [], "constant": ["--roughness", f"{mean_r ** 2:.6g}"]}
+        f = info["rough_fraction"]
+        mean_r = info["perceptual_roughness"][0] * (1 - f) + info["perceptual_roughness"][1] * f
+        # --roughness and --metallic replace the floor's material, its textures included.
+        runs = {"textured": [], "constant": ["--roughness", f"{mean_r ** 2:.6g}", "--metallic", "0"]}
         cases = []
         for name, extra in runs.items():
             path = work / f"{name}.png"
@@ -198,7 +223,8 @@ def main(argv: list[str] | None = None) -> int:
     (out / "materials.json").write_text(json.dumps(report, indent=1) + "\n")
     lines = [f"# Per-pixel roughness: {args.scene.name}", "",
              f"{w}x{h}, {spp} spp; floor roughness {info['perceptual_roughness']} (GGX alpha "
-             f"{[round(a, 4) for a in info['ggx_alpha']]}), rough fraction {info['grout_fraction']:.3f}; "
+             f"{[round(a, 4) for a in info['ggx_alpha']]}), rough fraction {info['rough_fraction']:.3f}, "
+             f"normal map {'yes' if info['normal_map'] else 'no'}; "
              f"reference noise (two seeds) {noise:.4f}.", "",
              "| ours | floor FLIP | limit | light by third (near / mid / far) | met |", "|---|---|---|---|---|"]
     for c in cases:

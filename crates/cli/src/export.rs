@@ -254,6 +254,7 @@ pub fn write_export(
                 "metallic": p.metallic,
                 "base_color": p.base_color,
                 "metallic_roughness_texture": floor_texture_json(scene, &texture_files),
+                "normal_texture": floor_normal_json(scene, &texture_files),
             })),
         })
     });
@@ -359,6 +360,30 @@ fn floor_texture_json(scene: &Scene, texture_files: &[String]) -> serde_json::Va
         "uv_transform": relative.map(|t| t.rows),
         "roughness_range": map.roughness_range,
         "metallic_range": map.metallic_range,
+    })
+}
+
+/// The floor's normal map as the reference needs it: its file, `scale`, and its UV transform
+/// relative to the PLY's UVs; `null` without one, or where glossy does not use it.
+fn floor_normal_json(scene: &Scene, texture_files: &[String]) -> serde_json::Value {
+    let Ok(Some(map)) = scene.floor_texture_map(0) else {
+        return serde_json::Value::Null;
+    };
+    let (Some((mapped, scale)), Some(material)) = (
+        map.normal,
+        scene
+            .reflector_mesh()
+            .and_then(|m| scene.materials.get(m.material)),
+    ) else {
+        return serde_json::Value::Null;
+    };
+    let relative = material
+        .normal_texture
+        .and_then(|n| uv_relative(material.base_color_uv, n.binding.uv));
+    json!({
+        "file": texture_files.get(mapped.texture),
+        "scale": scale,
+        "uv_transform": relative.map(|t| t.rows),
     })
 }
 

@@ -679,9 +679,8 @@ fn view_depth(p: vec3<f32>) -> f32 {
     return select(clip.z, clip.w, u.eye_world.w > 0.5);
 }
 
-// The search along the perturbed ray (see `perturbed`): steps doubling from FIRST_STEP_M.
-const NORMAL_STEPS: u32 = 16u;
-const FIRST_STEP_M: f32 = 0.02;
+// Steps of the search along the perturbed ray (see `perturbed`), evenly spaced on screen.
+const NORMAL_STEPS: u32 = 24u;
 
 // How far behind the buffer's content the ray may be at the crossing, as a fraction of its
 // depth, for the crossing to be a hit rather than the ray passing behind a silhouette.
@@ -723,10 +722,13 @@ fn refined(hit: FloorHit, low_in: f32, high_in: f32) -> f32 {
 // Texel `t` seen through the perturbed normal `normal`: the reflected ray r' of the view ray
 // about it reaches the mirrored scene elsewhere than the plane's mirror ray, by an offset that
 // grows with the reflected point's distance. In the mirrored scene the ray is P + s m (m the
-// mirror image of r'), and it is searched as screen-space reflections search: at distances
-// doubling from 2 cm, the first point whose depth lies behind what the buffer holds where it
-// projects brackets the hit, and bisection then a secant step within the bracket place it
-// (depth is affine along the ray). The gather is centred there, with the lobe's axes following r'.
+// mirror image of r'), and it is searched as screen-space reflections search: at points evenly
+// spaced along its projection on screen up to the environment's distance (clip coordinates
+// are affine in the distance s, so s = sigma w0 / (1 - sigma dw) puts sigma evenly on screen),
+// the first point whose depth lies behind what the buffer holds where it projects brackets the
+// hit, and bisection then a secant step within the bracket place it (depth is affine along
+// the ray). Doubling steps in distance instead skipped thin content: a sample before it
+// projected onto nothing, the next beyond it. The gather is centred there, with the lobe's axes following r'.
 // Without a hit (the ray leaves the screen or passes behind everything) the texel reflects the
 // environment alone (`Texel::miss`).
 fn perturbed(t: Texel, normal: vec3<f32>) -> Texel {
@@ -741,8 +743,12 @@ fn perturbed(t: Texel, normal: vec3<f32>) -> Texel {
     var before = 0.0;
     var found = false;
     var along = 0.0;
-    var s = FIRST_STEP_M;
-    for (var k = 0u; k < NORMAL_STEPS && !found; k++) {
+    let w0 = (u.clip_from_world * vec4<f32>(hit.point, 1.0)).w;
+    let dw = (u.clip_from_world * vec4<f32>(hit.dir, 0.0)).w;
+    let far = EMPTY_DISTANCE_M / (w0 + EMPTY_DISTANCE_M * dw);
+    for (var k = 1u; k <= NORMAL_STEPS && !found; k++) {
+        let sigma = far * f32(k) / f32(NORMAL_STEPS);
+        let s = sigma * w0 / max(1.0 - sigma * dw, 1e-6);
         let point = hit.point + hit.dir * s;
         let uv = texel_of(point) * u.target_size.zw;
         if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) {
@@ -754,11 +760,10 @@ fn perturbed(t: Texel, normal: vec3<f32>) -> Texel {
             let gap = depth - view_depth(seen.mirrored);
             if gap >= 0.0 {
                 along = refined(hit, before, s);
-                found = gap <= HIT_THICKNESS * depth || k == 0u;
+                found = gap <= HIT_THICKNESS * depth || k == 1u;
             }
         }
         before = s;
-        s *= 2.0;
     }
     var uv = texel_of(hit.point + hit.dir * EMPTY_DISTANCE_M) * u.target_size.zw;
     if found {
