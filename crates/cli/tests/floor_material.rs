@@ -37,13 +37,27 @@ const ROUGHNESS_FACTOR: f32 = 0.625;
 
 /// The floor with `material`, and the bright bar behind it.
 fn scene(material: serde_json::Value, texture: Option<&str>) -> Doc {
+    scene_with(material, texture, None)
+}
+
+/// [`scene`] with the floor's `KHR_materials_clearcoat` object, if any.
+fn scene_with(
+    material: serde_json::Value,
+    texture: Option<&str>,
+    coat: Option<serde_json::Value>,
+) -> Doc {
     let mut doc = Doc::default();
     let mut pbr = material;
     if let Some(uri) = texture {
         let t = doc.texture(uri, None);
         pbr["metallicRoughnessTexture"] = json!({"index": t});
     }
-    let floor = doc.material(json!({ "pbrMetallicRoughness": pbr }));
+    let mut floor = json!({ "pbrMetallicRoughness": pbr });
+    if let Some(coat) = coat {
+        floor["extensions"] = json!({ "KHR_materials_clearcoat": coat });
+        doc.extensions_used.push("KHR_materials_clearcoat".into());
+    }
+    let floor = doc.material(floor);
     doc.quad(
         [
             [-10.0, 0.0, 10.0],
@@ -428,4 +442,99 @@ fn a_tilted_normal_map_moves_the_reflection_where_the_geometry_says() {
         tilted_seen.distance(tilted_expected) <= 2.0,
         "tilted: seen at {tilted_seen:.2}, the geometry says {tilted_expected:.2}"
     );
+}
+
+/// Mean absolute difference of two images over the floor pixels that show a reflection in
+/// either.
+fn floor_difference(a: &RgbaImage, b: &RgbaImage) -> f32 {
+    let (mut sum, mut count) = (0.0, 0u32);
+    for row in 0..SIZE.1 {
+        for column in 0..SIZE.0 {
+            if floor_x(column, row).is_none() || !(lit(a, column, row) || lit(b, column, row)) {
+                continue;
+            }
+            let (p, q) = (a.get_pixel(column, row).0, b.get_pixel(column, row).0);
+            sum += (0..3).map(|c| f32::from(p[c].abs_diff(q[c]))).sum::<f32>() / 3.0;
+            count += 1;
+        }
+    }
+    assert!(count > 100, "{count} lit floor pixels");
+    sum / count as f32
+}
+
+/// A clear coat of factor 0 equals no coat; a smooth coat over a rough floor brings back the
+/// sharp reflection of a smooth dielectric floor, with the rough base's glow under it.
+#[test]
+fn a_clear_coat_of_factor_0_is_no_coat_and_a_smooth_coat_sharpens_a_rough_floor() {
+    let dir = temp_dir("floor_material_coat");
+    let rough = json!({"roughnessFactor": 0.7, "metallicFactor": 0.0});
+    let write = |name: &str, material: &serde_json::Value, coat: Option<serde_json::Value>| {
+        scene_with(material.clone(), None, coat).write(&dir, name)
+    };
+    let (plain, _) = render(&dir, &write("rough", &rough, None));
+    let (no_coat, lines) = render(
+        &dir,
+        &write(
+            "coat-0",
+            &rough,
+            Some(json!({"clearcoatFactor": 0.0, "clearcoatRoughnessFactor": 0.0})),
+        ),
+    );
+    assert!(
+        !lines.iter().any(|l| l.contains("KHR_materials_clearcoat")),
+        "{lines:?}"
+    );
+    assert_eq!(
+        golden::flip_mean(&plain, &no_coat),
+        0.0,
+        "a coat of factor 0 changed the floor"
+    );
+    let (coated, _) = render(
+        &dir,
+        &write(
+            "coat-1",
+            &rough,
+            Some(json!({"clearcoatFactor": 1.0, "clearcoatRoughnessFactor": 0.0})),
+        ),
+    );
+    let smooth = json!({"roughnessFactor": 0.0, "metallicFactor": 0.0});
+    let (mirror, _) = render(&dir, &write("smooth", &smooth, None));
+    // In linear light the coated floor is the smooth dielectric's reflection plus the rough
+    // base's times what the coat leaves it: more light than the smooth floor, and where the
+    // smooth floor shows the bar, nearly the same (the rough base's glow is dim beside it).
+    let linear = |image: &RgbaImage, only_lit: Option<&RgbaImage>| -> f32 {
+        let mut sum = 0.0;
+        for row in 0..SIZE.1 {
+            for column in 0..SIZE.0 {
+                let lit_there = only_lit.is_none_or(|m| lit(m, column, row));
+                if floor_x(column, row).is_some() && lit_there {
+                    let p = image.get_pixel(column, row).0;
+                    sum += (0..3).map(|c| srgb_to_linear(p[c])).sum::<f32>();
+                }
+            }
+        }
+        sum
+    };
+    let added = linear(&coated, None) / linear(&mirror, None);
+    let on_bar = linear(&coated, Some(&mirror)) / linear(&mirror, Some(&mirror));
+    eprintln!(
+        "coat: light over the smooth floor's x{added:.3}, on its bar reflection x{on_bar:.3}"
+    );
+    assert!(
+        added > 1.0,
+        "the rough base adds nothing under the coat (x{added:.3})"
+    );
+    assert!(
+        (0.9..1.3).contains(&on_bar),
+        "the coat's sharp reflection of the bar is x{on_bar:.3} the smooth floor's"
+    );
+}
+
+fn srgb_to_linear(byte: u8) -> f32 {
+    let v = f32::from(byte) / 255.0;
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
 }

@@ -657,7 +657,7 @@ fn orthographic_cameras_project_parallel_and_reflect_under_the_object() {
     }
 }
 
-/// What the renderer does not do is named in one warning per file: a normal texture, a
+/// What the renderer does not do is named in one warning per file: an occlusion texture, a
 /// double-sided material and an unknown extension all appear in the single
 /// `not supported and ignored` line.
 #[test]
@@ -666,7 +666,8 @@ fn unsupported_features_are_named_in_one_warning() {
     write_png(&dir.join("n.png"), 1, 1, &[[128, 128, 255, 255]]);
     let mut doc = with_floor();
     let texture = doc.texture("n.png", None);
-    let material = doc.material(json!({"doubleSided": true, "normalTexture": {"index": texture}}));
+    let material =
+        doc.material(json!({"doubleSided": true, "occlusionTexture": {"index": texture}}));
     wall(
         &mut doc,
         [-1.0, 1.0],
@@ -675,7 +676,7 @@ fn unsupported_features_are_named_in_one_warning() {
         [0.0, 1.0],
         Some(material),
     );
-    doc.extensions_used.push("KHR_materials_clearcoat".into());
+    doc.extensions_used.push("KHR_materials_sheen".into());
     let scene = doc.write(&dir, "unsupported");
     let (_, lines) = render(&dir, "unsupported", &scene, &[]);
     let unsupported: Vec<_> = lines
@@ -683,7 +684,7 @@ fn unsupported_features_are_named_in_one_warning() {
         .filter(|l| l.starts_with("warning: ") && l.contains("not supported"))
         .collect();
     assert_eq!(unsupported.len(), 1, "{lines:?}");
-    for what in ["normal textures", "doubleSided", "KHR_materials_clearcoat"] {
+    for what in ["occlusion textures", "doubleSided", "KHR_materials_sheen"] {
         assert!(unsupported[0].contains(what), "{what}: {}", unsupported[0]);
     }
 }

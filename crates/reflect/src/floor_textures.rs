@@ -36,8 +36,10 @@ pub(crate) struct FloorMaterialUniforms {
     normal_uv_from_world_v: [f32; 4],
     /// The normal map's scale (glTF `normalTexture.scale`), unused x3.
     normal_params: [f32; 4],
+    /// The coat's factor and perceptual roughness, unused x2.
+    coat: [f32; 4],
 }
-const _: () = assert!(size_of::<FloorMaterialUniforms>() == 96);
+const _: () = assert!(size_of::<FloorMaterialUniforms>() == 112);
 
 /// What [`FloorTextures::new`] binds.
 #[derive(Clone, Copy, Debug)]
@@ -401,6 +403,7 @@ impl RoughnessTable {
             normal_uv_from_world_u: normal_u,
             normal_uv_from_world_v: normal_v,
             normal_params: [scale, 0.0, 0.0, 0.0],
+            coat: [material.coat.factor, material.coat.alpha.sqrt(), 0.0, 0.0],
         };
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
         Ok(table_ms)
@@ -436,7 +439,8 @@ mod tests {
                 params,
                 normal_uv_from_world_u,
                 normal_uv_from_world_v,
-                normal_params
+                normal_params,
+                coat
             ]
         );
     }

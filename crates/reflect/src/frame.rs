@@ -428,11 +428,18 @@ impl ReflectionFrame {
         // A constant texture is the constant material it multiplies out to; per-pixel
         // roughness only where the floor is rough at all (alpha 0 is every texel's factor).
         let (model, textures) = match (inputs.model, inputs.floor_textures) {
-            (ReflectionModel::Ggx(ggx), Some(t)) if ggx.alpha > 0.0 && !ggx.debug_footprint => {
+            (ReflectionModel::Ggx(ggx), Some(t)) if ggx.gathers() && !ggx.debug_footprint => {
                 match t.constant_material(&ggx) {
-                    Some(constant) => (ReflectionModel::Ggx(constant), None),
-                    None => (inputs.model, Some(t)),
+                    Some(constant) if constant.coat.factor == 0.0 => {
+                        (ReflectionModel::Ggx(constant), None)
+                    }
+                    _ => (inputs.model, Some(t)),
                 }
+            }
+            // A coat needs the textured filter (two lobes from the roughness table): an
+            // untextured floor binds the reflector's white texture, its factors everywhere.
+            (ReflectionModel::Ggx(ggx), None) if ggx.coat.factor > 0.0 && !ggx.debug_footprint => {
+                (inputs.model, Some(reflector.ggx.untextured(device, queue)))
             }
             (model, _) => (model, None),
         };
@@ -456,9 +463,15 @@ impl ReflectionFrame {
         let view = ReflectedView::new(&inputs.camera, &plane, inputs.clip_method)?;
         let size = match (&model, textures) {
             (ReflectionModel::Ggx(ggx), Some(t)) => {
-                // The smoothest texel sizes the buffer, as a floor of that alpha would.
+                // The smoothest texel sizes the buffer, as a floor of that alpha would, and a
+                // coat's lobe counts as one more.
+                let coat = if ggx.coat.factor > 0.0 {
+                    ggx.coat.alpha
+                } else {
+                    1.0
+                };
                 let smoothest = GgxMaterial {
-                    alpha: t.smoothest_alpha(ggx),
+                    alpha: t.smoothest_alpha(ggx).min(coat),
                     ..*ggx
                 };
                 ReflectionModel::Ggx(smoothest).reflection_size(inputs.output_size)
@@ -486,7 +499,7 @@ impl ReflectionFrame {
                         floor_textures: textures,
                     },
                 )?;
-                let mips = if ggx.alpha > 0.0 && !ggx.debug_footprint {
+                let mips = if ggx.gathers() && !ggx.debug_footprint {
                     crate::ggx::mip_levels(size) - 1
                 } else {
                     0

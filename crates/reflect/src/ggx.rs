@@ -99,10 +99,12 @@ pub(crate) struct GgxPipelines {
     floor_textures_layout: wgpu::BindGroupLayout,
     /// Group 3 of the textured filter: the frame's roughness table.
     roughness_table_layout: wgpu::BindGroupLayout,
+    /// Group 2 for a coated floor without textures of its own: white, the factors everywhere.
+    untextured: std::sync::OnceLock<FloorTextures>,
     /// The per-pixel roughness filter without and with the environment term (index bit 0),
-    /// without and with a normal map (bit 1), compiled by the first frame with floor textures
-    /// ([`GgxPipelines::ensure_textured`]).
-    textured_pipelines: std::sync::OnceLock<[wgpu::RenderPipeline; 4]>,
+    /// without and with a normal map (bit 1), without and with a coat (bit 2), compiled by the
+    /// first frame with floor textures ([`GgxPipelines::ensure_textured`]).
+    textured_pipelines: std::sync::OnceLock<[wgpu::RenderPipeline; 8]>,
     /// The rough floor's filter.
     pub(crate) filter_pipeline: wgpu::RenderPipeline,
     /// Roughness 0: the sharp mirror times the Fresnel factor (no taps).
@@ -123,16 +125,17 @@ impl GgxPipelines {
         environment: bool,
         textures: Option<FloorTexturing>,
     ) -> &wgpu::RenderPipeline {
-        if let Some(textures) =
-            textures.filter(|_| !material.debug_footprint && material.alpha > 0.0)
+        if let Some(textures) = textures.filter(|_| !material.debug_footprint && material.gathers())
         {
-            let index = usize::from(environment) + 2 * usize::from(textures.normal_map);
+            let index = usize::from(environment)
+                + 2 * usize::from(textures.normal_map)
+                + 4 * usize::from(material.coat.factor > 0.0);
             return match self.textured_pipelines.get() {
                 Some(pipelines) => &pipelines[index],
                 None => unreachable!("textured pipelines are made in prepare"),
             };
         }
-        match (material.debug_footprint, material.alpha == 0.0, environment) {
+        match (material.debug_footprint, !material.gathers(), environment) {
             (true, _, _) => &self.footprint_pipeline,
             (false, true, false) => &self.sharp_pipeline,
             (false, false, false) => &self.filter_pipeline,
@@ -162,6 +165,56 @@ impl GgxPipelines {
         });
     }
 
+    /// The floor textures of a floor without its own: a white metallic-roughness texture (the
+    /// factors everywhere), made once.
+    pub(crate) fn untextured(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> &FloorTextures {
+        self.untextured.get_or_init(|| {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("glossy white floor texture"),
+                size: wgpu::Extent3d {
+                    width: 1,
+                    height: 1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba8Unorm,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            queue.write_texture(
+                texture.as_image_copy(),
+                &[255; 4],
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(4),
+                    rows_per_image: Some(1),
+                },
+                texture.size(),
+            );
+            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("glossy white floor texture"),
+                ..Default::default()
+            });
+            let descriptor = crate::FloorTexturesDescriptor {
+                label: "glossy white floor texture",
+                metallic_roughness: &view,
+                sampler: &sampler,
+                uv_from_world: [[0.0; 4]; 2],
+                roughness_range: [1.0, 1.0],
+                metallic_range: [1.0, 1.0],
+                normal: None,
+            };
+            match FloorTextures::new(device, &descriptor) {
+                Ok(textures) => textures,
+                // Every field above is in range.
+                Err(e) => unreachable!("the white floor texture is valid: {e}"),
+            }
+        })
+    }
+
     /// Compiles the per-pixel roughness filter's pipelines once (frames without floor textures
     /// never pay).
     pub(crate) fn ensure_textured(&self, device: &wgpu::Device, fullscreen: &Fullscreen) {
@@ -173,7 +226,7 @@ impl GgxPipelines {
                 &self.roughness_table_layout,
             ];
             let flag = |on: bool| if on { 1.0 } else { 0.0 };
-            let pipeline = |label: &str, environment: bool, normal_map: bool| {
+            let pipeline = |label: &str, environment: bool, normal_map: bool, coat: bool| {
                 fullscreen.pipeline(
                     device,
                     &FullscreenPipeline {
@@ -184,6 +237,7 @@ impl GgxPipelines {
                         constants: &[
                             ("ENVIRONMENT", flag(environment)),
                             ("NORMAL_MAP", flag(normal_map)),
+                            ("COAT", flag(coat)),
                         ],
                         target: self.color_format.into(),
                         depth_stencil: None,
@@ -191,16 +245,17 @@ impl GgxPipelines {
                     },
                 )
             };
-            [
-                pipeline("glossy ggx textured filter", false, false),
-                pipeline("glossy ggx textured filter + environment", true, false),
-                pipeline("glossy ggx textured filter + normal map", false, true),
-                pipeline(
-                    "glossy ggx textured filter + environment + normal map",
-                    true,
-                    true,
-                ),
-            ]
+            std::array::from_fn(|index| {
+                let (environment, normal_map, coat) =
+                    (index & 1 != 0, index & 2 != 0, index & 4 != 0);
+                let label = format!(
+                    "glossy ggx textured filter{}{}{}",
+                    if environment { " + environment" } else { "" },
+                    if normal_map { " + normal map" } else { "" },
+                    if coat { " + coat" } else { "" },
+                );
+                pipeline(&label, environment, normal_map, coat)
+            })
         });
     }
 
@@ -323,6 +378,7 @@ impl GgxPipelines {
             floor_textures_layout: crate::floor_textures::floor_textures_layout(device),
             roughness_table_layout: crate::floor_textures::roughness_table_layout(device),
             textured_pipelines: std::sync::OnceLock::new(),
+            untextured: std::sync::OnceLock::new(),
             color_format,
             filter_pipeline,
             sharp_pipeline,

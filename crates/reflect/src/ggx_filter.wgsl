@@ -90,7 +90,11 @@ struct FloorMaterialUniforms {
     normal_uv_from_world_v: vec4<f32>,
     // x: the normal map's scale (glTF normalTexture.scale).
     normal_params: vec4<f32>,
+    // x: the coat's factor, y: its perceptual roughness.
+    coat: vec4<f32>,
 }
+// Whether the floor has a clear coat: a pipeline constant of the textured entry point.
+override COAT: bool = false;
 // Whether the floor has a normal map (groups 2's bindings 2 and 3): a pipeline constant of the
 // textured entry point.
 override NORMAL_MAP: bool = false;
@@ -778,8 +782,9 @@ fn perturbed(t: Texel, normal: vec3<f32>) -> Texel {
 // its own lobe, footprint, mip level and E(theta, a), from the floor texture under it.
 @fragment
 fn fs_textured(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    var t = texel_geometry(frag);
+    let geometric = texel_geometry(frag);
     let material = floor_material_at(frag.xy);
+    var t = geometric;
     var cos_theta = t.cos_theta;
     if NORMAL_MAP && t.ok {
         let normal = floor_normal_at(frag.xy);
@@ -787,11 +792,30 @@ fn fs_textured(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         cos_theta = clamp(-dot(t.hit.dir, normal), 0.0, 1.0);
         t = perturbed(t, normal);
     }
-    t.row = lobe_row_rough(acos(cos_theta), material.x);
+    let base = lobe_of(frag, t, cos_theta, material.x, material.y);
+    if !COAT {
+        return base;
+    }
+    // The clear coat: its own lobe on the geometric normal (glTF's default without a coat
+    // normal map), a dielectric; the base keeps what the coat does not reflect.
+    let coat_roughness = floor_material.coat.y;
+    let coat = lobe_of(frag, geometric, geometric.cos_theta, coat_roughness, 0.0);
+    let factor = floor_material.coat.x;
+    let coat_albedo = lobe_row_rough(acos(geometric.cos_theta), coat_roughness).albedo;
+    let kept = 1.0 - factor * coat_albedo;
+    return vec4<f32>(coat.rgb * factor + base.rgb * kept, max(coat.a, base.a));
+}
+
+// The reflection of texel `t` through a lobe of perceptual roughness `roughness` at
+// incidence `cos_theta` (the view ray against the normal the lobe sits on), scaled by the
+// lobe's directional albedo for `metallic`.
+fn lobe_of(frag: vec4<f32>, t_in: Texel, cos_theta: f32, roughness: f32, metallic: f32) -> vec4<f32> {
+    var t = t_in;
+    t.row = lobe_row_rough(acos(cos_theta), roughness);
     var lobe: Lobe;
-    lobe.alpha = material.x * material.x;
-    lobe.metallic = material.y;
-    lobe.head_on_across = lobe_row_rough(0.0, material.x).across_sigma;
+    lobe.alpha = roughness * roughness;
+    lobe.metallic = metallic;
+    lobe.head_on_across = lobe_row_rough(0.0, roughness).across_sigma;
     if t.miss {
         var row = t.row;
         let color = with_environment(vec4<f32>(0.0), environment_over_lobe(&row, t.hit.dir, lobe));

@@ -210,8 +210,8 @@ pub use selection::{
     ReflectorSkips, SelectionOptions, MAX_REFLECTORS,
 };
 pub use settings::{
-    ggx_alpha_from_perceptual, ggx_reflection_scale, Attenuation, GgxMaterial, ModelKind,
-    PaperModel, ReflectionModel, Resolution, DEFAULT_ALPHA, FULL_RESOLUTION_BELOW,
+    ggx_alpha_from_perceptual, ggx_reflection_scale, Attenuation, CoatLayer, GgxMaterial,
+    ModelKind, PaperModel, ReflectionModel, Resolution, DEFAULT_ALPHA, FULL_RESOLUTION_BELOW,
     HALF_RESOLUTION_BELOW, MAX_PLANES, PAPER_REFLECTION_SCALE,
 };
 pub use view::{CameraView, ClipMethod, DepthConvention, ReflectedView, ReflectorPlane};

@@ -110,7 +110,7 @@ pub(crate) fn reach_texels(model: &ReflectionModel) -> Option<u32> {
     match model {
         ReflectionModel::Paper(paper) if paper.blur => Some(4),
         ReflectionModel::Paper(_) => Some(2),
-        ReflectionModel::Ggx(ggx) if ggx.alpha == 0.0 => Some(3),
+        ReflectionModel::Ggx(ggx) if !ggx.gathers() => Some(3),
         ReflectionModel::Ggx(_) => None,
     }
 }
@@ -138,7 +138,7 @@ pub(crate) fn list_passes(frame: &ReflectionFrame) -> Vec<ReflectionPass> {
 fn records_mip_chain(frame: &ReflectionFrame) -> bool {
     match &frame.model {
         ReflectionModel::Ggx(ggx) => {
-            ggx.alpha > 0.0 && !ggx.debug_footprint && !frame.targets.mip_chain.is_empty()
+            ggx.gathers() && !ggx.debug_footprint && !frame.targets.mip_chain.is_empty()
         }
         ReflectionModel::Paper(_) => false,
     }

@@ -274,6 +274,19 @@ pub struct GgxMaterial {
     /// Show the lobe's footprint as colours instead of the reflection (red: along-streak box
     /// width, green: across, blue: their ratio; 16 texels or 16 is full intensity).
     pub debug_footprint: bool,
+    /// A clear coat over the floor (glTF's `KHR_materials_clearcoat`): factor 0 is none.
+    pub coat: CoatLayer,
+}
+
+/// A clear coat: a dielectric layer of the floor's `ior` over its base, with its own GGX
+/// lobe. The reflection is the coat's lobe times `factor`, plus the base's times what the coat
+/// leaves it (1 - factor times the coat's directional albedo): docs/materials.md.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CoatLayer {
+    /// `clearcoatFactor` in [0, 1]; 0 is no coat.
+    pub factor: f32,
+    /// The coat's GGX alpha in [0, 1] (`clearcoatRoughnessFactor` squared).
+    pub alpha: f32,
 }
 
 impl Default for GgxMaterial {
@@ -285,6 +298,7 @@ impl Default for GgxMaterial {
             metal_color: [1.0; 3],
             resolution: Resolution::Auto,
             debug_footprint: false,
+            coat: CoatLayer::default(),
         }
     }
 }
@@ -314,6 +328,12 @@ pub fn ggx_alpha_from_perceptual(perceptual_roughness: f32) -> f32 {
 }
 
 impl GgxMaterial {
+    /// Whether the filter gathers a lobe: the floor is rough or has a coat (a smooth floor
+    /// without one is the sharp Fresnel mirror).
+    pub fn gathers(&self) -> bool {
+        self.alpha > 0.0 || self.coat.factor > 0.0
+    }
+
     /// The default material with GGX alpha `alpha`.
     pub fn with_alpha(alpha: f32) -> Self {
         Self {
@@ -344,6 +364,16 @@ impl GgxMaterial {
                 self.metal_color,
                 "finite and >= 0",
             ));
+        }
+        if !unit(self.coat.factor) {
+            return Err(out_of_range(
+                "CoatLayer::factor",
+                self.coat.factor,
+                "[0, 1]",
+            ));
+        }
+        if !unit(self.coat.alpha) {
+            return Err(out_of_range("CoatLayer::alpha", self.coat.alpha, "[0, 1]"));
         }
         self.resolution.validate("GgxMaterial::resolution")
     }

@@ -30,8 +30,8 @@ pub use light::{distance_attenuation, spot_attenuation, Light, LightError, Light
 pub use limits::{fit_to_limits, gpu_bytes, LimitError, SceneLimits};
 pub use mesh::{Mesh, Vertex};
 pub use scene::{
-    Aabb, AlphaMode, Filter, FloorPbr, Material, MetallicRoughness, NamedView, NormalMap, Plane,
-    Reflector, Sampler, Scene, TextureBinding, UvTransform, Wrap,
+    Aabb, AlphaMode, Clearcoat, Filter, FloorPbr, Material, MetallicRoughness, NamedView,
+    NormalMap, Plane, Reflector, Sampler, Scene, TextureBinding, UvTransform, Wrap,
 };
 pub use texture::{
     linear_to_srgb, linear_to_srgb8, solid_color_texture, srgb_to_linear, MipLevel, Texture,

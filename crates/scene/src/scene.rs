@@ -42,6 +42,19 @@ pub struct Material {
     /// glTF's `normalTexture` (tangent space, +Y up), when it loaded; a floor's reflection
     /// follows it (docs/materials.md), the objects' shading does not.
     pub normal_texture: Option<NormalMap>,
+    /// `KHR_materials_clearcoat`'s factors, when the material has the extension; a floor's
+    /// reflection takes the coat's lobe over the base's (docs/materials.md).
+    pub clearcoat: Option<Clearcoat>,
+}
+
+/// A clear coat (`KHR_materials_clearcoat`): a smooth dielectric layer (ior 1.5) over the
+/// base.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clearcoat {
+    /// `clearcoatFactor` in [0, 1]: 0 is no coat.
+    pub factor: f32,
+    /// `clearcoatRoughnessFactor` in [0, 1] (perceptual; GGX alpha is its square).
+    pub perceptual_roughness: f32,
 }
 
 /// A material's normal map: the texture and glTF's `scale` of its X and Y.
@@ -70,6 +83,7 @@ impl Default for Material {
             alpha_mode: AlphaMode::Opaque,
             metallic_roughness: None,
             normal_texture: None,
+            clearcoat: None,
         }
     }
 }
@@ -248,6 +262,8 @@ pub struct FloorPbr {
     pub metallic_roughness_texture: Option<TextureBinding>,
     /// The normal map, for the reflection's per-pixel direction.
     pub normal_texture: Option<NormalMap>,
+    /// The clear coat, if the material has one.
+    pub clearcoat: Option<Clearcoat>,
 }
 
 /// An infinite plane: the points `p` with `normal.dot(p) + offset == 0`.
@@ -508,6 +524,7 @@ impl Scene {
             base_color: material.base_color_factor,
             metallic_roughness_texture: pbr.texture,
             normal_texture: material.normal_texture,
+            clearcoat: material.clearcoat,
         })
     }
 

@@ -191,7 +191,7 @@ fn what_is_unsupported_is_named_in_one_warning() {
         "pbrMetallicRoughness": {"metallicRoughnessTexture": {"index": texture}}
     }));
     quad(&mut doc, 0.0, Some(material));
-    doc.extensions_used = vec!["KHR_materials_clearcoat".into(), "EXT_foo".into()];
+    doc.extensions_used = vec!["KHR_materials_sheen".into(), "EXT_foo".into()];
     let loaded = load(&doc);
     let unsupported: Vec<_> = loaded
         .warnings
@@ -202,7 +202,7 @@ fn what_is_unsupported_is_named_in_one_warning() {
     for what in [
         "occlusion textures",
         "doubleSided",
-        "KHR_materials_clearcoat",
+        "KHR_materials_sheen",
         "EXT_foo",
     ] {
         assert!(unsupported[0].contains(what), "{what}: {}", unsupported[0]);
@@ -239,6 +239,7 @@ fn the_floor_pbr_factors_come_from_the_gltf_floor_only() {
             base_color: [0.2, 0.3, 0.4, 1.0],
             metallic_roughness_texture: None,
             normal_texture: None,
+            clearcoat: None,
         })
     );
 

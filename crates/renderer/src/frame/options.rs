@@ -182,6 +182,13 @@ impl SceneMaterials {
         };
         if self.roughness {
             settings.alpha = glossy_reflect::ggx_alpha_from_perceptual(pbr.perceptual_roughness);
+            // The coat is part of the file's material, which `--roughness` replaces.
+            if let Some(coat) = pbr.clearcoat {
+                settings.coat = glossy_reflect::CoatLayer {
+                    factor: coat.factor,
+                    alpha: glossy_reflect::ggx_alpha_from_perceptual(coat.perceptual_roughness),
+                };
+            }
         }
         if self.metallic {
             settings.metallic = pbr.metallic.clamp(0.0, 1.0);

@@ -7,8 +7,8 @@
 use super::data::Data;
 use super::{images, GltfError};
 use crate::{
-    AlphaMode, Filter, Light, LightKind, LimitError, Material, Mesh, MetallicRoughness, NamedView,
-    NormalMap, Sampler, SceneLimits, Texture, TextureBinding, UvTransform, Vertex, Wrap,
+    AlphaMode, Clearcoat, Filter, Light, LightKind, LimitError, Material, Mesh, MetallicRoughness,
+    NamedView, NormalMap, Sampler, SceneLimits, Texture, TextureBinding, UvTransform, Vertex, Wrap,
 };
 use ::gltf::json;
 use ::gltf::json::mesh::{Mode, Semantic};
@@ -476,6 +476,7 @@ impl<'a> Builder<'a> {
                     pbr.texture = Some(texture);
                 }
             }
+            material.clearcoat = self.clearcoat(m, json);
             if let Some(normal) = &json.normal_texture {
                 let info = json::texture::Info {
                     index: normal.index,
@@ -582,6 +583,42 @@ impl<'a> Builder<'a> {
             None => (UvTransform::IDENTITY, info.tex_coord),
         };
         Ok(Some((self.texture(image)?, sampler, uv, set)))
+    }
+
+    /// Material `m`'s `KHR_materials_clearcoat` factors, if it has the extension. Its textures
+    /// are named in the unsupported warning: the factors apply alone.
+    fn clearcoat(&mut self, m: usize, json: &json::Material) -> Option<Clearcoat> {
+        let coat = json
+            .extensions
+            .as_ref()?
+            .others
+            .get("KHR_materials_clearcoat")?;
+        let factor = |key: &str| {
+            let value = coat.get(key).and_then(|v| v.as_f64()).unwrap_or(0.0) as f32;
+            if value.is_finite() {
+                value.clamp(0.0, 1.0)
+            } else {
+                0.0
+            }
+        };
+        let textures = [
+            "clearcoatTexture",
+            "clearcoatRoughnessTexture",
+            "clearcoatNormalTexture",
+        ];
+        if textures.iter().any(|t| coat.get(t).is_some()) {
+            self.unsupported("KHR_materials_clearcoat textures (the factors apply)");
+        }
+        if !coat.is_object() {
+            self.warn(format!(
+                "materials[{m}].extensions.KHR_materials_clearcoat is not an object; no coat"
+            ));
+            return None;
+        }
+        Some(Clearcoat {
+            factor: factor("clearcoatFactor"),
+            perceptual_roughness: factor("clearcoatRoughnessFactor"),
+        })
     }
 
     /// Material `m`'s metallic-roughness texture, read on the vertices' UV set `uv_set`.

@@ -54,6 +54,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
     "KHR_lights_punctual",
+    "KHR_materials_clearcoat",
 ];
 
 /// How to load a glTF file.
@@ -568,14 +569,14 @@ mod tests {
     #[test]
     fn extensions_warn_when_used_and_fail_when_required() {
         let used = triangle_gltf(
-            r#""extensionsUsed":["KHR_materials_clearcoat","KHR_materials_sheen","KHR_texture_transform"],"#,
+            r#""extensionsUsed":["KHR_materials_transmission","KHR_materials_sheen","KHR_texture_transform"],"#,
             r#"{"mesh":0}"#,
         );
         let loaded = load_str(&used).unwrap();
         // One warning names every unsupported extension; supported ones are not in it.
         assert_eq!(loaded.warnings.len(), 1, "{:?}", loaded.warnings);
         assert!(
-            loaded.warnings[0].contains("KHR_materials_clearcoat")
+            loaded.warnings[0].contains("KHR_materials_transmission")
                 && loaded.warnings[0].contains("KHR_materials_sheen")
                 && !loaded.warnings[0].contains("KHR_texture_transform"),
             "{:?}",
