@@ -4,7 +4,12 @@
 // pipeline state too) or its depth tested against the reflector plane, the surface lying on it
 // and facing along its normal (`fs_depth_mask`, and `fs_depth_mask_multisampled` per sample
 // into a multisampled target). Vertex stage: the
-// full-screen triangle of fullscreen.wgsl.
+// full-screen triangle of fullscreen.wgsl; fresnel.wgsl and environment.wgsl are prepended.
+//
+// With the override ENVIRONMENT (a specialised pipeline, for the paper model's frames with an
+// environment: docs/environment.md), the environment fills what the reflection buffer does not
+// cover, attenuated as the paper attenuates a point at infinity. Frames without one run the
+// pipeline with ENVIRONMENT false, whose result is the shader's from before the term.
 
 // Keep in sync with `CompositeUniforms` in frame.rs.
 struct CompositeUniforms {
@@ -25,14 +30,63 @@ struct MaskUniforms {
     params: vec4<f32>,
 }
 
+// Keep in sync with `CompositeEnvironmentUniforms` in frame.rs.
+struct CompositeEnvironmentUniforms {
+    // The main camera's inverse view-projection ([0, 1] depth): each pixel's view ray.
+    world_from_clip: mat4x4<f32>,
+    // Reflector plane (unit normal, offset).
+    plane: vec4<f32>,
+    // x: GGX alpha of the lookup (the paper's blur cone, or 0 without blur); y: the fade's
+    // k tan(alpha) (0: no fade); z: ior; w: 1 to multiply by the Fresnel factor, 0 not to.
+    params: vec4<f32>,
+}
+
+override ENVIRONMENT: bool = false;
+
 @group(0) @binding(0) var<uniform> u: CompositeUniforms;
 @group(0) @binding(1) var reflection: texture_2d<f32>;
 @group(0) @binding(2) var linear_clamp: sampler;
 
+// Group 1 holds the environment term's uniforms (binding 3) in every pipeline, and the mask's
+// bindings under the depth mask.
 @group(1) @binding(0) var<uniform> mask: MaskUniforms;
 // The main pass's depth, bound as unfilterable float (GLSL cannot textureLoad depth textures).
 @group(1) @binding(1) var main_depth: texture_2d<f32>;
 @group(1) @binding(2) var main_depth_multisampled: texture_multisampled_2d<f32>;
+@group(1) @binding(3) var<uniform> sky: CompositeEnvironmentUniforms;
+
+// An `EnvironmentMap`'s bind group (environment.wgsl), or an empty map never read.
+@group(2) @binding(0) var<uniform> environment: EnvironmentUniforms;
+@group(2) @binding(1) var environment_map: texture_2d<f32>;
+@group(2) @binding(2) var environment_sampler: sampler;
+
+// The paper's A(d, h) (analytic.wgsl) for a point at infinity seen at incidence cos_i: as h and
+// d grow along the ray, (e + h) / slant -> cos_i and r/d -> tan(alpha) / sin_i.
+fn attenuation_at_infinity(cos_i: f32) -> f32 {
+    var a = 1.0;
+    if sky.params.w > 0.5 {
+        a = fresnel_dielectric(cos_i, sky.params.z);
+    }
+    let sin_i = sqrt(max(1.0 - cos_i * cos_i, 0.0));
+    if sky.params.y <= 0.0 {
+        return a;
+    }
+    return a * exp(-sky.params.y / max(sin_i, 1e-4));
+}
+
+// The environment the floor at `uv` reflects: the map in the mirror direction, at the width of
+// the paper's blur cone, times the attenuation at infinity.
+fn environment_term(uv: vec2<f32>) -> vec3<f32> {
+    let ndc = vec2<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0);
+    // Two points of the pixel's ray, both finite whatever the far plane.
+    let near = sky.world_from_clip * vec4<f32>(ndc, 0.0, 1.0);
+    let mid = sky.world_from_clip * vec4<f32>(ndc, 0.5, 1.0);
+    let ray = normalize(mid.xyz / mid.w - near.xyz / near.w);
+    let n = sky.plane.xyz;
+    let mirrored = reflect(ray, n);
+    return environment_radiance(mirrored, sky.params.x)
+        * attenuation_at_infinity(abs(dot(ray, n)));
+}
 
 fn reflected(uv: vec2<f32>) -> vec4<f32> {
     let c = textureSampleLevel(reflection, linear_clamp, uv + u.params.xy, 0.0);
@@ -42,7 +96,14 @@ fn reflected(uv: vec2<f32>) -> vec4<f32> {
     // upscale bleed the clear colour along every contact line between floor and walls, where
     // coverage is about one half. Dividing by less than one half would instead dilate the
     // silhouettes of objects seen against the void into hard-edged halos, so it stops there.
-    return vec4<f32>(c.rgb / max(c.a, 0.5) * u.params.z, 0.0);
+    let rgb = c.rgb / max(c.a, 0.5) * u.params.z;
+    if !ENVIRONMENT {
+        return vec4<f32>(rgb, 0.0);
+    }
+    // The reflection above carries weight c.a / max(c.a, 0.5) = min(2 c.a, 1) of its
+    // coverage-normalised colour; the environment takes the rest, so the two sum to one and
+    // the contact lines the division fills (coverage about one half) show no sky.
+    return vec4<f32>(rgb + environment_term(uv) * max(1.0 - 2.0 * c.a, 0.0), 0.0);
 }
 
 @fragment

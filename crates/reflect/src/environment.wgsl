@@ -1,6 +1,6 @@
 // The environment term's shared half (docs/environment.md): the equirectangular mapping of a
 // world direction, and the lookup of the prefiltered map at a GGX lobe's width. Prepended to
-// every shader that reads an `EnvironmentMap` (the GGX filter here, a renderer's background
+// every shader that reads an `EnvironmentMap` (the GGX filter and the composite here, a renderer's background
 // and image-based lighting), which declares the map's bindings (see below).
 //
 // Mapping (Mitsuba's `envmap`, +Y up): u = atan2(x, -z) / 2pi (wrapped to [0, 1)), v = acos(y) / pi,

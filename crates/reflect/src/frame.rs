@@ -70,6 +70,16 @@ pub(crate) struct MaskUniforms {
 }
 const _: () = assert!(size_of::<MaskUniforms>() == 112);
 
+/// Keep in sync with `CompositeEnvironmentUniforms` in composite.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct CompositeEnvironmentUniforms {
+    world_from_clip: [[f32; 4]; 4],
+    plane: [f32; 4],
+    params: [f32; 4],
+}
+const _: () = assert!(size_of::<CompositeEnvironmentUniforms>() == 96);
+
 /// One attenuation plane as the vertex shader reads it: slope, height (m), opacity, padding.
 type PlaneInstance = [f32; 4];
 /// Vertices of one attenuation plane (attenuation.wgsl draws four triangles).
@@ -94,8 +104,9 @@ pub struct FrameInputs<'a> {
     pub model: ReflectionModel,
     /// How the caller clips geometry below the plane in its mirrored pass.
     pub clip_method: ClipMethod,
-    /// What the floor reflects where the mirrored scene holds nothing (GGX model;
-    /// docs/environment.md). `None` reflects nothing there, as before the term existed.
+    /// What the floor reflects where the mirrored scene holds nothing (docs/environment.md):
+    /// the GGX filter's term, or the paper model's in the composite. `None` reflects nothing
+    /// there, as before the term existed.
     pub environment: Option<&'a EnvironmentMap>,
     /// The stencil value this floor was drawn with in the main pass, which the composite keeps
     /// under [`FloorMask::Stencil`] (within its mask's `write_mask` bits; several reflectors
@@ -219,6 +230,8 @@ pub struct ReflectionFrame {
     pub(crate) planes_bind_group: wgpu::BindGroup,
     buffers: TargetBuffers,
     pub(crate) mask_uniforms: wgpu::Buffer,
+    /// The paper model's environment term in the composite (composite.wgsl).
+    pub(crate) composite_environment: wgpu::Buffer,
     pub(crate) targets: ReflectionTargets,
     /// The fit as made, at its own eye height.
     fit: Option<(FitKey, PlaneFit)>,
@@ -354,6 +367,11 @@ impl ReflectionFrame {
                 device,
                 "glossy depth mask uniforms",
                 size_of::<MaskUniforms>(),
+            ),
+            composite_environment: uniform_buffer(
+                device,
+                "glossy composite environment uniforms",
+                size_of::<CompositeEnvironmentUniforms>(),
             ),
             ggx,
             stencil_reference: 0,
@@ -495,15 +513,25 @@ impl ReflectionFrame {
             };
             queue.write_buffer(&self.mask_uniforms, 0, bytemuck::bytes_of(&uniforms));
         }
-        self.environment = match (&model, inputs.environment) {
-            (ReflectionModel::Ggx(_), Some(map)) => {
-                reflector
+        self.environment = inputs.environment.map(|map| {
+            match &model {
+                ReflectionModel::Ggx(_) => reflector
                     .ggx
-                    .ensure_environment(device, &reflector.fullscreen);
-                Some(map.bind_group().clone())
+                    .ensure_environment(device, &reflector.fullscreen),
+                ReflectionModel::Paper(paper) => {
+                    reflector
+                        .composite
+                        .ensure_environment(device, &reflector.fullscreen);
+                    let uniforms = paper_environment(paper, &inputs.camera, &plane);
+                    queue.write_buffer(
+                        &self.composite_environment,
+                        0,
+                        bytemuck::bytes_of(&uniforms),
+                    );
+                }
             }
-            _ => None,
-        };
+            map.bind_group().clone()
+        });
         self.model = model;
         self.background = inputs.background;
         self.stencil_reference = inputs.stencil_reference;
@@ -787,6 +815,33 @@ impl ReflectionFrame {
     }
 }
 
+/// The paper model's environment term (docs/environment.md): the lookup at the blur cone's
+/// width, GGX alpha `tan(alpha)` (the paper's alpha as the median microfacet deviation, as the
+/// validation maps it) or 0 without blur, and the attenuation A(d, h) at infinity: no fade and
+/// no Fresnel when the attenuation is `Off` (the perfect mirror reflects everything).
+fn paper_environment(
+    paper: &PaperModel,
+    camera: &CameraView,
+    plane: &ReflectorPlane,
+) -> CompositeEnvironmentUniforms {
+    let tan_alpha = paper.alpha_deg.to_radians().tan();
+    let lookup_alpha = if paper.blur { tan_alpha } else { 0.0 };
+    let attenuated = paper.attenuation != Attenuation::Off;
+    let (fade, fresnel) = if attenuated {
+        (
+            paper.fade_rate * tan_alpha,
+            if paper.fresnel { 1.0 } else { 0.0 },
+        )
+    } else {
+        (0.0, 0.0)
+    };
+    CompositeEnvironmentUniforms {
+        world_from_clip: mat((camera.clip_from_view * camera.view_from_world).inverse()),
+        plane: plane.as_vec4().to_array(),
+        params: [lookup_alpha, fade, paper.ior, fresnel],
+    }
+}
+
 /// The view direction projected onto the plane, normalised. Looking straight down, the
 /// camera's up vector (projected) stands in for it.
 fn horizontal_forward(camera: &CameraView, normal: Vec3) -> Vec3 {
@@ -842,6 +897,12 @@ mod tests {
             shaders::COMPOSITE,
             "CompositeUniforms",
             [params]
+        );
+        assert_uniform_layout!(
+            CompositeEnvironmentUniforms,
+            shaders::COMPOSITE,
+            "CompositeEnvironmentUniforms",
+            [world_from_clip, plane, params]
         );
         assert_uniform_layout!(
             MaskUniforms,

@@ -169,6 +169,7 @@
 //! # let _ = instance; }
 //! ```
 
+mod composite;
 pub mod culling;
 mod environment;
 mod frame;
@@ -222,7 +223,12 @@ pub mod shaders {
     /// The 4x4 blur at reflection resolution.
     pub const BLUR: &str = include_str!("blur.wgsl");
     /// Bilinear upscale and additive composite into the floor's mask (stencil or depth).
-    pub const COMPOSITE: &str = include_str!("composite.wgsl");
+    /// With the override `ENVIRONMENT`, the paper model's environment term.
+    pub const COMPOSITE: &str = concat!(
+        include_str!("fresnel.wgsl"),
+        include_str!("environment.wgsl"),
+        include_str!("composite.wgsl")
+    );
     /// The full-screen triangle, the vertex stage of every other shader here but attenuation.
     pub const FULLSCREEN: &str = crate::fullscreen::SHADER;
     /// One 2x2 level of the GGX model's mip chain.

@@ -173,6 +173,40 @@ impl ReflectionFrame {
     }
 }
 
+/// Group 1 of the composite: the environment term's uniforms, and the depth mask's uniforms
+/// and `sampled_view` (the main pass's depth) under [`FloorMask::Depth`].
+fn composite_frame_group(
+    device: &wgpu::Device,
+    frame: &ReflectionFrame,
+    reflector: &GlossyReflector,
+    sampled_view: Option<&wgpu::TextureView>,
+) -> wgpu::BindGroup {
+    let mut entries = vec![wgpu::BindGroupEntry {
+        binding: crate::composite::ENVIRONMENT_UNIFORMS_BINDING,
+        resource: frame.composite_environment.as_entire_binding(),
+    }];
+    if let Some(view) = sampled_view {
+        let binding = if reflector.descriptor.sample_count > 1 {
+            2
+        } else {
+            1
+        };
+        entries.push(wgpu::BindGroupEntry {
+            binding: 0,
+            resource: frame.mask_uniforms.as_entire_binding(),
+        });
+        entries.push(wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::TextureView(view),
+        });
+    }
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("glossy composite frame"),
+        layout: &reflector.composite.frame_layout,
+        entries: &entries,
+    })
+}
+
 /// What every step of the chain records with.
 #[derive(Debug)]
 struct Chain<'a> {
@@ -515,28 +549,12 @@ impl Chain<'_> {
             FloorDepth::Stencil(view) => (Some(view), None),
             FloorDepth::Sampled(view) => (None, Some(view)),
         };
-        let depth_mask = reflector.depth_mask_layout.as_ref().zip(sampled_view);
-        let depth_mask = depth_mask.map(|(layout, sampled_view)| {
-            let binding = if reflector.descriptor.sample_count > 1 {
-                2
-            } else {
-                1
-            };
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("glossy depth mask"),
-                layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: frame.mask_uniforms.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding,
-                        resource: wgpu::BindingResource::TextureView(sampled_view),
-                    },
-                ],
-            })
-        });
+        let composite_frame = composite_frame_group(device, frame, reflector, sampled_view);
+        // Only the paper model's composite adds the environment: the GGX filter already did.
+        let environment = frame
+            .environment
+            .as_ref()
+            .filter(|_| frame.paper().is_some());
         reflector.debug_group(encoder, "glossy composite", |encoder| {
             let mut pass = color_pass(
                 encoder,
@@ -548,7 +566,7 @@ impl Chain<'_> {
                 stencil_view.map(read_only_depth_stencil),
                 self.writes(timestamps.as_ref(), ReflectionPass::Composite),
             );
-            pass.set_pipeline(&reflector.composite_pipeline);
+            pass.set_pipeline(reflector.composite.pipeline(environment.is_some()));
             if stencil_view.is_some() {
                 pass.set_stencil_reference(frame.stencil_reference);
             }
@@ -559,9 +577,8 @@ impl Chain<'_> {
                 &targets.composite_sharp
             };
             pass.set_bind_group(0, source, &[]);
-            if let Some(mask) = &depth_mask {
-                pass.set_bind_group(1, mask, &[]);
-            }
+            pass.set_bind_group(1, &composite_frame, &[]);
+            pass.set_bind_group(2, environment.unwrap_or(&reflector.ggx.no_environment), &[]);
             pass.draw(0..3, 0..1);
         });
         Ok(())

@@ -1,10 +1,9 @@
 //! The immutable half of a glossy reflector: pipelines, bind group layouts and the sampler,
 //! created once per output format.
 
-use crate::frame::{
-    AnalyticUniforms, BlurUniforms, CompositeUniforms, MaskUniforms, PlaneUniforms,
-};
-use crate::fullscreen::{Fullscreen, FullscreenPipeline};
+use crate::composite::CompositePipelines;
+use crate::frame::{AnalyticUniforms, BlurUniforms, CompositeUniforms, PlaneUniforms};
+use crate::fullscreen::Fullscreen;
 use crate::ggx::GgxPipelines;
 use crate::{shaders, ReflectError, ReflectionFrame};
 
@@ -204,12 +203,10 @@ pub struct GlossyReflector {
     pub(crate) planes_layout: wgpu::BindGroupLayout,
     pub(crate) analytic_layout: wgpu::BindGroupLayout,
     pub(crate) sampled_layout: wgpu::BindGroupLayout,
-    /// Group 1 of the depth-masked composite: mask uniforms and the main pass's depth.
-    pub(crate) depth_mask_layout: Option<wgpu::BindGroupLayout>,
     pub(crate) planes_pipeline: wgpu::RenderPipeline,
     pub(crate) analytic_pipeline: wgpu::RenderPipeline,
     pub(crate) blur_pipeline: wgpu::RenderPipeline,
-    pub(crate) composite_pipeline: wgpu::RenderPipeline,
+    pub(crate) composite: CompositePipelines,
     pub(crate) sampler: wgpu::Sampler,
     pub(crate) color_format: wgpu::TextureFormat,
     pub(crate) ggx: GgxPipelines,
@@ -359,8 +356,6 @@ impl GlossyReflector {
             color_format,
             None,
         );
-        let (depth_mask_layout, composite_pipeline) =
-            composite_pipeline(device, &fullscreen, descriptor, &sampled_layout);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("glossy linear clamp"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -372,17 +367,23 @@ impl GlossyReflector {
             ..Default::default()
         });
         let ggx = GgxPipelines::new(device, &fullscreen, &sampled_layout, color_format);
+        let composite = CompositePipelines::new(
+            device,
+            &fullscreen,
+            descriptor,
+            &sampled_layout,
+            &ggx.environment_layout,
+        );
         Ok(Self {
             ggx,
             descriptor: *descriptor,
             planes_layout,
             analytic_layout,
             sampled_layout,
-            depth_mask_layout,
             planes_pipeline,
             analytic_pipeline,
             blur_pipeline,
-            composite_pipeline,
+            composite,
             sampler,
             color_format,
             fullscreen,
@@ -537,79 +538,4 @@ fn planes_pipeline(
         multiview_mask: None,
         cache: None,
     })
-}
-
-/// The composite's pipeline (composite.wgsl) for the descriptor's floor mask and sample count,
-/// and the depth mask's bind group layout where it reads depth.
-fn composite_pipeline(
-    device: &wgpu::Device,
-    fullscreen: &Fullscreen,
-    descriptor: &ReflectorDescriptor,
-    sampled_layout: &wgpu::BindGroupLayout,
-) -> (Option<wgpu::BindGroupLayout>, wgpu::RenderPipeline) {
-    let fragment = wgpu::ShaderStages::FRAGMENT;
-    let depth_format = descriptor.depth_stencil_format;
-    let add = wgpu::BlendState {
-        color: wgpu::BlendComponent {
-            src_factor: wgpu::BlendFactor::One,
-            dst_factor: wgpu::BlendFactor::One,
-            operation: wgpu::BlendOperation::Add,
-        },
-        alpha: wgpu::BlendComponent {
-            src_factor: wgpu::BlendFactor::Zero,
-            dst_factor: wgpu::BlendFactor::One,
-            operation: wgpu::BlendOperation::Add,
-        },
-    };
-    let composite_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("glossy composite"),
-        source: wgpu::ShaderSource::Wgsl(shaders::COMPOSITE.into()),
-    });
-    let multisampled = descriptor.sample_count > 1;
-    let depth_mask_layout = match descriptor.floor_mask {
-        FloorMask::Stencil(_) => None,
-        FloorMask::Depth { .. } => Some(device.create_bind_group_layout(
-            &wgpu::BindGroupLayoutDescriptor {
-                label: Some("glossy depth mask"),
-                entries: &[
-                    uniform_entry(size_of::<MaskUniforms>(), fragment),
-                    unfilterable(if multisampled { 2 } else { 1 }, multisampled),
-                ],
-            },
-        )),
-    };
-    let (entry, depth_stencil) = match descriptor.floor_mask {
-        FloorMask::Stencil(stencil) => (
-            "fs_main",
-            Some(wgpu::DepthStencilState {
-                format: depth_format,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::Always),
-                stencil: stencil.inside_state(),
-                bias: wgpu::DepthBiasState::default(),
-            }),
-        ),
-        FloorMask::Depth { .. } if multisampled => ("fs_depth_mask_multisampled", None),
-        FloorMask::Depth { .. } => ("fs_depth_mask", None),
-    };
-    let mut layouts = vec![sampled_layout];
-    layouts.extend(depth_mask_layout.as_ref());
-    let composite_pipeline = fullscreen.pipeline(
-        device,
-        &FullscreenPipeline {
-            label: "glossy composite",
-            bind_group_layouts: &layouts,
-            module: &composite_module,
-            fragment_entry: entry,
-            constants: &[],
-            target: wgpu::ColorTargetState {
-                format: descriptor.output_format,
-                blend: Some(add),
-                write_mask: wgpu::ColorWrites::ALL,
-            },
-            depth_stencil,
-            sample_count: descriptor.sample_count,
-        },
-    );
-    (depth_mask_layout, composite_pipeline)
 }

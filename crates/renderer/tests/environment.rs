@@ -1,14 +1,17 @@
 //! The environment term on the GPU (docs/environment.md): a map with one bright marked
 //! direction shows that direction where the camera projects it in the background, and its
-//! mirror image where the floor reflects it, with and without a rotation of the map; a
-//! constant environment reflects as the lobe's directional albedo times its radiance.
+//! mirror image where the floor reflects it, with and without a rotation of the map, under the
+//! GGX model and the plain mirror; a constant environment reflects as the lobe's directional
+//! albedo times its radiance (GGX), as itself (the mirror) and as the paper's attenuation of a
+//! point at infinity (the paper model, planes and analytic).
 
 mod common;
 
 use common::{box_scene, gpu, SIZE};
 use glam::{Quat, Vec3};
+use glossy_reflect::optics::fresnel_dielectric;
 use glossy_reflect::optics::GgxTable;
-use glossy_reflect::{EnvironmentSettings, ModelKind};
+use glossy_reflect::{Attenuation, EnvironmentSettings, ModelKind};
 use glossy_renderer::environment::{Background, EquirectTexels, SceneEnvironment};
 use glossy_renderer::{
     camera_for_view, render_to_image, GpuScene, Mode, RenderOptions, Renderer, OFFSCREEN_FORMAT,
@@ -138,14 +141,26 @@ fn assert_near(found: Option<[f32; 2]>, expected: [f32; 2], what: &str) {
     );
 }
 
+/// The plain mirror (the paper model, attenuation off), unlit.
+fn mirror() -> RenderOptions {
+    RenderOptions {
+        mode: Mode::Mirror,
+        ..sharp_ggx()
+    }
+}
+
 fn check_marked(rotation_deg: f32) {
+    check_marked_with(rotation_deg, &sharp_ggx());
+}
+
+fn check_marked_with(rotation_deg: f32, options: &RenderOptions) {
     let marked = Vec3::new(0.3, 0.25, -1.0).normalize();
     let texels = marked_map(marked);
     let settings = EnvironmentSettings {
         intensity: 1.0,
         rotation_rad: rotation_deg.to_radians(),
     };
-    let image = render_with(&texels, settings, &sharp_ggx());
+    let image = render_with(&texels, settings, options);
     // Where the marked direction ends up in the world: the map turned about +Y.
     let world = Quat::from_rotation_y(rotation_deg.to_radians()) * marked;
     let background = pixel_of(world);
@@ -211,6 +226,76 @@ fn a_constant_environment_reflects_as_the_lobe_albedo() {
         );
     }
     eprintln!("constant environment: worst relative error {worst:.4}");
+}
+
+#[test]
+fn the_mirror_reflects_a_marked_direction_where_nothing_is_mirrored() {
+    check_marked_with(0.0, &mirror());
+}
+
+/// The view ray's incidence cosine on the floor at centre-column row `y`.
+fn incidence_cos(y: u32) -> f64 {
+    let camera = camera_for_view(&view(), SIZE);
+    let world_from_clip = camera.clip_from_world().inverse();
+    let ndc_y = 1.0 - (y as f32 + 0.5) / SIZE[1] as f32 * 2.0;
+    let near = world_from_clip.project_point3(Vec3::new(0.0, ndc_y, 0.0));
+    let far = world_from_clip.project_point3(Vec3::new(0.0, ndc_y, 1.0));
+    f64::from((-(far - near).normalize().y).clamp(0.0, 1.0))
+}
+
+/// Renders a constant environment of `radiance` with `options` and checks the floor's centre
+/// column against `reflectance(cos_i) * radiance`, where nothing is mirrored.
+fn check_constant(options: &RenderOptions, radiance: f32, reflectance: impl Fn(f64) -> f64) {
+    let texels = EquirectTexels {
+        width_px: 8,
+        height_px: 4,
+        rgba_linear: [radiance, radiance, radiance, 1.0].repeat(32),
+    };
+    let image = render_with(&texels, EnvironmentSettings::default(), options);
+    for y in (SIZE[1] / 2 + 20..SIZE[1] - 4).step_by(12) {
+        let expected = reflectance(incidence_cos(y)) * f64::from(radiance);
+        let linear = srgb_to_linear(image.get_pixel(SIZE[0] / 2, y)[0]);
+        // The shader evaluates the same closed form on the same ray, and the prefiltered
+        // constant is exact at every level: what is left is 8-bit sRGB, whose half step is
+        // under 1.5% of every expected value here (all above 0.08), and f32.
+        assert!(
+            expected > 0.08 && (linear - expected).abs() < 0.02 * expected,
+            "row {y}: {linear:.4} against {expected:.4}"
+        );
+    }
+}
+
+#[test]
+fn the_mirror_reflects_a_constant_environment_unattenuated() {
+    check_constant(&mirror(), 0.5, |_| 1.0);
+}
+
+/// The paper's A(d, h) (docs/model.md) of a point at infinity seen at incidence `cos_i`:
+/// F(theta) exp(-k tan(alpha) / sin(theta)).
+fn paper_at_infinity(options: &RenderOptions, cos_i: f64) -> f64 {
+    let paper = &options.paper;
+    let tan_alpha = f64::from(paper.alpha_deg).to_radians().tan();
+    let sin_i = (1.0 - cos_i * cos_i).sqrt();
+    fresnel_dielectric(cos_i, f64::from(paper.ior))
+        * (-f64::from(paper.fade_rate) * tan_alpha / sin_i).exp()
+}
+
+#[test]
+fn the_paper_model_reflects_a_constant_environment_as_its_attenuation_at_infinity() {
+    for attenuation in [
+        Attenuation::Analytic,
+        RenderOptions::default().paper.attenuation,
+    ] {
+        let mut options = RenderOptions {
+            mode: Mode::Glossy,
+            ..sharp_ggx()
+        };
+        options.model = ModelKind::Paper;
+        options.paper.attenuation = attenuation;
+        // A fade the 8-bit image can resolve: the paper's own 30 leaves the sky under 7%.
+        options.paper.fade_rate = 5.0;
+        check_constant(&options, 2.0, |cos_i| paper_at_infinity(&options, cos_i));
+    }
 }
 
 fn srgb_to_linear(v: u8) -> f64 {
