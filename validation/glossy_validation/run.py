@@ -21,7 +21,7 @@ import multiprocessing
 
 import numpy as np
 
-from . import calibration, cli, compare, export, mapping, modes, pareto, reference
+from . import calibration, cli, compare, contact, export, mapping, modes, pareto, reference
 from .modes import GGX, MIRROR, MIRROR_FRESNEL, PAPER_MODES, PEER_MODES
 
 CALIBRATION_VIEW = "paper"
@@ -207,6 +207,7 @@ def main(argv: list[str] | None = None) -> int:
 
         exports: dict[str, export.Export] = {}
         masks: dict[str, np.ndarray] = {}
+        bands: dict[str, np.ndarray] = {}
         iors: dict[str, float] = {}
         for v in views:
             edir = work / f"export-{v.file_part}"
@@ -220,6 +221,14 @@ def main(argv: list[str] | None = None) -> int:
             if not masks[v.name].any():
                 raise ValueError(f"view {v.name}: the floor is not in view (empty stencil mask)")
             log(f"view {v.name}: exported, floor covers {masks[v.name].mean():.1%} of the image")
+            bands[v.name] = contact.band_mask(contact.contact_pixels(exports[v.name], masks[v.name].shape),
+                                              masks[v.name], contact.band_px(h))
+            band_picture = np.zeros((h, w, 3), dtype=np.float32)
+            band_picture[masks[v.name]] = 0.25
+            band_picture[bands[v.name]] = 1.0
+            reference.write_png_srgb(out / f"pictures/{v.file_part}-contact-band.png", band_picture)
+            log(f"view {v.name}: contact band of {int(bands[v.name].sum())} floor pixels "
+                f"({contact.band_px(h)} px beside and above the contact lines)")
 
         # References: first those nobody else is rendering (another run may share the cache),
         # then wait for the rest.
@@ -259,8 +268,15 @@ def main(argv: list[str] | None = None) -> int:
         }
         log(f"noise floor: floor {noise['flip_floor']:.4f}, image {noise['flip_image']:.4f}")
         noise["flip_floor_by_view"] = noise_by_view
+        # The contact band's own noise: one seed's band light over the other's.
+        noise["contact_band_ratio_by_view"] = {
+            vname: contact.band_ratio(got[(vname, a, seed)], refs[(vname, a)], bands[vname])
+            for vname, a, seed in second
+        }
         for vname, flip in noise_by_view.items():
-            log(f"reference noise, view {vname} (GGX {a_noise:g}, two seeds): floor {flip:.4f}")
+            band = noise["contact_band_ratio_by_view"][vname]
+            log(f"reference noise, view {vname} (GGX {a_noise:g}, two seeds): floor {flip:.4f}, "
+                f"contact band {'-' if band is None else format(band, '.3f')}")
         if args.references_only:
             log(f"references are in {cache}")
             return 0
@@ -400,6 +416,8 @@ def main(argv: list[str] | None = None) -> int:
                         "floor_luminance_reference": compare.mean_luminance(ref, mask),
                         "floor_luminance_ratio": compare.luminance_ratio(img, ref, mask),
                         "floor_luminance_ratio_thirds": compare.luminance_ratio_thirds(img, ref, mask),
+                        # The reflected light beside and above the contact lines (contact.py).
+                        "contact_band_ratio": contact.band_ratio(img, ref, bands[v.name]),
                         "picture": pic,
                     })
                 log(f"view {v.name} ggx {a:g}: " + ", ".join(
@@ -418,7 +436,9 @@ def main(argv: list[str] | None = None) -> int:
                        "calibration_view": CALIBRATION_VIEW, "calibration_mode": cfg.calibration_mode,
                        "modes": run_modes, "modes_missing": missing,
                        "peers_missing": [m for m in PEER_MODES if m in missing],
-                       "glossy_has_model_flag": caps.has_model},
+                       "glossy_has_model_flag": caps.has_model,
+                       "contact_band": {"px": contact.band_px(h), "cut_height_eye_heights": contact.CONTACT_HEIGHT,
+                                        "pixels": {v.name: int(bands[v.name].sum()) for v in views}}},
             "noise_floor": noise,
             "mapping": fitted.to_json(),
             "calibration": paper_calibration,
@@ -672,6 +692,16 @@ def markdown(r: dict) -> str:
           lambda x: _fmt(x["floor_luminance_ratio"], ".3f"))
     table("Floor luminance per third of the floor's rows, ours / reference (top / middle / bottom)",
           lambda x: " / ".join(_fmt(t, ".2f") for t in x["floor_luminance_ratio_thirds"]))
+    band = c.get("contact_band")
+    if band:
+        lines += [f"Contact band: the floor within {band['px']} px beside and above the contact lines (cut "
+                  f"{band['cut_height_eye_heights']:g} eye heights above the floor), pixels per view: "
+                  + ", ".join(f"`{v}` {n}" for v, n in band["pixels"].items()) + ".", ""]
+        lines += ["Its noise, one reference seed over the other (GGX " + f"{n['ggx_alpha']}): "
+                  + ", ".join(f"`{v}` {_fmt(x, '.3f')}" for v, x in n.get("contact_band_ratio_by_view", {}).items())
+                  + ".", ""]
+        table("Contact band, reflected light ours / reference (mean linear luminance in the band)",
+              lambda x: _fmt(x.get("contact_band_ratio"), ".3f"))
 
     t = r["targets"]
     lines += ["## Targets", ""]
