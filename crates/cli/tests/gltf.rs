@@ -284,3 +284,63 @@ fn uris_escaping_the_folder_are_refused_unless_allowed() {
         assert!(out.exists());
     }
 }
+
+/// The mean linear red of the `size` x `size` blocks in the two bottom corners of `image`.
+fn bottom_corners_linear(image: &image::RgbImage, size: u32) -> f64 {
+    let (w, h) = image.dimensions();
+    let mut sum = 0.0;
+    for y in h - size..h {
+        for x in (0..size).chain(w - size..w) {
+            let c = f64::from(image.get_pixel(x, y)[0]) / 255.0;
+            sum += if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            };
+        }
+    }
+    sum / f64::from(2 * size * size)
+}
+
+/// Issue 20: with an environment, the floor of an open glTF scene under the plain mirror and
+/// the paper model shows the sky where nothing is mirrored (docs/environment.md); without one
+/// it stays black there. The floor is black and unlit, so its pixels hold only the reflection.
+#[test]
+fn the_mirror_and_the_paper_model_reflect_the_sky_where_nothing_is_mirrored() {
+    let Some(shared) = shared() else { return };
+    let dir = temp_dir("gltf_sky");
+    let duck = shared.join("objects/Duck/glTF-Binary/Duck.glb");
+    let corners = |extra: &[&str]| {
+        let mut args = vec!["--floor-texture", "off", "--shading", "unlit"];
+        args.extend_from_slice(extra);
+        let (output, out) = render(&dir, "sky", &duck, &args);
+        assert!(
+            output.status.success(),
+            "{extra:?}: {:?}",
+            stderr_lines(&output)
+        );
+        bottom_corners_linear(&image::open(&out).unwrap().to_rgb8(), 12)
+    };
+    let sky = ["--environment", "color:0.5,0.5,0.5"];
+    let unlit_sky = corners(&["--mode", "mirror", "--environment", "none"]);
+    assert!(unlit_sky < 0.005, "no environment: {unlit_sky:.4}");
+    // The plain mirror reflects everything: the sky's radiance, to 8-bit sRGB.
+    let mirror = corners(&[&["--mode", "mirror"][..], &sky].concat());
+    assert!(
+        (mirror - 0.5).abs() < 0.01,
+        "mirror: {mirror:.4} against 0.5"
+    );
+    // The paper model without fade: the Fresnel factor of a dielectric of eta 1.5, 0.04 head-on
+    // and under 0.2 up to 72 degrees, which the bottom rows of this view stay below.
+    let paper = corners(
+        &[
+            &["--mode", "glossy", "--model", "paper", "--fade-rate", "0"][..],
+            &sky,
+        ]
+        .concat(),
+    );
+    assert!(
+        (0.5 * 0.04..0.5 * 0.2).contains(&paper),
+        "paper: {paper:.4} against 0.5 F(theta)"
+    );
+}
