@@ -451,6 +451,9 @@ fn nothing_within(uv: vec2<f32>, extent_texels: f32) -> bool {
     return textureSampleLevel(reflection, trilinear, uv, lod).a <= 1e-6;
 }
 
+// Probes along the streak of an empty texel's lobe (see `nearby_scale`).
+const STREAK_PROBES: u32 = 24u;
+
 // Offsets across the streak, in across sigmas of the lobe at the texel's own footprint, at which
 // `nearby_scale` also probes (both sides).
 const ACROSS_PROBES: array<f32, 3> = array<f32, 3>(0.25, 0.75, 1.5);
@@ -459,8 +462,15 @@ const ACROSS_PROBES: array<f32, 3> = array<f32, 3>(0.25, 0.75, 1.5);
 // strata's centres along the streak and a few offsets across it (0 when they see none).
 fn nearby_scale(h: Heights, t: Texel, row: ptr<function, LobeRow>, side: vec2<f32>, cos_theta: f32) -> f32 {
     var s = 0.0;
-    for (var k = 0u; k < ALONG_TAPS; k++) {
-        let uv = t.uv + clamp((*row).along[k], side.x, side.y) * t.along * u.target_size.zw;
+    // Evenly along the whole streak, its tails' outer edges included: the strata's centres
+    // alone missed a band of content lying between two of them, and a texel one step on found
+    // it, so a rough floor's glow under a floating object broke into blocks and ended in hard
+    // edges (docs/environment.md).
+    let first = (*row).along[0] - 0.5 * stratum_width(row, 0u);
+    let last = (*row).along[ALONG_TAPS - 1u] + 0.5 * stratum_width(row, ALONG_TAPS - 1u);
+    for (var k = 0u; k < STREAK_PROBES; k++) {
+        let delta = mix(first, last, f32(k) / f32(STREAK_PROBES - 1u));
+        let uv = t.uv + clamp(delta, side.x, side.y) * t.along * u.target_size.zw;
         s = max(s, probe_scale(h, uv, cos_theta));
     }
     // Across the streak: perpendicular to it on screen.
