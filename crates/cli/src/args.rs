@@ -201,14 +201,16 @@ pub struct SceneArgs {
     #[arg(long)]
     pub allow_outside_uris: bool,
     /// Levels of detail in the glossy reflections' mirrored passes, whose blur and lower
-    /// resolution hide coarser geometry (not in mode mirror or the peers; the main image never
-    /// changes): `auto` builds a chain of simplified levels for every mesh at load (the
-    /// cathedral: its own coarser details) and draws each object at the coarsest level whose
-    /// error stays within half a texel of the reflection buffer plus the blur it already has;
-    /// `off` draws the full scene; a number D (cathedral only) draws the cathedral at detail D
-    /// (as --detail, below it) in every mirrored pass. The default is `off` until the viewer and
-    /// the README pictures follow `auto` (docs/benchmarks.md, "Reflection LOD").
-    #[arg(long, default_value = "off", value_parser = parse_reflection_lod)]
+    /// resolution hide coarser geometry (only the glossy modes; mode mirror and the peers draw
+    /// the full scene; the main image never changes). `auto` (the default) builds a chain of
+    /// simplified levels for every mesh at load (the cathedral: its own coarser details; a
+    /// progress bar from 100,000 triangles) and draws each object, in each mirrored pass, at the
+    /// coarsest level whose error stays within half a texel of the reflection buffer plus the
+    /// blur the reflection already has. `off` builds nothing and draws the full scene (the
+    /// images of before issue 24, byte for byte). A number D (cathedral only, below --detail)
+    /// draws the cathedral at detail D in every mirrored pass. `glossy render`, `view`, `bench`
+    /// and `paper-figures` build and choose the same way (docs/benchmarks.md, "Reflection LOD").
+    #[arg(long, default_value = "auto", value_parser = parse_reflection_lod)]
     pub reflection_lod: ReflectionLodArg,
     /// What the floor reflects where the mirrored scene holds nothing, and what shows behind
     /// the scene: an equirectangular linear HDR file (Radiance `.hdr` or OpenEXR `.exr`; +Y up

@@ -20,7 +20,7 @@ use crate::scene_args;
 use anyhow::{bail, Context, Result};
 use glossy_reflect::{Attenuation, ModelKind, PaperModel, PlaneOrientation};
 use glossy_renderer::{
-    camera_for_view, render_to_image, Gpu, GpuScene, Mode, RenderError, RenderOptions, Renderer,
+    camera_for_view, render_to_image, Gpu, Mode, RenderError, RenderOptions, Renderer,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -175,7 +175,10 @@ pub fn run(args: &PaperFiguresArgs) -> Result<()> {
         glossy_renderer::OFFSCREEN_FORMAT,
         base.clip_method,
     )?;
-    let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), &scene)?;
+    // The chains `glossy render` builds for the same flags: the figures' glossy reflections
+    // choose their levels as its images do (`--reflection-lod off` draws the full scene).
+    let lod = scene_args::build_lod(&scene, &args.scene, args.scene.detail)?;
+    let gpu_scene = scene_args::upload_geometry(&gpu, &renderer, &scene, lod.as_ref())?;
 
     let bar = ProgressBar::new(FIGURES.len() as u64).with_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} ({elapsed})")

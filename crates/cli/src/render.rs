@@ -114,14 +114,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         options.clip_method,
     )?;
     let lod = scene_args::build_lod(&scene, &args.scene, args.scene.detail)?;
-    if let Some(build) = &lod {
-        eprintln!(
-            "reflection LOD: {} levels of {:?} triangles, built in {:.2} s",
-            build.triangles_per_level.len(),
-            build.triangles_per_level,
-            build.seconds
-        );
-    }
+    scene_args::note_lod(lod.as_ref());
     let gpu_scene = scene_args::upload(&gpu, &renderer, &scene, &args.scene, lod.as_ref())?;
     let setup_ms = start.elapsed().as_secs_f64() * 1e3;
     let camera = camera_for_view(&view, args.size);

@@ -164,6 +164,18 @@ pub fn build_lod(scene: &Scene, args: &SceneArgs, detail: f32) -> Result<Option<
     }))
 }
 
+/// The `reflection LOD:` line on stderr for the chains `build_lod` built (none for `off`).
+pub fn note_lod(build: Option<&LodBuild>) {
+    if let Some(build) = build {
+        eprintln!(
+            "reflection LOD: {} levels of {:?} triangles, built in {:.2} s",
+            build.triangles_per_level.len(),
+            build.triangles_per_level,
+            build.seconds
+        );
+    }
+}
+
 /// The level `--reflection-lod` names for the renderer: `D` is its place among the
 /// cathedral's coarser details ([`glossy_scene::lod::cathedral_details`]) below `detail`.
 pub fn reflection_lod(args: &SceneArgs, detail: f32) -> glossy_renderer::ReflectionLod {
@@ -187,8 +199,20 @@ pub fn upload(
     args: &SceneArgs,
     lod: Option<&LodBuild>,
 ) -> Result<glossy_renderer::GpuScene> {
+    let mut gpu_scene = upload_geometry(gpu, renderer, scene, lod)?;
+    gpu_scene.set_environment(scene_environment(gpu, renderer, args)?);
+    Ok(gpu_scene)
+}
+
+/// Uploads `scene` with its chains where `lod` has them, without an environment.
+pub fn upload_geometry(
+    gpu: &glossy_renderer::Gpu,
+    renderer: &glossy_renderer::Renderer,
+    scene: &Scene,
+    lod: Option<&LodBuild>,
+) -> Result<glossy_renderer::GpuScene> {
     let pipelines = renderer.pipelines();
-    let mut gpu_scene = match lod {
+    Ok(match lod {
         Some(build) => glossy_renderer::GpuScene::with_lod(
             &gpu.device,
             &gpu.queue,
@@ -197,9 +221,7 @@ pub fn upload(
             &build.lod,
         )?,
         None => glossy_renderer::GpuScene::new(&gpu.device, &gpu.queue, pipelines, scene)?,
-    };
-    gpu_scene.set_environment(scene_environment(gpu, renderer, args)?);
-    Ok(gpu_scene)
+    })
 }
 
 /// The environment `--environment` names, else the default: `studio` for glTF files, `none`

@@ -143,6 +143,10 @@ pub fn run(args: &ViewArgs) -> Result<()> {
     options.validate()?;
     let scene = scene_args::load_scene(&args.scene)?;
     let view = scene_args::view(&args.scene, &scene)?;
+    // The chains `glossy render` builds for the same flags, through the same function, so that
+    // the window's mirrored passes choose the same levels.
+    let lod = scene_args::build_lod(&scene, &args.scene, args.scene.detail)?;
+    scene_args::note_lod(lod.as_ref());
     let options = scene_args::with_floor_pbr(options, &args.scene, &scene);
     options.validate()?;
     let view_name = view.name.clone();
@@ -158,7 +162,16 @@ pub fn run(args: &ViewArgs) -> Result<()> {
     let loader: glossy_viewer::SceneLoader = Box::new(move |path: &Path| {
         let mut a = loader_args.clone();
         a.scene = path.to_string_lossy().into_owned();
-        scene_args::load_scene(&a).map_err(|e| format!("{e:#}"))
+        let load = || -> Result<glossy_viewer::ViewerScene> {
+            let scene = scene_args::load_scene(&a)?;
+            let lod = scene_args::build_lod(&scene, &a, a.detail)?;
+            scene_args::note_lod(lod.as_ref());
+            Ok(glossy_viewer::ViewerScene {
+                scene,
+                lod: lod.map(|b| b.lod),
+            })
+        };
+        load().map_err(|e| format!("{e:#}"))
     });
     let script = match (args.frames, &args.screenshot) {
         (Some(frames), Some(screenshot)) => Some(glossy_viewer::Script {
@@ -185,6 +198,7 @@ pub fn run(args: &ViewArgs) -> Result<()> {
     });
     let (outcome, report) = glossy_viewer::run_reporting(glossy_viewer::ViewerConfig {
         scene,
+        lod: lod.map(|b| b.lod),
         environment,
         scene_name,
         view,

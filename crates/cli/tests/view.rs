@@ -89,6 +89,11 @@ fn view_in_xvfb_with(args: &[&str], env: &[(&str, &str)]) -> Option<Output> {
 }
 
 fn render(view: &str, size: &str, out: &Path) -> image::RgbaImage {
+    render_with(&[], view, size, out)
+}
+
+/// `glossy render` of the cathedral's `view` with `extra` flags.
+fn render_with(extra: &[&str], view: &str, size: &str, out: &Path) -> image::RgbaImage {
     let mut command = glossy();
     command.args([
         "render",
@@ -99,6 +104,7 @@ fn render(view: &str, size: &str, out: &Path) -> image::RgbaImage {
         "--out",
         out.to_str().unwrap(),
     ]);
+    command.args(extra);
     let output = run(command);
     assert!(output.status.success(), "render: {:?}", errors(&output));
     image::open(out).unwrap().to_rgba8()
@@ -168,6 +174,10 @@ fn no_ui_screenshot_matches_render() {
         256 * 192
     );
     assert_view_matches("view-match", "view vs render", &reference, &view);
+    // Both drew the default `--reflection-lod auto`, coarser levels in the mirrored pass: the
+    // full scene's reflection is another image, so the match above is the viewer building and
+    // choosing the cathedral's chain as `glossy render` does.
+    assert_lod_shows(&dir, &[], "paper", "256x192", &view);
     // The bound tells views apart: another camera is far above it.
     let other = render("low", "256x192", &dir.join("other.png"));
     let other_mean = flip_mean(&other, &view);
@@ -175,8 +185,8 @@ fn no_ui_screenshot_matches_render() {
         other_mean > 10.0 * MAX_MEAN_FLIP,
         "another view is within {other_mean}"
     );
-    // Only the two renders and the screenshot: no temporary files.
-    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 3);
+    // Only the renders and the screenshot: no temporary files.
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 4);
 }
 
 #[test]
@@ -224,6 +234,35 @@ fn gltf_scene_matches_render() {
     assert!(rendered.status.success(), "render: {:?}", errors(&rendered));
     let reference = image::open(&reference_path).unwrap().to_rgba8();
     assert_view_matches("view-gltf", "glTF view vs render", &reference, &view);
+    // The match is under the default `auto`: the Duck's simplified levels, which the full
+    // reflection (`off`) does not match.
+    assert_lod_shows(&dir, &["--scene", duck_arg], "default", "160x120", &view);
+}
+
+/// Asserts that `view`, the viewer's screenshot under the default `--reflection-lod` with the
+/// scene flags `scene`, is not what `glossy render --reflection-lod off` draws: the default is
+/// `auto` and the viewer's mirrored passes drew coarser levels. Only the floor differs (the
+/// main pass draws level 0), so by little, but not by nothing.
+fn assert_lod_shows(
+    dir: &Path,
+    scene: &[&str],
+    view_name: &str,
+    size: &str,
+    view: &image::RgbaImage,
+) {
+    let mut flags = scene.to_vec();
+    flags.extend(["--reflection-lod", "off"]);
+    let off = render_with(&flags, view_name, size, &dir.join("render-off.png"));
+    let differing = off
+        .pixels()
+        .zip(view.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    eprintln!("view (auto) vs render --reflection-lod off: {differing} pixels differ");
+    assert!(
+        differing > 0,
+        "the viewer's default draws the full scene in its mirrored passes, as `off` does"
+    );
 }
 
 #[test]

@@ -22,6 +22,7 @@ use crate::{resize_cycle, Outcome, Script, ViewerConfig, ViewerError};
 use glossy_renderer::{
     FrameReport, Gpu, GpuScene, GpuTimer, RenderError, Renderer, OFFSCREEN_FORMAT,
 };
+use glossy_scene::lod::SceneLod;
 use glossy_scene::Scene;
 use std::collections::{HashSet, VecDeque};
 use std::sync::{Arc, Mutex};
@@ -136,6 +137,8 @@ struct Controls {
 struct App {
     config: ViewerConfig,
     scene: Scene,
+    /// The scene's reflection LOD chains ([`ViewerConfig::lod`]).
+    lod: Option<SceneLod>,
     scene_name: String,
     view_names: Vec<String>,
     camera: Camera,
@@ -185,14 +188,20 @@ fn environment_panel(environment: &crate::ViewerEnvironment) -> ui::EnvironmentP
     }
 }
 
-/// Uploads `scene` with the viewer's environment, prefiltered for this device.
+/// Uploads `scene` with its reflection LOD chains `lod` (as `glossy render` does) and the
+/// viewer's environment, prefiltered for this device.
 fn upload(
     gpu: &Gpu,
     renderer: &Renderer,
     scene: &Scene,
+    lod: Option<&SceneLod>,
     environment: Option<&crate::ViewerEnvironment>,
 ) -> Result<GpuScene, glossy_renderer::RenderError> {
-    let mut scene_gpu = GpuScene::new(&gpu.device, &gpu.queue, renderer.pipelines(), scene)?;
+    let pipelines = renderer.pipelines();
+    let mut scene_gpu = match lod {
+        Some(lod) => GpuScene::with_lod(&gpu.device, &gpu.queue, pipelines, scene, lod)?,
+        None => GpuScene::new(&gpu.device, &gpu.queue, pipelines, scene)?,
+    };
     if let Some(env) = environment {
         scene_gpu.set_environment(Some(glossy_renderer::environment::SceneEnvironment::new(
             &gpu.device,
@@ -209,6 +218,7 @@ fn upload(
 impl App {
     fn new(mut config: ViewerConfig) -> Self {
         let scene = std::mem::replace(&mut config.scene, empty_scene());
+        let lod = config.lod.take();
         let script = config.script.clone().map(|script| ScriptState {
             cycle: script
                 .resize_every
@@ -239,6 +249,7 @@ impl App {
             },
             show_ui: config.show_ui,
             scene,
+            lod,
             config,
             controls: Controls::default(),
             gfx: None,
@@ -420,6 +431,7 @@ impl App {
             &gpu,
             &renderer,
             &self.scene,
+            self.lod.as_ref(),
             self.config.environment.as_ref(),
         )?;
         let to_surface = Blit::new(&gpu.device, format, "frame to surface");
@@ -567,15 +579,27 @@ impl App {
         let Some(gfx) = self.gfx.as_mut() else {
             return;
         };
+        let lod = match self.lod.as_ref() {
+            Some(lod) => match chains_after_edit(&self.scene, lod, &scene) {
+                Ok(lod) => Some(lod),
+                Err(e) => {
+                    self.message = format!("cannot change the reflectors: {e}");
+                    return;
+                }
+            },
+            None => None,
+        };
         match upload(
             &gfx.gpu,
             &gfx.renderer,
             &scene,
+            lod.as_ref(),
             self.config.environment.as_ref(),
         ) {
             Ok(scene_gpu) => {
                 gfx.scene_gpu = scene_gpu;
                 self.scene = scene;
+                self.lod = lod;
                 // The switches follow reflector indices, which an edit moves.
                 self.settings.options.disabled_reflectors = 0;
                 self.message = notes.join("; ");
@@ -606,8 +630,14 @@ impl App {
                 .map
                 .set_settings(&gfx.gpu.queue, environment.settings)
                 .map_err(glossy_renderer::RenderError::from),
-            None => upload(&gfx.gpu, &gfx.renderer, &self.scene, Some(environment))
-                .map(|scene_gpu| gfx.scene_gpu = scene_gpu),
+            None => upload(
+                &gfx.gpu,
+                &gfx.renderer,
+                &self.scene,
+                self.lod.as_ref(),
+                Some(environment),
+            )
+            .map(|scene_gpu| gfx.scene_gpu = scene_gpu),
         };
         if let Err(e) = result {
             self.message = format!("environment: {e}");
@@ -644,7 +674,13 @@ impl App {
         let Some(gfx) = self.gfx.as_mut() else {
             return;
         };
-        match upload(&gfx.gpu, &gfx.renderer, &self.scene, Some(&environment)) {
+        match upload(
+            &gfx.gpu,
+            &gfx.renderer,
+            &self.scene,
+            self.lod.as_ref(),
+            Some(&environment),
+        ) {
             Ok(scene_gpu) => {
                 gfx.scene_gpu = scene_gpu;
                 self.settings.environment = Some(environment_panel(&environment));
@@ -671,8 +707,8 @@ impl App {
             );
             return;
         };
-        let scene = match loader(path) {
-            Ok(scene) => scene,
+        let crate::ViewerScene { scene, lod } = match loader(path) {
+            Ok(loaded) => loaded,
             Err(e) => {
                 self.message = format!("cannot load `{}`: {e}", path.display());
                 return;
@@ -685,10 +721,12 @@ impl App {
             &gfx.gpu,
             &gfx.renderer,
             &scene,
+            lod.as_ref(),
             self.config.environment.as_ref(),
         ) {
             Ok(scene_gpu) => {
                 gfx.scene_gpu = scene_gpu;
+                self.lod = lod;
                 self.scene_name = path.file_name().map_or_else(
                     || path.display().to_string(),
                     |n| n.to_string_lossy().into(),
@@ -949,6 +987,33 @@ impl Gfx {
         self.offscreen = Some((texture, view.clone()));
         view
     }
+}
+
+/// The chains of `edited`, a reflector edit of `scene` whose chains are `lod`. An edit that
+/// leaves `scene`'s meshes as they were (a reflector removed, a ground quad added) keeps them,
+/// and a new mesh has level 0 only, as `glossy render` would build for a quad (too few
+/// triangles to simplify). One that takes triangles out of a mesh into a new reflector changes
+/// the objects the chains index, so the edited scene is simplified afresh
+/// ([`glossy_scene::lod::build_lod`], the cathedral included: there is no `glossy render`
+/// command for an edited scene to match).
+fn chains_after_edit(
+    scene: &Scene,
+    lod: &SceneLod,
+    edited: &Scene,
+) -> Result<SceneLod, glossy_scene::lod::LodError> {
+    let kept = edited.meshes.len() >= scene.meshes.len()
+        && lod.meshes.len() == scene.meshes.len()
+        && edited.meshes[..scene.meshes.len()] == scene.meshes[..];
+    if !kept {
+        let settings = glossy_scene::lod::LodSettings::default();
+        return glossy_scene::lod::build_lod(edited, &settings, &mut |_| {});
+    }
+    let mut chains = lod.clone();
+    let added = glossy_scene::lod::SceneLod::none(edited);
+    chains
+        .meshes
+        .extend(added.meshes.into_iter().skip(scene.meshes.len()));
+    Ok(chains)
 }
 
 fn present_mode(vsync: bool) -> wgpu::PresentMode {

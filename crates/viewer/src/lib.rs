@@ -36,11 +36,22 @@ pub use report::{DeviceLoss, RunReport};
 pub use ui::Display;
 
 use glossy_renderer::{BackendChoice, RenderOptions};
+use glossy_scene::lod::SceneLod;
 use glossy_scene::{NamedView, Scene};
 use std::path::{Path, PathBuf};
 
-/// Loads the scene of a file dropped on the window; the error is shown in the panel.
-pub type SceneLoader = Box<dyn FnMut(&Path) -> Result<Scene, String>>;
+/// A scene with the reflection LOD chains its mirrored passes choose from, as `glossy render`
+/// builds them for the same flags (`None` where none are built: `--reflection-lod off`).
+pub struct ViewerScene {
+    /// The scene.
+    pub scene: Scene,
+    /// Its chains.
+    pub lod: Option<SceneLod>,
+}
+
+/// Loads the scene of a file dropped on the window, with its chains; the error is shown in
+/// the panel.
+pub type SceneLoader = Box<dyn FnMut(&Path) -> Result<ViewerScene, String>>;
 
 /// A scripted run: frames, an optional resize, a screenshot, then exit.
 #[derive(Clone, Debug, PartialEq)]
@@ -113,6 +124,12 @@ pub struct ViewerEnvironment {
 pub struct ViewerConfig {
     /// The scene.
     pub scene: Scene,
+    /// Its reflection LOD chains (`None`: none; the mirrored passes draw level 0), built by the
+    /// caller as `glossy render` builds them, so that both choose the same levels. They are
+    /// uploaded again with the scene after a device loss; a reflector edit in the panel keeps
+    /// them where it leaves the meshes as they were and simplifies the edited scene afresh
+    /// otherwise.
+    pub lod: Option<SceneLod>,
     /// What the floors reflect where their mirrored scene is empty, and the background
     /// (`None`: nothing; docs/environment.md). Kept for every scene the viewer loads.
     pub environment: Option<ViewerEnvironment>,
@@ -157,6 +174,7 @@ impl std::fmt::Debug for ViewerConfig {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ViewerConfig")
             .field("scene_name", &self.scene_name)
+            .field("lod", &self.lod.as_ref().map(SceneLod::depth))
             .field("view", &self.view)
             .field("options", &self.options)
             .field("backend", &self.backend)
