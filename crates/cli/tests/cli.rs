@@ -259,3 +259,48 @@ fn a_reflector_behind_the_camera_costs_no_pass_and_a_wall_mirror_does() {
     assert!(floor == behind, "a reflector out of view changed the image");
     assert!(floor != wall, "the wall mirror changed nothing");
 }
+
+/// `glossy render` of the cathedral's `paper` view at 128x96 with `flags`: the image and stderr.
+fn render_paper(
+    dir: &std::path::Path,
+    name: &str,
+    flags: &[&str],
+) -> (image::RgbaImage, Vec<String>) {
+    let out = dir.join(format!("{name}.png"));
+    let mut args = vec!["render", "--view", "paper", "--size", "128x96", "--out"];
+    args.push(out.to_str().unwrap());
+    args.extend_from_slice(flags);
+    let output = glossy(&args);
+    assert!(output.status.success(), "{name}: {:?}", errors(&output));
+    (image::open(&out).unwrap().to_rgba8(), errors(&output))
+}
+
+#[test]
+fn reflection_lod_is_auto_by_default_and_only_glossy_reflections_use_it() {
+    let dir = temp_dir("reflection_lod_default");
+    let (default, lines) = render_paper(&dir, "default", &[]);
+    let (auto, _) = render_paper(&dir, "auto", &["--reflection-lod", "auto"]);
+    let (off, off_lines) = render_paper(&dir, "off", &["--reflection-lod", "off"]);
+    assert!(default == auto, "the default is not `auto`");
+    // `auto` builds the chains (and says so); `off` builds none and draws the full scene.
+    assert!(
+        lines.iter().any(|l| l.starts_with("reflection LOD: ")),
+        "{lines:?}"
+    );
+    assert!(
+        off_lines.iter().all(|l| !l.starts_with("reflection LOD")),
+        "{off_lines:?}"
+    );
+    assert!(default != off, "auto drew the full scene's reflection");
+    // The main pass and the plain mirror always draw level 0: without a glossy reflection the
+    // setting changes nothing, byte for byte.
+    for mode in ["none", "mirror"] {
+        let (auto, _) = render_paper(&dir, &format!("{mode}-auto"), &["--mode", mode]);
+        let (off, _) = render_paper(
+            &dir,
+            &format!("{mode}-off"),
+            &["--mode", mode, "--reflection-lod", "off"],
+        );
+        assert!(auto == off, "--mode {mode}: auto changed the image");
+    }
+}

@@ -1149,3 +1149,62 @@ impl ApplicationHandler for App {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::chains_after_edit;
+    use glossy_scene::floor::{self, FloorOptions, PlaneChoice};
+    use glossy_scene::lod::{build_lod, LodSettings, SceneLod};
+    use glossy_scene::Scene;
+
+    fn cathedral() -> (Scene, SceneLod) {
+        let options = glossy_scene::cathedral::CathedralOptions { detail: 0.25 };
+        let scene = glossy_scene::cathedral::cathedral(&options).unwrap();
+        let lod = build_lod(&scene, &LodSettings::default(), &mut |_| {}).unwrap();
+        assert!(lod.depth() > 1, "the test needs coarser levels");
+        (scene, lod)
+    }
+
+    #[test]
+    fn an_edit_that_keeps_the_meshes_keeps_the_chains() {
+        let (scene, lod) = cathedral();
+        let mut removed = scene.clone();
+        removed.reflectors.clear();
+        assert_eq!(chains_after_edit(&scene, &lod, &removed).unwrap(), lod);
+        // A plane with no triangles of the scene in it gets a ground quad: one more mesh, with
+        // level 0 only.
+        let mut added = scene.clone();
+        let options = FloorOptions {
+            planes: vec![PlaneChoice::Height(-3.0)],
+            ..Default::default()
+        };
+        floor::add_reflectors(&mut added, &options);
+        assert_eq!(added.meshes.len(), scene.meshes.len() + 1);
+        let chains = chains_after_edit(&scene, &lod, &added).unwrap();
+        assert_eq!(chains.meshes.len(), added.meshes.len());
+        assert_eq!(chains.meshes[..lod.meshes.len()], lod.meshes[..]);
+        assert!(chains
+            .meshes
+            .last()
+            .unwrap()
+            .objects
+            .iter()
+            .all(|o| o.levels.is_empty()));
+    }
+
+    #[test]
+    fn an_edit_that_changes_a_mesh_simplifies_the_edited_scene() {
+        let (scene, lod) = cathedral();
+        let mut edited = scene.clone();
+        let mesh = edited
+            .meshes
+            .iter_mut()
+            .max_by_key(|m| m.indices.len())
+            .unwrap();
+        let keep = mesh.indices.len() / 2 / 3 * 3;
+        mesh.indices.truncate(keep);
+        let chains = chains_after_edit(&scene, &lod, &edited).unwrap();
+        let fresh = build_lod(&edited, &LodSettings::default(), &mut |_| {}).unwrap();
+        assert_eq!(chains, fresh);
+    }
+}
