@@ -22,6 +22,8 @@
 use crate::{Mesh, Scene, Vertex};
 use thiserror::Error;
 
+mod copies;
+
 /// Most levels of a chain, the full mesh (level 0) included.
 pub const MAX_LOD_LEVELS: usize = 8;
 
@@ -224,6 +226,11 @@ pub fn build_lod(
     let series = 1.0 / (1.0 - f64::from(settings.level_ratio));
     let total = (scene.triangle_count() as f64 * series).ceil() as u64;
     let mut done = 0u64;
+    let mut step = |work: u64| {
+        done = (done + work).min(total);
+        progress(LodProgress { done, total });
+    };
+    let mut originals = copies::Originals::default();
     let meshes = scene
         .meshes
         .iter()
@@ -233,12 +240,12 @@ pub fn build_lod(
                 .objects()
                 .into_iter()
                 .map(|range| {
-                    let indices = &mesh.indices[range];
-                    let mut step = |triangles: usize| {
-                        done = (done + triangles as u64).min(total);
-                        progress(LodProgress { done, total });
+                    let object = Object {
+                        mesh,
+                        attributes: &attributes,
+                        indices: &mesh.indices[range],
                     };
-                    simplify_object(mesh, &attributes, indices, settings, &mut step)
+                    object_chain(&object, settings, &mut originals, &mut step)
                 })
                 .collect();
             MeshLod {
@@ -249,6 +256,42 @@ pub fn build_lod(
         .collect();
     progress(LodProgress { done: total, total });
     Ok(SceneLod { meshes })
+}
+
+/// One object of a mesh, to simplify.
+struct Object<'a> {
+    mesh: &'a Mesh,
+    attributes: &'a MeshAttributes,
+    indices: &'a [u32],
+}
+
+/// The chain of `object`: a copy's of an earlier object's levels ([`copies`]), else its own,
+/// kept for its copies. `step` takes the progress units done.
+fn object_chain(
+    object: &Object<'_>,
+    settings: &LodSettings,
+    originals: &mut copies::Originals,
+    step: &mut dyn FnMut(u64),
+) -> ObjectLod {
+    let (mesh, indices) = (object.mesh, object.indices);
+    if indices.len() / 3 < settings.min_triangles {
+        // Not simplified: no chain to share.
+        return ObjectLod::default();
+    }
+    let footprint = copies::Footprint::new(indices);
+    let size_m = object_size_m(mesh, indices);
+    if let Some((chain, work)) = originals.chain_of(mesh, &footprint, size_m) {
+        step(work);
+        return chain;
+    }
+    let mut work = 0u64;
+    let mut counted = |triangles: usize| {
+        work += triangles as u64;
+        step(triangles as u64);
+    };
+    let chain = simplify_object(mesh, object.attributes, indices, settings, &mut counted);
+    originals.add(mesh, footprint, &chain, work);
+    chain
 }
 
 /// The attributes the simplifier weighs, per vertex: normal, texture coordinate, colour.
@@ -834,6 +877,87 @@ mod tests {
                 let high = uvs.iter().any(|uv| uv[0] > 0.75);
                 assert!(!(low && high), "a triangle crosses the seam: {uvs:?}");
             }
+        }
+    }
+
+    /// `mesh` moved by `by`, and scaled by `scale` about the origin first.
+    fn moved(mesh: &Mesh, scale: f32, by: Vec3) -> Mesh {
+        let mut mesh = mesh.clone();
+        for v in &mut mesh.vertices {
+            v.position = (v.position() * scale + by).to_array();
+        }
+        mesh
+    }
+
+    /// The largest distance of `mesh`'s vertices from `level`'s triangles, every vertex against
+    /// every triangle.
+    fn brute_distance_m(mesh: &Mesh, level: &LodLevel) -> f32 {
+        let p = |i: u32| mesh.vertices[i as usize].position();
+        mesh.vertices
+            .iter()
+            .map(|v| {
+                level
+                    .indices
+                    .chunks_exact(3)
+                    .map(|t| distance_to_triangle_m(v.position(), &[p(t[0]), p(t[1]), p(t[2])]))
+                    .fold(f32::INFINITY, f32::min)
+            })
+            .fold(0.0f32, f32::max)
+    }
+
+    #[test]
+    fn a_translated_copy_shares_the_original_s_levels() {
+        let original = sphere(1.0, 48, 24);
+        let copy = moved(&original, 1.0, Vec3::new(37.25, 0.5, -12.125));
+        let mut scene = scene_of(original);
+        scene.meshes.push(copy);
+        let mut reports = Vec::new();
+        let lod = build_lod(&scene, &LodSettings::default(), &mut |p| reports.push(p)).unwrap();
+        let (first, second) = (&lod.meshes[0].objects[0], &lod.meshes[1].objects[0]);
+        assert!(first.levels.len() >= 3);
+        assert_eq!(first.levels.len(), second.levels.len());
+        for (a, b) in first.levels.iter().zip(&second.levels) {
+            // The same triangles over the copy's own vertices (here at the same indices), with
+            // an error at least the original's and still an upper bound of the true distance.
+            assert_eq!(a.indices, b.indices);
+            assert!(b.error_m >= a.error_m && b.error_m <= a.error_m + 1e-4);
+            let measured_m = brute_distance_m(&scene.meshes[1], b);
+            assert!(
+                measured_m <= b.error_m * 1.01 + 1e-5,
+                "{measured_m} > {}",
+                b.error_m
+            );
+        }
+        // The copy's share of the progress is reported too.
+        assert_eq!(
+            reports.last().map(|p| p.done),
+            reports.last().map(|p| p.total)
+        );
+        assert!(reports.windows(2).all(|w| w[0].done <= w[1].done));
+    }
+
+    #[test]
+    fn a_scaled_object_of_the_same_pattern_is_simplified_on_its_own() {
+        let original = sphere(1.0, 48, 24);
+        let bigger = moved(&original, 3.0, Vec3::new(10.0, 0.0, 0.0));
+        let mut scene = scene_of(original);
+        scene.meshes.push(bigger);
+        let lod = build_lod(&scene, &LodSettings::default(), &mut |_| {}).unwrap();
+        let (first, second) = (&lod.meshes[0].objects[0], &lod.meshes[1].objects[0]);
+        for (a, b) in first.levels.iter().zip(&second.levels) {
+            // Three times the size: about three times the error, measured on its own.
+            assert!(
+                b.error_m > 2.0 * a.error_m,
+                "{} vs {}",
+                b.error_m,
+                a.error_m
+            );
+            let measured_m = brute_distance_m(&scene.meshes[1], b);
+            assert!(
+                measured_m <= b.error_m * 1.01 + 1e-5,
+                "{measured_m} > {}",
+                b.error_m
+            );
         }
     }
 

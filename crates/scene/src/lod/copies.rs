@@ -1,0 +1,250 @@
+//! Objects that are translated copies of one another, simplified once and their chains shared.
+//!
+//! A glTF mesh placed by many nodes reaches the scene as that many objects baked into world
+//! space (the sphere field of `scripts/make-big-gltf` is 400 such spheres), and simplifying
+//! each copy afresh repeated the same work hundreds of times: 18.7 s of the field's build
+//! (docs/benchmarks.md, "Reflection LOD"). An object is a copy of an earlier one when it has the
+//! same triangles over the same vertices in the same order (an equal [`Footprint`] pattern) and
+//! each of its vertices is the earlier one's moved by one translation, within
+//! [`COPY_TOLERANCE`] of the object's size, with equal normals, texture coordinates and colours.
+//! The copy takes the earlier object's levels, mapped onto its own vertices, with their errors
+//! grown by twice the largest deviation from the translation (each of the copy's vertices and
+//! each corner of its levels' triangles lie within it of the translated original), so the error
+//! stays an upper bound. Copies under a rotation or a scale are not found: they are simplified.
+
+use super::{LodLevel, ObjectLod};
+use crate::{Mesh, Vertex};
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
+
+/// Largest deviation from a pure translation, as a share of the object's size, for an object
+/// to count as a copy: float rounding of a baked translation is about 1e-7 of the coordinates.
+const COPY_TOLERANCE: f32 = 1e-5;
+/// Attributes (normal, UV, colour) may differ by this much between a copy and its original.
+const ATTRIBUTE_TOLERANCE: f32 = 1e-5;
+/// Earlier objects with the same triangle pattern that a new one is compared with: bounds the
+/// cost where many different objects share a pattern (boxes, spheres of other sizes).
+const MAX_CANDIDATES: usize = 16;
+
+/// An object's vertices in the order its triangles first use them, and its triangles as
+/// places in that order: equal for two copies whatever their place in their meshes.
+pub(super) struct Footprint {
+    /// The mesh's vertex at each place.
+    vertices: Vec<u32>,
+    /// Three places per triangle.
+    pattern: Vec<u32>,
+    /// Hash of `pattern`.
+    key: u64,
+}
+
+impl Footprint {
+    pub(super) fn new(indices: &[u32]) -> Self {
+        let mut place: HashMap<u32, u32> = HashMap::with_capacity(indices.len() / 2);
+        let mut vertices = Vec::new();
+        let pattern: Vec<u32> = indices
+            .iter()
+            .map(|&i| {
+                *place.entry(i).or_insert_with(|| {
+                    vertices.push(i);
+                    (vertices.len() - 1) as u32
+                })
+            })
+            .collect();
+        let mut hasher = std::collections::hash_map::DefaultHasher::new();
+        pattern.hash(&mut hasher);
+        Self {
+            vertices,
+            pattern,
+            key: hasher.finish(),
+        }
+    }
+}
+
+/// An object already simplified: its footprint, its mesh's vertices at its places, and its
+/// levels as places.
+struct Original {
+    footprint: Footprint,
+    /// The mesh's vertex at each place.
+    at_places: Vec<Vertex>,
+    /// Each level's triangles as places, and its error.
+    levels: Vec<(Vec<u32>, f32)>,
+    /// The progress units its simplification took, which a copy reports at once.
+    work: u64,
+}
+
+/// The objects simplified so far, by their pattern's hash.
+#[derive(Default)]
+pub(super) struct Originals {
+    by_key: HashMap<u64, Vec<Original>>,
+}
+
+impl Originals {
+    /// The chain of the object `footprint` of `mesh` if it is a copy of an earlier one, and the
+    /// progress units the earlier one's simplification took.
+    pub(super) fn chain_of(
+        &self,
+        mesh: &Mesh,
+        footprint: &Footprint,
+        size_m: f32,
+    ) -> Option<(ObjectLod, u64)> {
+        let candidates = self.by_key.get(&footprint.key)?;
+        candidates.iter().find_map(|original| {
+            let deviation_m = copy_deviation_m(original, mesh, footprint, size_m)?;
+            let levels = original
+                .levels
+                .iter()
+                .map(|(places, error_m)| LodLevel {
+                    indices: places
+                        .iter()
+                        .map(|&p| footprint.vertices[p as usize])
+                        .collect(),
+                    error_m: error_m + 2.0 * deviation_m,
+                })
+                .collect();
+            Some((ObjectLod { levels }, original.work))
+        })
+    }
+
+    /// Keeps the object `footprint` of `mesh`, simplified into `lod` in `work` progress units,
+    /// for its copies.
+    pub(super) fn add(&mut self, mesh: &Mesh, footprint: Footprint, lod: &ObjectLod, work: u64) {
+        let candidates = self.by_key.entry(footprint.key).or_default();
+        if candidates.len() >= MAX_CANDIDATES {
+            return;
+        }
+        let place: HashMap<u32, u32> = footprint
+            .vertices
+            .iter()
+            .enumerate()
+            .map(|(p, &v)| (v, p as u32))
+            .collect();
+        // A level's vertices are among the object's (the simplifier only drops vertices);
+        // one that is not cannot be shared.
+        let levels: Option<Vec<(Vec<u32>, f32)>> = lod
+            .levels
+            .iter()
+            .map(|level| {
+                let places: Option<Vec<u32>> = level
+                    .indices
+                    .iter()
+                    .map(|i| place.get(i).copied())
+                    .collect();
+                Some((places?, level.error_m))
+            })
+            .collect();
+        let at_places: Option<Vec<Vertex>> = footprint
+            .vertices
+            .iter()
+            .map(|&v| mesh.vertices.get(v as usize).copied())
+            .collect();
+        if let (Some(levels), Some(at_places)) = (levels, at_places) {
+            candidates.push(Original {
+                footprint,
+                at_places,
+                levels,
+                work,
+            });
+        }
+    }
+}
+
+/// The largest distance of the object's vertices from `original`'s moved by one translation,
+/// if it is a copy of it (same pattern, within the tolerances).
+fn copy_deviation_m(
+    original: &Original,
+    mesh: &Mesh,
+    footprint: &Footprint,
+    size_m: f32,
+) -> Option<f32> {
+    if original.footprint.pattern != footprint.pattern {
+        return None;
+    }
+    let vertex = |p: usize| mesh.vertices.get(footprint.vertices[p] as usize);
+    let first = vertex(0)?;
+    let shift = first.position() - original.at_places.first()?.position();
+    let limit_m = COPY_TOLERANCE * size_m;
+    let mut deviation_m = 0.0f32;
+    for (p, from) in original.at_places.iter().enumerate() {
+        let to = vertex(p)?;
+        deviation_m = deviation_m.max(
+            (to.position() - from.position() - shift)
+                .abs()
+                .max_element(),
+        );
+        let same =
+            close(&to.normal, &from.normal) && close(&to.uv, &from.uv) && to.color == from.color;
+        if deviation_m > limit_m || !same {
+            return None;
+        }
+    }
+    // Per axis above; the distance is at most sqrt(3) times that.
+    Some(deviation_m * 3f32.sqrt())
+}
+
+fn close(a: &[f32], b: &[f32]) -> bool {
+    a.iter()
+        .zip(b)
+        .all(|(x, y)| (x - y).abs() <= ATTRIBUTE_TOLERANCE)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lod::{build_lod, LodSettings};
+    use crate::{Material, Scene};
+    use glam::Vec3;
+
+    /// A bumpy grid of `n` x `n` quads, moved by `by` after turning it by `turn_rad` about +y.
+    fn sheet(n: u32, by: Vec3, turn_rad: f32) -> Mesh {
+        let mut mesh = Mesh::default();
+        let turn = glam::Quat::from_rotation_y(turn_rad);
+        for j in 0..=n {
+            for i in 0..=n {
+                let (x, z) = (i as f32 / n as f32, j as f32 / n as f32);
+                let y = 0.1 * (7.0 * x).sin() * (5.0 * z).cos();
+                let p = turn * Vec3::new(x, y, z) + by;
+                mesh.push_vertex(p, Vec3::Y, [x, z]);
+            }
+        }
+        for j in 0..n {
+            for i in 0..n {
+                let a = j * (n + 1) + i;
+                mesh.push_triangle(a, a + n + 1, a + 1);
+                mesh.push_triangle(a + 1, a + n + 1, a + n + 2);
+            }
+        }
+        mesh
+    }
+
+    #[test]
+    fn only_translated_copies_share_a_chain() {
+        let original = sheet(16, Vec3::ZERO, 0.0);
+        let scene = Scene {
+            meshes: vec![original.clone()],
+            materials: vec![Material::default()],
+            ..Scene::default()
+        };
+        let lod = build_lod(&scene, &LodSettings::default(), &mut |_| {}).unwrap();
+        let chain = &lod.meshes[0].objects[0];
+        assert!(!chain.levels.is_empty());
+        let mut originals = Originals::default();
+        originals.add(&original, Footprint::new(&original.indices), chain, 7);
+        let found = |mesh: &Mesh| originals.chain_of(mesh, &Footprint::new(&mesh.indices), 1.0);
+
+        let copy = sheet(16, Vec3::new(40.0, 1.5, -3.0), 0.0);
+        let (shared, work) = found(&copy).expect("a translated copy is found");
+        assert_eq!(work, 7);
+        assert_eq!(shared.levels.len(), chain.levels.len());
+        for (a, b) in chain.levels.iter().zip(&shared.levels) {
+            assert_eq!(a.indices, b.indices);
+            assert!(b.error_m >= a.error_m && b.error_m < a.error_m + 1e-4);
+        }
+        // Turned, or with other texture coordinates: not a copy.
+        assert!(found(&sheet(16, Vec3::ZERO, 0.3)).is_none());
+        let mut recoloured = copy.clone();
+        recoloured.vertices[5].uv[0] += 0.5;
+        assert!(found(&recoloured).is_none());
+        // Another pattern (other triangles): not looked at.
+        assert!(found(&sheet(15, Vec3::ZERO, 0.0)).is_none());
+    }
+}
