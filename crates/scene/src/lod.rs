@@ -278,7 +278,7 @@ fn object_chain(
         // Not simplified: no chain to share.
         return ObjectLod::default();
     }
-    let footprint = copies::Footprint::new(indices);
+    let footprint = originals.footprint(indices);
     let size_m = object_size_m(mesh, indices);
     if let Some((chain, work)) = originals.chain_of(mesh, &footprint, size_m) {
         step(work);
@@ -341,6 +341,7 @@ fn simplify_object(
     let size_m = object_size_m(mesh, indices);
     let mut previous = indices.to_vec();
     let (mut error_m, mut estimate_m) = (0.0f32, 0.0f32);
+    let mut samples: Option<Vec<u32>> = None;
     while levels.len() + 1 < settings.max_levels {
         let triangles = previous.len() / 3;
         if triangles < settings.min_triangles || size_m <= 0.0 {
@@ -360,7 +361,8 @@ fn simplify_object(
         // true distance (by up to 40% on a sphere): the level's error is the larger of the
         // chain's summed bounds and the distance measured from the full object's vertices.
         estimate_m += step_error_m;
-        let measured_m = distance_to_surface_m(&mesh.vertices, indices, &mesh.vertices, &next);
+        let samples = samples.get_or_insert_with(|| error_samples(indices));
+        let measured_m = distance_to_surface_m(&mesh.vertices, samples, &mesh.vertices, &next);
         error_m = error_m.max(estimate_m).max(measured_m);
         levels.push(LodLevel {
             indices: next.clone(),
@@ -539,7 +541,7 @@ fn add_cathedral_level(
         let fine_indices = &args.fine.indices[fine_objects[o].clone()];
         let measured_m = distance_to_surface_m(
             &args.fine.vertices,
-            fine_indices,
+            &error_samples(fine_indices),
             &args.coarse.vertices,
             coarse,
         );
@@ -560,18 +562,25 @@ fn add_cathedral_level(
     Ok(())
 }
 
-/// Largest distance in metres from the vertices `fine_indices` use (at most
-/// [`ERROR_SAMPLES`] of them, evenly spaced) to the triangles `coarse_indices` of `coarse`.
-fn distance_to_surface_m(
-    fine: &[Vertex],
-    fine_indices: &[u32],
-    coarse: &[Vertex],
-    coarse_indices: &[u32],
-) -> f32 {
-    let mut points: Vec<u32> = fine_indices.to_vec();
+/// The vertices `indices` use whose distance from a coarser level is measured: at most
+/// [`ERROR_SAMPLES`] of them, evenly spaced through the sorted list. The same for every level
+/// of an object, so taken once (sorting a 1M-triangle object's indices took 6% of its build).
+fn error_samples(indices: &[u32]) -> Vec<u32> {
+    let mut points: Vec<u32> = indices.to_vec();
     points.sort_unstable();
     points.dedup();
     let stride = points.len().div_ceil(ERROR_SAMPLES).max(1);
+    points.into_iter().step_by(stride).collect()
+}
+
+/// Largest distance in metres from the vertices `points` of `fine` ([`error_samples`]) to the
+/// triangles `coarse_indices` of `coarse`.
+fn distance_to_surface_m(
+    fine: &[Vertex],
+    points: &[u32],
+    coarse: &[Vertex],
+    coarse_indices: &[u32],
+) -> f32 {
     let triangles: Vec<[glam::Vec3; 3]> = coarse_indices
         .chunks_exact(3)
         .filter_map(|t| {
@@ -581,7 +590,7 @@ fn distance_to_surface_m(
         .collect();
     let grid = TriangleGrid::new(&triangles);
     let mut worst = 0.0f32;
-    for &i in points.iter().step_by(stride) {
+    for &i in points {
         if let Some(p) = fine.get(i as usize).map(Vertex::position) {
             let nearest = grid.distance_m(p, &triangles);
             if nearest.is_finite() {

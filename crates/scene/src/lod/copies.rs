@@ -38,18 +38,28 @@ pub(super) struct Footprint {
 }
 
 impl Footprint {
-    pub(super) fn new(indices: &[u32]) -> Self {
-        let mut place: HashMap<u32, u32> = HashMap::with_capacity(indices.len() / 2);
+    /// The footprint of the object `indices`. `place` is scratch space, each vertex's place
+    /// (`u32::MAX` for none), handed back as it came: a dense array rather than a map, as a
+    /// map's lookups cost a 1M-triangle object a tenth of a second.
+    pub(super) fn new(indices: &[u32], place: &mut Vec<u32>) -> Self {
         let mut vertices = Vec::new();
         let pattern: Vec<u32> = indices
             .iter()
             .map(|&i| {
-                *place.entry(i).or_insert_with(|| {
+                let i_us = i as usize;
+                if i_us >= place.len() {
+                    place.resize(i_us + 1, u32::MAX);
+                }
+                if place[i_us] == u32::MAX {
+                    place[i_us] = vertices.len() as u32;
                     vertices.push(i);
-                    (vertices.len() - 1) as u32
-                })
+                }
+                place[i_us]
             })
             .collect();
+        for &v in &vertices {
+            place[v as usize] = u32::MAX;
+        }
         let mut hasher = std::collections::hash_map::DefaultHasher::new();
         pattern.hash(&mut hasher);
         Self {
@@ -76,9 +86,16 @@ struct Original {
 #[derive(Default)]
 pub(super) struct Originals {
     by_key: HashMap<u64, Vec<Original>>,
+    /// Scratch space of [`Footprint::new`].
+    place: Vec<u32>,
 }
 
 impl Originals {
+    /// The footprint of the object `indices` ([`Footprint::new`]).
+    pub(super) fn footprint(&mut self, indices: &[u32]) -> Footprint {
+        Footprint::new(indices, &mut self.place)
+    }
+
     /// The chain of the object `footprint` of `mesh` if it is a copy of an earlier one, and the
     /// progress units the earlier one's simplification took.
     pub(super) fn chain_of(
@@ -228,8 +245,12 @@ mod tests {
         let chain = &lod.meshes[0].objects[0];
         assert!(!chain.levels.is_empty());
         let mut originals = Originals::default();
-        originals.add(&original, Footprint::new(&original.indices), chain, 7);
-        let found = |mesh: &Mesh| originals.chain_of(mesh, &Footprint::new(&mesh.indices), 1.0);
+        let footprint = originals.footprint(&original.indices);
+        originals.add(&original, footprint, chain, 7);
+        let mut found = |mesh: &Mesh| {
+            let footprint = originals.footprint(&mesh.indices);
+            originals.chain_of(mesh, &footprint, 1.0)
+        };
 
         let copy = sheet(16, Vec3::new(40.0, 1.5, -3.0), 0.0);
         let (shared, work) = found(&copy).expect("a translated copy is found");
