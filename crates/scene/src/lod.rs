@@ -10,7 +10,9 @@
 //! along the chain (each step's is against the level before it), and the largest distance of
 //! the full object's vertices (up to 16,384 of them) from the level's triangles, and never less
 //! than the level before's, so errors grow with the level.
-//! A chain is cut off once a level stops shrinking ([`LodSettings::min_shrink`]).
+//! A chain is cut off once a level stops shrinking ([`LodSettings::min_shrink`]). An object
+//! that is a translated copy of one simplified before (a glTF mesh placed by many nodes) takes
+//! that one's levels instead of being simplified again (`copies`).
 //!
 //! The cathedral's chain is its own detail levels instead ([`cathedral_lod`]): the same hall
 //! built at smaller `detail`, object by object, each level's error measured as the largest
