@@ -6,7 +6,8 @@
 //! (docs/benchmarks.md, "Reflection LOD"). An object is a copy of an earlier one when it has the
 //! same triangles over the same vertices in the same order (an equal [`Footprint`] pattern) and
 //! each of its vertices is the earlier one's moved by one translation, within
-//! [`COPY_TOLERANCE`] of the object's size, with equal normals, texture coordinates and colours.
+//! [`COPY_TOLERANCE`] of the object's size (or [`ROUNDING_STEPS`] float steps of its
+//! coordinates, far from the origin), with equal normals, texture coordinates and colours.
 //! The copy takes the earlier object's levels, mapped onto its own vertices, with their errors
 //! grown by twice the largest deviation from the translation (each of the copy's vertices and
 //! each corner of its levels' triangles lie within it of the translated original), so the error
@@ -18,8 +19,12 @@ use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
 
 /// Largest deviation from a pure translation, as a share of the object's size, for an object
-/// to count as a copy: float rounding of a baked translation is about 1e-7 of the coordinates.
+/// to count as a copy.
 const COPY_TOLERANCE: f32 = 1e-5;
+/// Also allowed: this many float steps (`f32::EPSILON`) of the largest coordinate, the rounding
+/// of a translation baked far from the origin (a 10 cm object 1 km out has steps of 61 um,
+/// above its 1 um share). The deviation counts in the copy's errors either way.
+const ROUNDING_STEPS: f32 = 4.0;
 /// Attributes (normal, UV, colour) may differ by this much between a copy and its original.
 const ATTRIBUTE_TOLERANCE: f32 = 1e-5;
 /// Earlier objects with the same triangle pattern that a new one is compared with: bounds the
@@ -178,24 +183,24 @@ fn copy_deviation_m(
     }
     let vertex = |p: usize| mesh.vertices.get(footprint.vertices[p] as usize);
     let first = vertex(0)?;
-    let shift = first.position() - original.at_places.first()?.position();
-    let limit_m = COPY_TOLERANCE * size_m;
-    let mut deviation_m = 0.0f32;
+    // In f64, where the difference of two f32 coordinates is exact: in f32, `(a + y) - y` gives
+    // back `a` and would hide the rounding of a copy far out.
+    let at = |v: &Vertex| v.position().as_dvec3();
+    let shift = at(first) - at(original.at_places.first()?);
+    let reach_m = at(first).abs().max_element() as f32;
+    let limit_m = (COPY_TOLERANCE * size_m).max(ROUNDING_STEPS * f32::EPSILON * reach_m);
+    let mut deviation_m = 0.0f64;
     for (p, from) in original.at_places.iter().enumerate() {
         let to = vertex(p)?;
-        deviation_m = deviation_m.max(
-            (to.position() - from.position() - shift)
-                .abs()
-                .max_element(),
-        );
+        deviation_m = deviation_m.max((at(to) - at(from) - shift).abs().max_element());
         let same =
             close(&to.normal, &from.normal) && close(&to.uv, &from.uv) && to.color == from.color;
-        if deviation_m > limit_m || !same {
+        if deviation_m > f64::from(limit_m) || !same {
             return None;
         }
     }
     // Per axis above; the distance is at most sqrt(3) times that.
-    Some(deviation_m * 3f32.sqrt())
+    Some((deviation_m * 3f64.sqrt()) as f32)
 }
 
 fn close(a: &[f32], b: &[f32]) -> bool {
@@ -260,6 +265,12 @@ mod tests {
             assert_eq!(a.indices, b.indices);
             assert!(b.error_m >= a.error_m && b.error_m < a.error_m + 1e-4);
         }
+        // Far from the origin, where the baked coordinates round to steps above the share of the
+        // size: still a copy, its errors grown by the rounding.
+        let far = sheet(16, Vec3::new(5000.3, 1000.1, 3000.7), 0.0);
+        let (far_shared, _) = found(&far).expect("a copy far out is found");
+        let grown = far_shared.levels[0].error_m - chain.levels[0].error_m;
+        assert!(grown > 0.0 && grown < 0.01, "{grown}");
         // Turned, or with other texture coordinates: not a copy.
         assert!(found(&sheet(16, Vec3::ZERO, 0.3)).is_none());
         let mut recoloured = copy.clone();
