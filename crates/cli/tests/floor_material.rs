@@ -528,6 +528,7 @@ fn a_clear_coat_of_factor_0_is_no_coat_and_a_smooth_coat_sharpens_a_rough_floor(
         (0.9..1.3).contains(&on_bar),
         "the coat's sharp reflection of the bar is x{on_bar:.3} the smooth floor's"
     );
+    assert!(floor_difference(&coated, &mirror) < floor_difference(&plain, &mirror));
 }
 
 fn srgb_to_linear(byte: u8) -> f32 {

@@ -293,7 +293,7 @@ impl FloorTextures {
         let [r_low, r_high] = self.roughness_range;
         let [m_low, m_high] = self.metallic_range;
         let constant = r_low == r_high && m_low == m_high && self.normal.is_none();
-        constant.then(|| GgxMaterial {
+        constant.then_some(GgxMaterial {
             alpha: material.alpha * r_low * r_low,
             metallic: material.metallic * m_low,
             ..*material

@@ -69,7 +69,8 @@ impl Scene {
                 )
             })?;
             let error = max_error(&points, &rows) * texture.width.max(texture.height) as f32;
-            if !(error <= MAX_UV_FIT_ERROR_TEXELS) {
+            // NaN (a degenerate fit) fails too.
+            if error.is_nan() || error > MAX_UV_FIT_ERROR_TEXELS {
                 return Err(format!(
                     "the floor `{}` has UVs that are not an affine function of position (a vertex is {error:.1} texels off the best affine map, above {MAX_UV_FIT_ERROR_TEXELS}); its metallic-roughness and normal textures are not used, the floor takes its factors",
                     mesh.name
