@@ -739,8 +739,9 @@ impl App {
                 ));
                 self.view_names = scene.view_names();
                 self.scene = scene;
-                // A dropped file keeps the panel's material for every reflector.
-                self.settings.options.scene_materials = Default::default();
+                // A dropped file keeps the panel's choice: its own floor material (textures,
+                // normal map, coat) where "floor material from the file" is on, else the
+                // panel's values for every reflector.
                 if self.scene.views.is_empty() {
                     self.camera.frame(&self.scene.bounds());
                 } else {

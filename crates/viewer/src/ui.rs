@@ -432,6 +432,19 @@ fn ggx_section(
     if metallic.changed() {
         scene_materials.metallic = false;
     }
+    // The floor material of a glTF file: its factors, its metallic-roughness texture and
+    // normal map, and its clear coat (docs/materials.md); off, the sliders above apply.
+    let mut from_file = scene_materials.textures();
+    if ui
+        .checkbox(
+            &mut from_file,
+            "floor material from the file (textures, normal map, coat)",
+        )
+        .changed()
+    {
+        scene_materials.roughness = from_file;
+        scene_materials.metallic = from_file;
+    }
     ui.add(egui::Slider::new(&mut material.ior, 1.01..=3.0).text("η"));
     let mut auto = material.resolution == Resolution::Auto;
     ui.horizontal(|ui| {
