@@ -193,7 +193,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             "triangles_scene": report.triangles_scene,
             "triangles_drawn": report.triangles_drawn,
             "triangles_reflector_passes": reflection.triangles,
-            "culling": crate::bench::culling_json(options.culling, &report),
+            "culling": culling_json(options.culling, &report),
             "clip_method": match report.clip_method {
                 ClipMethod::ClipDistance => "clip-distances",
                 ClipMethod::ObliqueNearPlane => "oblique-near-plane",
@@ -215,4 +215,45 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         report.triangles_drawn
     );
     Ok(())
+}
+
+pub fn culling_json(enabled: bool, report: &glossy_renderer::FrameReport) -> serde_json::Value {
+    let counts = |c: &glossy_renderer::DrawCounts| {
+        serde_json::json!({
+            "objects": c.objects,
+            "objects_total": c.objects_total,
+            "triangles": c.triangles,
+            "draw_calls": c.draw_calls,
+            "lod_objects": c.lod_objects,
+        })
+    };
+    let reflectors: Vec<serde_json::Value> = report
+        .reflectors
+        .iter()
+        .map(|r| {
+            serde_json::json!({
+                "index": r.index,
+                "stencil_reference": r.stencil_reference,
+                "screen_fraction": r.screen_fraction,
+                "reflection_size": r.stats.map(|s| s.reflection_size),
+                "reflected": r.reflected.as_ref().map(counts),
+                "reflected_scissor": r.scissor,
+                "roughness": r.roughness,
+            })
+        })
+        .collect();
+    let skipped = report.reflectors_skipped;
+    serde_json::json!({
+        "enabled": enabled,
+        "main": counts(&report.main),
+        "reflected": report.reflected.as_ref().map(counts),
+        "reflected_scissor": report.reflected_scissor,
+        "reflectors": reflectors,
+        "reflectors_skipped": {
+            "hidden": skipped.hidden,
+            "behind": skipped.behind,
+            "over_cap": skipped.over_cap,
+            "disabled": skipped.disabled,
+        },
+    })
 }

@@ -3,97 +3,13 @@
 //! frames, resizes every few frames, a JSON report of memory and errors, a simulated device
 //! loss).
 
-use crate::args::{parse_size, SceneArgs, Switch};
+use crate::args::{ShowArg, ViewArgs};
 use crate::render::PendingFile;
 use crate::scene_args;
 use anyhow::{bail, Context, Result};
-use clap::{Args, ValueEnum};
 use glossy_viewer::report::{MemorySample, Messages};
 use glossy_viewer::RunReport;
-use std::path::{Path, PathBuf};
-
-/// `glossy view`.
-#[derive(Debug, Args)]
-pub struct ViewArgs {
-    /// Scene, camera and material (all of them can be changed in the window's panel).
-    #[command(flatten)]
-    pub scene: SceneArgs,
-    /// Initial size of the window's content in pixels, `WxH`.
-    #[arg(long, default_value = "1280x800", value_parser = parse_size)]
-    pub size: [u32; 2],
-    /// Scripted mode: render this many frames, write --screenshot and exit.
-    #[arg(long, value_parser = parse_frames, requires = "screenshot")]
-    pub frames: Option<u32>,
-    /// PNG the scripted mode writes from its last frame (with --frames); written only once
-    /// the run has succeeded.
-    #[arg(long, requires = "frames")]
-    pub screenshot: Option<PathBuf>,
-    /// Start without the panel (press H to show it; in scripted mode it stays hidden, so the
-    /// screenshot is the image `glossy render` would write).
-    #[arg(long)]
-    pub no_ui: bool,
-    /// Scripted mode: after half of --frames, resize the window to `WxH`; the remaining
-    /// frames and the screenshot have that size.
-    #[arg(long, value_parser = parse_size, requires = "frames")]
-    pub resize_to: Option<[u32; 2]>,
-    /// Scripted mode (soak): after every K frames, resize the window to the next size of a
-    /// fixed cycle of nine sizes within --size, odd, thin and 1x1 among them; (N-1)/K resizes
-    /// in all. Frames at a stale size while the window catches up are not counted.
-    #[arg(long, value_name = "K", value_parser = parse_frames, requires = "frames", conflicts_with = "resize_to")]
-    pub resize_every: Option<u32>,
-    /// Scripted mode: write a JSON report of the run to this file (atomically, also when the
-    /// run fails): resident memory (now and peak) and wgpu's allocator totals at frame 100 and
-    /// at the end, frames, resizes, time, the GPU errors and error/warning log messages seen,
-    /// and the device losses survived. GPU errors then no longer stop the run at once; it
-    /// fails at its end.
-    #[arg(long, value_name = "FILE.json", requires = "frames")]
-    pub report: Option<PathBuf>,
-    /// For tests: lose the GPU device (`Device::destroy`) after this many frames; the viewer
-    /// recreates it and goes on.
-    #[arg(long, value_name = "N")]
-    pub simulate_device_loss_at: Option<u64>,
-    /// Wait for the display's refresh before presenting (also switchable in the panel).
-    #[arg(long, value_enum, default_value_t = Switch::On)]
-    pub vsync: Switch,
-    /// Folder that F12 screenshots are written to.
-    #[arg(long, default_value = ".")]
-    pub screenshot_dir: PathBuf,
-    /// What the frame shows at the start (also switchable in the panel).
-    #[arg(long, value_enum, default_value_t = ShowArg::Image)]
-    pub show: ShowArg,
-    /// Draw the attenuation planes as lines at the start (part of the panel's drawing, so not
-    /// with --no-ui).
-    #[arg(long)]
-    pub plane_lines: bool,
-    /// Seconds a frame may take on the GPU (above 0). A frame past it: the window shows the
-    /// error in its panel and goes on, on a new device; a scripted run fails with it.
-    #[arg(long, value_name = "S", default_value = "60", value_parser = crate::args::parse_frame_timeout)]
-    pub frame_timeout: std::time::Duration,
-}
-
-/// What the viewer's frame shows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ShowArg {
-    /// The final image.
-    Image,
-    /// The floor's stencil mask, white on black (as --debug-view stencil-mask).
-    StencilMask,
-    /// The reflection buffer after the attenuation pass, before the blur, at its resolution.
-    ReflectionBuffer,
-    /// The reflection buffer after the blur.
-    BlurredReflection,
-}
-
-fn parse_frames(s: &str) -> Result<u32, String> {
-    let n: u32 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("frame count `{s}` is not a whole number"))?;
-    if !(1..=1_000_000).contains(&n) {
-        return Err(format!("frame count {n} is not in 1..=1000000"));
-    }
-    Ok(n)
-}
+use std::path::Path;
 
 /// Fails unless `path` is a `.png` in an existing folder.
 fn check_png_target(path: &Path) -> Result<()> {
