@@ -402,7 +402,7 @@ mod tests {
     #[test]
     fn background_uniforms_match_the_wgsl() {
         let (size, offsets) =
-            crate::lighting::wgsl_layout(&background_shader(), "BackgroundUniforms");
+            crate::layout_check::wgsl_layout(&background_shader(), "BackgroundUniforms");
         assert_eq!(size, size_of::<BackgroundUniforms>());
         assert_eq!(
             offsets,

@@ -15,6 +15,12 @@ pub mod environment;
 mod frame;
 mod gpu;
 pub mod ibl;
+// The uniform layout checks of glossy-reflect's tests, the same file compiled into ours: its
+// helpers are crate-private test support, which another crate's tests cannot reach, and
+// making them public would put naga test helpers into the library's API.
+#[cfg(test)]
+#[path = "../../reflect/src/layout_check.rs"]
+mod layout_check;
 mod lighting;
 mod offscreen;
 pub mod reflection_lod;

@@ -147,35 +147,10 @@ impl SceneLighting {
     }
 }
 
-/// The size and `(member, offset)` list of struct `name` in naga's reflection of `source`,
-/// for the tests that keep the Rust uniforms in step with the WGSL.
-#[cfg(test)]
-pub(crate) fn wgsl_layout(source: &str, name: &str) -> (usize, Vec<(String, u32)>) {
-    let module = naga::front::wgsl::parse_str(source).expect("parses");
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
-    )
-    .validate(&module)
-    .expect("validates");
-    let (_, ty) = module
-        .types
-        .iter()
-        .find(|(_, t)| t.name.as_deref() == Some(name))
-        .unwrap_or_else(|| panic!("{name}"));
-    let naga::TypeInner::Struct { members, span } = &ty.inner else {
-        panic!("{name} is not a struct");
-    };
-    let offsets = members
-        .iter()
-        .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
-        .collect();
-    (*span as usize, offsets)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::layout_check::wgsl_layout;
 
     fn names(list: &[(&str, u32)]) -> Vec<(String, u32)> {
         list.iter().map(|(n, o)| (n.to_string(), *o)).collect()

@@ -326,171 +326,29 @@ impl ScenePipelines {
 impl PipelineSet {
     /// The main and mirrored pipelines, opaque and blended, of one shader variant.
     fn new(targets: &PipelineTargets, physical: bool) -> Self {
-        let PipelineTargets {
-            device,
-            layout,
-            output_format,
-            reflection_format,
-            clip_distances,
-        } = targets;
-        let (output_format, reflection_format) = (*output_format, *reflection_format);
         let name = if physical {
             "scene (physical)"
         } else {
             "scene"
         };
+        let device = &targets.device;
         let plain = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(name),
             source: wgpu::ShaderSource::Wgsl(scene_shader(physical).into()),
         });
-        let clipped = clip_distances.then(|| {
+        let clipped = targets.clip_distances.then(|| {
             device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(&format!("{name} with clip distances")),
                 source: wgpu::ShaderSource::Wgsl(scene_shader_with_clip_distances(physical).into()),
             })
         });
-        let vertex_layout = wgpu::VertexBufferLayout {
-            array_stride: size_of::<Vertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![
-                0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Unorm16x4
-            ],
-        };
-        let pipeline = |label: &str,
-                        module: &wgpu::ShaderModule,
-                        entry: &str,
-                        format: wgpu::TextureFormat,
-                        depth: wgpu::DepthStencilState,
-                        front_face: wgpu::FrontFace,
-                        fragment_entry: &str,
-                        blend: Option<wgpu::BlendState>,
-                        write_mask: wgpu::ColorWrites| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(layout),
-                vertex: wgpu::VertexState {
-                    module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(vertex_layout.clone())],
-                },
-                primitive: wgpu::PrimitiveState {
-                    front_face,
-                    cull_mode: Some(wgpu::Face::Back),
-                    ..Default::default()
-                },
-                depth_stencil: Some(depth),
-                multisample: wgpu::MultisampleState::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module,
-                    entry_point: Some(fragment_entry),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format,
-                        blend,
-                        write_mask,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        // Blended surfaces test depth but do not write it, so those behind still show.
-        let no_depth_write = |mut depth: wgpu::DepthStencilState| {
-            depth.depth_write_enabled = Some(false);
-            depth
-        };
-        let blend = Some(wgpu::BlendState::ALPHA_BLENDING);
-        let main_depth = wgpu::DepthStencilState {
-            format: MAIN_DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: StencilMask::DEFAULT.scene_state(),
-            bias: wgpu::DepthBiasState::default(),
-        };
-        let main = pipeline(
-            "scene main",
-            &plain,
-            "vs_main",
-            output_format,
-            main_depth.clone(),
-            wgpu::FrontFace::Ccw,
-            "fs_main",
-            None,
-            wgpu::ColorWrites::ALL,
-        );
-        let main_blend = pipeline(
-            "scene main blended",
-            &plain,
-            "vs_main",
-            output_format,
-            no_depth_write(main_depth),
-            wgpu::FrontFace::Ccw,
-            "fs_main",
-            blend,
-            wgpu::ColorWrites::ALL,
-        );
+        let (main, main_blend) = main_pipelines(targets, &plain);
         let (module, entry) = match &clipped {
             Some(module) => (module, "vs_clipped"),
             None => (&plain, "vs_main"),
         };
-        let reflected_depth = wgpu::DepthStencilState {
-            format: REFLECTION_DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: wgpu::StencilState::default(),
-            bias: wgpu::DepthBiasState::default(),
-        };
-        let reflected = pipeline(
-            "scene reflected",
-            module,
-            entry,
-            reflection_format,
-            reflected_depth.clone(),
-            // A reflection flips handedness (ReflectedView::front_face).
-            wgpu::FrontFace::Cw,
-            "fs_main",
-            None,
-            wgpu::ColorWrites::ALL,
-        );
-        // The reflection buffer is premultiplied by coverage (alpha), and the composite divides
-        // by it: a blended surface over a hole (no mirrored geometry behind it) must cover it,
-        // or the division would undo its transparency. So the blended meshes first mark their
-        // pixels covered (alpha 1, colour untouched), then blend their colour over what is
-        // there, leaving alpha as it is.
-        let reflected_coverage = pipeline(
-            "scene reflected blended coverage",
-            module,
-            entry,
-            reflection_format,
-            no_depth_write(reflected_depth.clone()),
-            wgpu::FrontFace::Cw,
-            "fs_coverage",
-            None,
-            wgpu::ColorWrites::ALPHA,
-        );
-        let reflected_blend = pipeline(
-            "scene reflected blended",
-            module,
-            entry,
-            reflection_format,
-            no_depth_write(reflected_depth),
-            wgpu::FrontFace::Cw,
-            "fs_main",
-            Some(wgpu::BlendState {
-                color: wgpu::BlendComponent {
-                    src_factor: wgpu::BlendFactor::SrcAlpha,
-                    dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
-                    operation: wgpu::BlendOperation::Add,
-                },
-                alpha: wgpu::BlendComponent {
-                    src_factor: wgpu::BlendFactor::Zero,
-                    dst_factor: wgpu::BlendFactor::One,
-                    operation: wgpu::BlendOperation::Add,
-                },
-            }),
-            wgpu::ColorWrites::ALL,
-        );
+        let [reflected, reflected_coverage, reflected_blend] =
+            reflected_pipelines(targets, module, entry);
         Self {
             main,
             reflected,
@@ -499,6 +357,174 @@ impl PipelineSet {
             reflected_blend,
         }
     }
+}
+
+/// What sets one scene pipeline apart from the others ([`scene_pipeline`]).
+struct ScenePipelineSpec<'a> {
+    label: &'a str,
+    module: &'a wgpu::ShaderModule,
+    vertex_entry: &'a str,
+    format: wgpu::TextureFormat,
+    depth: wgpu::DepthStencilState,
+    front_face: wgpu::FrontFace,
+    fragment_entry: &'a str,
+    blend: Option<wgpu::BlendState>,
+    write_mask: wgpu::ColorWrites,
+}
+
+/// A scene pipeline: [`Vertex`]es, back faces culled, one colour target.
+fn scene_pipeline(targets: &PipelineTargets, spec: ScenePipelineSpec<'_>) -> wgpu::RenderPipeline {
+    let vertex_layout = wgpu::VertexBufferLayout {
+        array_stride: size_of::<Vertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &wgpu::vertex_attr_array![
+            0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Unorm16x4
+        ],
+    };
+    targets
+        .device
+        .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(spec.label),
+            layout: Some(&targets.layout),
+            vertex: wgpu::VertexState {
+                module: spec.module,
+                entry_point: Some(spec.vertex_entry),
+                compilation_options: Default::default(),
+                buffers: &[Some(vertex_layout)],
+            },
+            primitive: wgpu::PrimitiveState {
+                front_face: spec.front_face,
+                cull_mode: Some(wgpu::Face::Back),
+                ..Default::default()
+            },
+            depth_stencil: Some(spec.depth),
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: spec.module,
+                entry_point: Some(spec.fragment_entry),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: spec.format,
+                    blend: spec.blend,
+                    write_mask: spec.write_mask,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+}
+
+/// Blended surfaces test depth but do not write it, so those behind still show.
+fn no_depth_write(mut depth: wgpu::DepthStencilState) -> wgpu::DepthStencilState {
+    depth.depth_write_enabled = Some(false);
+    depth
+}
+
+/// The main pass's opaque and blended pipelines, writing the floor's stencil mask.
+fn main_pipelines(
+    targets: &PipelineTargets,
+    module: &wgpu::ShaderModule,
+) -> (wgpu::RenderPipeline, wgpu::RenderPipeline) {
+    let depth = wgpu::DepthStencilState {
+        format: MAIN_DEPTH_FORMAT,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(wgpu::CompareFunction::Less),
+        stencil: StencilMask::DEFAULT.scene_state(),
+        bias: wgpu::DepthBiasState::default(),
+    };
+    let spec = |label, depth, blend| ScenePipelineSpec {
+        label,
+        module,
+        vertex_entry: "vs_main",
+        format: targets.output_format,
+        depth,
+        front_face: wgpu::FrontFace::Ccw,
+        fragment_entry: "fs_main",
+        blend,
+        write_mask: wgpu::ColorWrites::ALL,
+    };
+    let main = scene_pipeline(targets, spec("scene main", depth.clone(), None));
+    let blend = Some(wgpu::BlendState::ALPHA_BLENDING);
+    let main_blend = scene_pipeline(
+        targets,
+        spec("scene main blended", no_depth_write(depth), blend),
+    );
+    (main, main_blend)
+}
+
+/// The mirrored pass's pipelines: opaque, the blended meshes' coverage, and blended.
+fn reflected_pipelines(
+    targets: &PipelineTargets,
+    module: &wgpu::ShaderModule,
+    vertex_entry: &str,
+) -> [wgpu::RenderPipeline; 3] {
+    let depth = wgpu::DepthStencilState {
+        format: REFLECTION_DEPTH_FORMAT,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(wgpu::CompareFunction::Less),
+        stencil: wgpu::StencilState::default(),
+        bias: wgpu::DepthBiasState::default(),
+    };
+    let spec = |label, depth, fragment_entry, blend, write_mask| ScenePipelineSpec {
+        label,
+        module,
+        vertex_entry,
+        format: targets.reflection_format,
+        depth,
+        // A reflection flips handedness (ReflectedView::front_face).
+        front_face: wgpu::FrontFace::Cw,
+        fragment_entry,
+        blend,
+        write_mask,
+    };
+    let reflected = scene_pipeline(
+        targets,
+        spec(
+            "scene reflected",
+            depth.clone(),
+            "fs_main",
+            None,
+            wgpu::ColorWrites::ALL,
+        ),
+    );
+    // The reflection buffer is premultiplied by coverage (alpha), and the composite divides
+    // by it: a blended surface over a hole (no mirrored geometry behind it) must cover it,
+    // or the division would undo its transparency. So the blended meshes first mark their
+    // pixels covered (alpha 1, colour untouched), then blend their colour over what is
+    // there, leaving alpha as it is.
+    let coverage = scene_pipeline(
+        targets,
+        spec(
+            "scene reflected blended coverage",
+            no_depth_write(depth.clone()),
+            "fs_coverage",
+            None,
+            wgpu::ColorWrites::ALPHA,
+        ),
+    );
+    let colour_over_alpha_kept = wgpu::BlendState {
+        color: wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::SrcAlpha,
+            dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+            operation: wgpu::BlendOperation::Add,
+        },
+        alpha: wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::Zero,
+            dst_factor: wgpu::BlendFactor::One,
+            operation: wgpu::BlendOperation::Add,
+        },
+    };
+    let blended = scene_pipeline(
+        targets,
+        spec(
+            "scene reflected blended",
+            no_depth_write(depth),
+            "fs_main",
+            Some(colour_over_alpha_kept),
+            wgpu::ColorWrites::ALL,
+        ),
+    );
+    [reflected, coverage, blended]
 }
 
 /// One draw: a range of the shared index buffer with its material, made of objects that are
@@ -845,133 +871,25 @@ impl GpuScene {
         scene
             .validate()
             .map_err(|e| RenderError::Scene(e.to_string()))?;
-        let limits = device.limits();
         let Geometry {
-            mut vertices,
-            mut indices,
+            vertices,
+            indices,
             draws,
             reflectors,
         } = Geometry::new(scene, lod)?;
         let lod_depth = lod.map_or(1, |l| l.depth().min(MAX_LOD_LEVELS));
-        let bytes = (vertices.len() * size_of::<Vertex>()) as u64;
-        if bytes > limits.max_buffer_size || indices.len() as u64 * 4 > limits.max_buffer_size {
-            return Err(RenderError::Scene(format!(
-                "scene needs a {bytes}-byte vertex buffer, above the device's {} bytes",
-                limits.max_buffer_size
-            )));
-        }
-        // wgpu rejects empty buffers in draws; keep one degenerate element so an empty scene
-        // still renders its background.
-        if vertices.is_empty() {
-            vertices.push(bytemuck::Zeroable::zeroed());
-        }
-        if indices.is_empty() {
-            indices.extend([0, 0, 0]);
-        }
-        let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("scene vertices"),
-            contents: bytemuck::cast_slice(&vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("scene indices"),
-            contents: bytemuck::cast_slice(&indices),
-            usage: wgpu::BufferUsages::INDEX,
-        });
+        let (vertex_buffer, index_buffer) = upload_geometry(device, vertices, indices)?;
 
         // llvmpipe hangs in some frames with anisotropic filtering (issue 25): 1 there.
         let anisotropy = crate::driver::scene_anisotropy(&device.adapter_info())?;
-        let mut samplers: HashMap<Sampler, wgpu::Sampler> = HashMap::new();
-        for m in &scene.materials {
-            for key in [m.base_color_sampler, m.emissive_sampler] {
-                samplers
-                    .entry(key)
-                    .or_insert_with(|| create_sampler(device, &key, anisotropy));
-            }
-        }
-        let default_sampler = create_sampler(device, &Sampler::default(), anisotropy);
-        let max_side = limits.max_texture_dimension_2d;
-        let mut textures = Vec::with_capacity(scene.textures.len());
-        for texture in &scene.textures {
-            if texture.width > max_side || texture.height > max_side {
-                return Err(RenderError::Scene(format!(
-                    "texture `{}` is {}x{}, above the device's {max_side}",
-                    texture.name, texture.width, texture.height
-                )));
-            }
-            textures.push(upload_texture(device, queue, texture));
-        }
-        let white = upload_texture(
-            device,
-            queue,
-            &glossy_scene::solid_color_texture("white", [255, 255, 255, 255]),
-        );
-        let black = upload_texture(
-            device,
-            queue,
-            &glossy_scene::solid_color_texture("black", [0, 0, 0, 255]),
-        );
-        let material_group = |material: &Material, reflector: bool| {
-            let base = pick(&textures, material.base_color_texture, &white);
-            // Without an emissive texture the emission is the factor alone (times white).
-            let no_emissive_texture = if material.is_emissive() {
-                &white
-            } else {
-                &black
-            };
-            let emissive = pick(&textures, material.emissive_texture, no_emissive_texture);
-            let base_sampler = samplers
-                .get(&material.base_color_sampler)
-                .unwrap_or(&default_sampler);
-            let emissive_sampler = samplers
-                .get(&material.emissive_sampler)
-                .unwrap_or(&default_sampler);
-            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(&material.name),
-                contents: bytemuck::bytes_of(&MaterialUniforms::new(material, reflector)),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(&material.name),
-                layout: &pipelines.material_layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: buffer.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(base),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: wgpu::BindingResource::Sampler(base_sampler),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: wgpu::BindingResource::TextureView(emissive),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: wgpu::BindingResource::Sampler(emissive_sampler),
-                    },
-                ],
-            })
-        };
+        let binder = MaterialBinder::new(device, queue, pipelines, scene, anisotropy)?;
         let materials = scene
             .materials
             .iter()
-            .map(|m| material_group(m, false))
+            .map(|m| binder.bind(m, false))
             .collect();
-        let mut reflector_materials = HashMap::new();
-        for draw in draws.iter().filter(|d| d.reflector.is_some()) {
-            if let Some(material) = scene.materials.get(draw.material) {
-                reflector_materials
-                    .entry(draw.material)
-                    .or_insert_with(|| material_group(material, true));
-            }
-        }
-        let black_floor = material_group(
+        let reflector_materials = binder.reflector_materials(&scene.materials, &draws);
+        let black_floor = binder.bind(
             &Material {
                 name: "floor without texture".into(),
                 base_color_factor: [0.0, 0.0, 0.0, 1.0],
@@ -1166,6 +1084,171 @@ impl GpuScene {
     }
 }
 
+/// The scene's vertex and index buffers, after checking they fit the device.
+fn upload_geometry(
+    device: &wgpu::Device,
+    mut vertices: Vec<Vertex>,
+    mut indices: Vec<u32>,
+) -> Result<(wgpu::Buffer, wgpu::Buffer), RenderError> {
+    let limits = device.limits();
+    let bytes = (vertices.len() * size_of::<Vertex>()) as u64;
+    if bytes > limits.max_buffer_size || indices.len() as u64 * 4 > limits.max_buffer_size {
+        return Err(RenderError::Scene(format!(
+            "scene needs a {bytes}-byte vertex buffer, above the device's {} bytes",
+            limits.max_buffer_size
+        )));
+    }
+    // wgpu rejects empty buffers in draws; keep one degenerate element so an empty scene
+    // still renders its background.
+    if vertices.is_empty() {
+        vertices.push(bytemuck::Zeroable::zeroed());
+    }
+    if indices.is_empty() {
+        indices.extend([0, 0, 0]);
+    }
+    let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("scene vertices"),
+        contents: bytemuck::cast_slice(&vertices),
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("scene indices"),
+        contents: bytemuck::cast_slice(&indices),
+        usage: wgpu::BufferUsages::INDEX,
+    });
+    Ok((vertex_buffer, index_buffer))
+}
+
+/// A scene's uploaded textures and samplers, from which its materials' bind groups are made.
+struct MaterialBinder<'a> {
+    device: &'a wgpu::Device,
+    pipelines: &'a ScenePipelines,
+    textures: Vec<wgpu::TextureView>,
+    white: wgpu::TextureView,
+    black: wgpu::TextureView,
+    samplers: HashMap<Sampler, wgpu::Sampler>,
+    default_sampler: wgpu::Sampler,
+}
+
+impl<'a> MaterialBinder<'a> {
+    /// Uploads every texture of `scene` (after checking it fits the device) and makes the
+    /// samplers its materials name.
+    fn new(
+        device: &'a wgpu::Device,
+        queue: &wgpu::Queue,
+        pipelines: &'a ScenePipelines,
+        scene: &Scene,
+        anisotropy: u16,
+    ) -> Result<Self, RenderError> {
+        let mut samplers: HashMap<Sampler, wgpu::Sampler> = HashMap::new();
+        for m in &scene.materials {
+            for key in [m.base_color_sampler, m.emissive_sampler] {
+                samplers
+                    .entry(key)
+                    .or_insert_with(|| create_sampler(device, &key, anisotropy));
+            }
+        }
+        let default_sampler = create_sampler(device, &Sampler::default(), anisotropy);
+        let max_side = device.limits().max_texture_dimension_2d;
+        let mut textures = Vec::with_capacity(scene.textures.len());
+        for texture in &scene.textures {
+            if texture.width > max_side || texture.height > max_side {
+                return Err(RenderError::Scene(format!(
+                    "texture `{}` is {}x{}, above the device's {max_side}",
+                    texture.name, texture.width, texture.height
+                )));
+            }
+            textures.push(upload_texture(device, queue, texture));
+        }
+        let white = upload_texture(
+            device,
+            queue,
+            &glossy_scene::solid_color_texture("white", [255, 255, 255, 255]),
+        );
+        let black = upload_texture(
+            device,
+            queue,
+            &glossy_scene::solid_color_texture("black", [0, 0, 0, 255]),
+        );
+        Ok(Self {
+            device,
+            pipelines,
+            textures,
+            white,
+            black,
+            samplers,
+            default_sampler,
+        })
+    }
+
+    /// The bind group of `material`; `reflector`: drawn as a reflector in the main pass.
+    fn bind(&self, material: &Material, reflector: bool) -> wgpu::BindGroup {
+        let base = pick(&self.textures, material.base_color_texture, &self.white);
+        // Without an emissive texture the emission is the factor alone (times white).
+        let no_emissive_texture = if material.is_emissive() {
+            &self.white
+        } else {
+            &self.black
+        };
+        let emissive = pick(
+            &self.textures,
+            material.emissive_texture,
+            no_emissive_texture,
+        );
+        let sampler = |key| self.samplers.get(key).unwrap_or(&self.default_sampler);
+        let buffer = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(&material.name),
+                contents: bytemuck::bytes_of(&MaterialUniforms::new(material, reflector)),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(&material.name),
+            layout: &self.pipelines.material_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(base),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(sampler(&material.base_color_sampler)),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(emissive),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: wgpu::BindingResource::Sampler(sampler(&material.emissive_sampler)),
+                },
+            ],
+        })
+    }
+
+    /// The reflector draws' materials as bound in the main pass, by material index.
+    fn reflector_materials(
+        &self,
+        materials: &[Material],
+        draws: &[Draw],
+    ) -> HashMap<usize, wgpu::BindGroup> {
+        let mut bound = HashMap::new();
+        for draw in draws.iter().filter(|d| d.reflector.is_some()) {
+            if let Some(material) = materials.get(draw.material) {
+                bound
+                    .entry(draw.material)
+                    .or_insert_with(|| self.bind(material, true));
+            }
+        }
+        bound
+    }
+}
+
 /// Texture `index` of the scene's uploaded `textures`, or `fallback` without one.
 fn pick<'a>(
     textures: &'a [wgpu::TextureView],
@@ -1264,7 +1347,8 @@ mod tests {
 
     #[test]
     fn material_uniforms_match_the_wgsl() {
-        let (span, offsets) = crate::lighting::wgsl_layout(&scene_shader(true), "MaterialUniforms");
+        let (span, offsets) =
+            crate::layout_check::wgsl_layout(&scene_shader(true), "MaterialUniforms");
         assert_eq!(span, size_of::<MaterialUniforms>());
         let expected = [
             ("base_color_factor", 0),
@@ -1279,7 +1363,11 @@ mod tests {
         let expected: Vec<(String, u32)> =
             expected.iter().map(|(n, o)| (n.to_string(), *o)).collect();
         assert_eq!(offsets, expected);
-        let (span, _) = crate::lighting::wgsl_layout(&scene_shader(false), "ViewUniforms");
-        assert_eq!(span, size_of::<ViewUniforms>());
+        crate::layout_check::assert_uniform_layout!(
+            ViewUniforms,
+            &scene_shader(false),
+            "ViewUniforms",
+            [clip_from_world, clip_plane, light_dir]
+        );
     }
 }
