@@ -3,6 +3,7 @@
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
+use glossy_renderer::Mode;
 
 /// Real-time glossy reflections on planar surfaces (Fuhrmann, Tobler, Maierhofer 2004) on wgpu.
 #[derive(Debug, Parser)]
@@ -69,27 +70,59 @@ impl Switch {
     }
 }
 
-/// Reflection mode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ModeArg {
-    /// No reflection (paper figure 10).
-    None,
-    /// Perfect full-resolution mirror (figure 11; the paper's baseline).
-    Mirror,
-    /// Glossy reflection in the model of `--model` (GGX, or the paper's figure 14).
-    Glossy,
-    /// Baseline: a sharp full-resolution mirror times the exact Fresnel factor of each pixel's
-    /// view ray (what a GGX floor tends to as its roughness goes to 0).
-    MirrorFresnel,
-    /// Peer: full-resolution mirror and a separable Gaussian sized to the glossiness
-    /// (Babylon.js MirrorTexture blurKernel; docs/peers.md).
-    GaussFullres,
-    /// Peer: half-resolution mirror, five Kawase passes and a depth-driven sharp/blurred mix
-    /// (@react-three/drei MeshReflectorMaterial; docs/peers.md).
-    KawaseDepth,
-    /// Peer: 16 mirrors about jittered planes, accumulated (Diefenbach 1996; docs/peers.md).
-    #[value(name = "accum-16")]
-    Accum16,
+/// Reflection mode: the renderer's [`Mode`] by its name ([`Mode::name`]), so that the list of
+/// modes and their names have one source; only the help texts are the command line's own.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModeArg(pub Mode);
+
+impl ModeArg {
+    /// Every mode, in [`Mode::ALL`]'s order.
+    const ALL: [ModeArg; Mode::ALL.len()] = {
+        let mut all = [ModeArg(Mode::None); Mode::ALL.len()];
+        let mut i = 0;
+        while i < all.len() {
+            all[i] = ModeArg(Mode::ALL[i]);
+            i += 1;
+        }
+        all
+    };
+
+    /// What `--help` says of the mode.
+    fn help(self) -> &'static str {
+        match self.0 {
+            Mode::None => "No reflection (paper figure 10)",
+            Mode::Mirror => "Perfect full-resolution mirror (figure 11; the paper's baseline)",
+            Mode::Glossy => {
+                "Glossy reflection in the model of `--model` (GGX, or the paper's figure 14)"
+            }
+            Mode::MirrorFresnel => {
+                "Baseline: a sharp full-resolution mirror times the exact Fresnel factor of each \
+                 pixel's view ray (what a GGX floor tends to as its roughness goes to 0)"
+            }
+            Mode::GaussFullres => {
+                "Peer: full-resolution mirror and a separable Gaussian sized to the glossiness \
+                 (Babylon.js MirrorTexture blurKernel; docs/peers.md)"
+            }
+            Mode::KawaseDepth => {
+                "Peer: half-resolution mirror, five Kawase passes and a depth-driven \
+                 sharp/blurred mix (@react-three/drei MeshReflectorMaterial; docs/peers.md)"
+            }
+            Mode::Accum16 => {
+                "Peer: 16 mirrors about jittered planes, accumulated (Diefenbach 1996; \
+                 docs/peers.md)"
+            }
+        }
+    }
+}
+
+impl ValueEnum for ModeArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &Self::ALL
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.0.name()).help(self.help()))
+    }
 }
 
 /// How the glossy reflection fades.
@@ -248,7 +281,7 @@ pub struct SceneArgs {
     #[arg(long, value_parser = parse_fov)]
     pub fov_deg: Option<f32>,
     /// Reflection mode.
-    #[arg(long, value_enum, default_value_t = ModeArg::Glossy)]
+    #[arg(long, value_enum, default_value_t = ModeArg(Mode::Glossy))]
     pub mode: ModeArg,
     /// Reflection model of `--mode glossy`: `ggx` (physically based, one roughness) or
     /// `paper` (the 2004 method; the flags from --attenuation to --blur configure it).

@@ -2,15 +2,15 @@
 //! its reflector), a camera and render options.
 
 use crate::args::{
-    AttenuationArg, BackendArg, ClipArg, DebugViewArg, ModeArg, ModelArg, OrientationArg,
-    ReflectionLodArg, SceneArgs, ShadingArg,
+    AttenuationArg, BackendArg, ClipArg, DebugViewArg, ModelArg, OrientationArg, ReflectionLodArg,
+    SceneArgs, ShadingArg,
 };
 use anyhow::{bail, Context, Result};
 use glossy_reflect::{
     Attenuation, ClipMethod, GgxMaterial, ModelKind, PaperModel, PlaneOrientation, Resolution,
     DEFAULT_ALPHA,
 };
-use glossy_renderer::{BackendChoice, DebugView, Mode, RenderOptions, DEFAULT_MAX_REFLECTORS};
+use glossy_renderer::{BackendChoice, DebugView, RenderOptions, DEFAULT_MAX_REFLECTORS};
 use glossy_scene::floor::{self, FloorOptions};
 use glossy_scene::gltf::GltfOptions;
 use glossy_scene::{NamedView, Scene, SceneLimits, Vec3};
@@ -342,15 +342,7 @@ pub fn options(args: &SceneArgs) -> RenderOptions {
         .reflection_scale
         .map_or(Resolution::Auto, Resolution::Scale);
     RenderOptions {
-        mode: match args.mode {
-            ModeArg::None => Mode::None,
-            ModeArg::Mirror => Mode::Mirror,
-            ModeArg::Glossy => Mode::Glossy,
-            ModeArg::MirrorFresnel => Mode::MirrorFresnel,
-            ModeArg::GaussFullres => Mode::GaussFullres,
-            ModeArg::KawaseDepth => Mode::KawaseDepth,
-            ModeArg::Accum16 => Mode::Accum16,
-        },
+        mode: args.mode.0,
         model: match args.model {
             ModelArg::Ggx => ModelKind::Ggx,
             ModelArg::Paper => ModelKind::Paper,
