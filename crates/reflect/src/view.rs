@@ -112,6 +112,9 @@ pub struct ReflectorPlane {
     pub offset: f32,
 }
 
+// glossy-scene's `Plane` carries the same maths; both stay because neither crate may depend
+// on the other (this library takes planes from any engine, the scene crate is GPU-free), and
+// glossy-optics, below both, has no glam (see the comment at `glossy_scene::Plane`).
 impl ReflectorPlane {
     /// The horizontal plane `y = height_m` with normal +y.
     pub fn horizontal(height_m: f32) -> Self {

@@ -227,6 +227,11 @@ pub struct Plane {
     pub offset: f32,
 }
 
+// glossy-reflect's `ReflectorPlane` is the same plane with the same maths. Both stay: this
+// crate is the GPU-free scene model and must not depend on glossy-reflect (wgpu), glossy-reflect
+// takes planes from any engine and must not depend on a scene format, and glossy-optics, the
+// one crate below both, is f64 maths without glam. The renderer converts one into the other
+// (`glossy_renderer::reflector_plane`); one `Plane` is issue 22's shared-helpers step.
 impl Plane {
     /// The horizontal plane at `height_m`, normal +y (a floor seen from above).
     pub fn y(height_m: f32) -> Plane {
