@@ -3,6 +3,7 @@
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
+use glossy_renderer::Mode;
 
 /// Real-time glossy reflections on planar surfaces (Fuhrmann, Tobler, Maierhofer 2004) on wgpu.
 #[derive(Debug, Parser)]
@@ -50,7 +51,7 @@ pub enum Command {
     ///
     /// Scripted (for tests and demos): render N frames, write a screenshot, exit:
     ///   glossy view --size 256x192 --frames 3 --screenshot view.png --no-ui
-    View(crate::view::ViewArgs),
+    View(ViewArgs),
 }
 
 /// On or off.
@@ -69,27 +70,59 @@ impl Switch {
     }
 }
 
-/// Reflection mode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ModeArg {
-    /// No reflection (paper figure 10).
-    None,
-    /// Perfect full-resolution mirror (figure 11; the paper's baseline).
-    Mirror,
-    /// Glossy reflection in the model of `--model` (GGX, or the paper's figure 14).
-    Glossy,
-    /// Baseline: a sharp full-resolution mirror times the exact Fresnel factor of each pixel's
-    /// view ray (what a GGX floor tends to as its roughness goes to 0).
-    MirrorFresnel,
-    /// Peer: full-resolution mirror and a separable Gaussian sized to the glossiness
-    /// (Babylon.js MirrorTexture blurKernel; docs/peers.md).
-    GaussFullres,
-    /// Peer: half-resolution mirror, five Kawase passes and a depth-driven sharp/blurred mix
-    /// (@react-three/drei MeshReflectorMaterial; docs/peers.md).
-    KawaseDepth,
-    /// Peer: 16 mirrors about jittered planes, accumulated (Diefenbach 1996; docs/peers.md).
-    #[value(name = "accum-16")]
-    Accum16,
+/// Reflection mode: the renderer's [`Mode`] by its name ([`Mode::name`]), so that the list of
+/// modes and their names have one source; only the help texts are the command line's own.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModeArg(pub Mode);
+
+impl ModeArg {
+    /// Every mode, in [`Mode::ALL`]'s order.
+    const ALL: [ModeArg; Mode::ALL.len()] = {
+        let mut all = [ModeArg(Mode::None); Mode::ALL.len()];
+        let mut i = 0;
+        while i < all.len() {
+            all[i] = ModeArg(Mode::ALL[i]);
+            i += 1;
+        }
+        all
+    };
+
+    /// What `--help` says of the mode.
+    fn help(self) -> &'static str {
+        match self.0 {
+            Mode::None => "No reflection (paper figure 10)",
+            Mode::Mirror => "Perfect full-resolution mirror (figure 11; the paper's baseline)",
+            Mode::Glossy => {
+                "Glossy reflection in the model of `--model` (GGX, or the paper's figure 14)"
+            }
+            Mode::MirrorFresnel => {
+                "Baseline: a sharp full-resolution mirror times the exact Fresnel factor of each \
+                 pixel's view ray (what a GGX floor tends to as its roughness goes to 0)"
+            }
+            Mode::GaussFullres => {
+                "Peer: full-resolution mirror and a separable Gaussian sized to the glossiness \
+                 (Babylon.js MirrorTexture blurKernel; docs/peers.md)"
+            }
+            Mode::KawaseDepth => {
+                "Peer: half-resolution mirror, five Kawase passes and a depth-driven \
+                 sharp/blurred mix (@react-three/drei MeshReflectorMaterial; docs/peers.md)"
+            }
+            Mode::Accum16 => {
+                "Peer: 16 mirrors about jittered planes, accumulated (Diefenbach 1996; \
+                 docs/peers.md)"
+            }
+        }
+    }
+}
+
+impl ValueEnum for ModeArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &Self::ALL
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.0.name()).help(self.help()))
+    }
 }
 
 /// How the glossy reflection fades.
@@ -250,7 +283,7 @@ pub struct SceneArgs {
     #[arg(long, value_parser = parse_fov)]
     pub fov_deg: Option<f32>,
     /// Reflection mode.
-    #[arg(long, value_enum, default_value_t = ModeArg::Glossy)]
+    #[arg(long, value_enum, default_value_t = ModeArg(Mode::Glossy))]
     pub mode: ModeArg,
     /// Reflection model of `--mode glossy`: `ggx` (physically based, one roughness) or
     /// `paper` (the 2004 method; the flags from --attenuation to --blur configure it).
@@ -385,7 +418,7 @@ pub struct BenchArgs {
     /// Modes to time, comma-separated, in report order: none, mirror, glossy-64, glossy-128
     /// (the paper's figure 9), glossy-analytic, and the peers gauss-fullres, kawase-depth,
     /// accum-16.
-    #[arg(long, value_delimiter = ',', default_value = crate::bench::DEFAULT_MODES)]
+    #[arg(long, value_delimiter = ',', default_value = crate::bench::modes::DEFAULT_MODES)]
     pub modes: Vec<String>,
     /// Frames measured per mode.
     #[arg(long, default_value_t = 100)]
@@ -696,6 +729,89 @@ fn parse_rotation(s: &str) -> Result<f32, String> {
     } else {
         Err(format!("the environment rotation {v} must be finite"))
     }
+}
+
+/// `glossy view`.
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// Scene, camera and material (all of them can be changed in the window's panel).
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Initial size of the window's content in pixels, `WxH`.
+    #[arg(long, default_value = "1280x800", value_parser = parse_size)]
+    pub size: [u32; 2],
+    /// Scripted mode: render this many frames, write --screenshot and exit.
+    #[arg(long, value_parser = parse_frames, requires = "screenshot")]
+    pub frames: Option<u32>,
+    /// PNG the scripted mode writes from its last frame (with --frames); written only once
+    /// the run has succeeded.
+    #[arg(long, requires = "frames")]
+    pub screenshot: Option<std::path::PathBuf>,
+    /// Start without the panel (press H to show it; in scripted mode it stays hidden, so the
+    /// screenshot is the image `glossy render` would write).
+    #[arg(long)]
+    pub no_ui: bool,
+    /// Scripted mode: after half of --frames, resize the window to `WxH`; the remaining
+    /// frames and the screenshot have that size.
+    #[arg(long, value_parser = parse_size, requires = "frames")]
+    pub resize_to: Option<[u32; 2]>,
+    /// Scripted mode (soak): after every K frames, resize the window to the next size of a
+    /// fixed cycle of nine sizes within --size, odd, thin and 1x1 among them; (N-1)/K resizes
+    /// in all. Frames at a stale size while the window catches up are not counted.
+    #[arg(long, value_name = "K", value_parser = parse_frames, requires = "frames", conflicts_with = "resize_to")]
+    pub resize_every: Option<u32>,
+    /// Scripted mode: write a JSON report of the run to this file (atomically, also when the
+    /// run fails): resident memory (now and peak) and wgpu's allocator totals at frame 100 and
+    /// at the end, frames, resizes, time, the GPU errors and error/warning log messages seen,
+    /// and the device losses survived. GPU errors then no longer stop the run at once; it
+    /// fails at its end.
+    #[arg(long, value_name = "FILE.json", requires = "frames")]
+    pub report: Option<std::path::PathBuf>,
+    /// For tests: lose the GPU device (`Device::destroy`) after this many frames; the viewer
+    /// recreates it and goes on.
+    #[arg(long, value_name = "N")]
+    pub simulate_device_loss_at: Option<u64>,
+    /// Wait for the display's refresh before presenting (also switchable in the panel).
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub vsync: Switch,
+    /// Folder that F12 screenshots are written to.
+    #[arg(long, default_value = ".")]
+    pub screenshot_dir: std::path::PathBuf,
+    /// What the frame shows at the start (also switchable in the panel).
+    #[arg(long, value_enum, default_value_t = ShowArg::Image)]
+    pub show: ShowArg,
+    /// Draw the attenuation planes as lines at the start (part of the panel's drawing, so not
+    /// with --no-ui).
+    #[arg(long)]
+    pub plane_lines: bool,
+    /// Seconds a frame may take on the GPU (above 0). A frame past it: the window shows the
+    /// error in its panel and goes on, on a new device; a scripted run fails with it.
+    #[arg(long, value_name = "S", default_value = "60", value_parser = parse_frame_timeout)]
+    pub frame_timeout: std::time::Duration,
+}
+
+/// What the viewer's frame shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ShowArg {
+    /// The final image.
+    Image,
+    /// The floor's stencil mask, white on black (as --debug-view stencil-mask).
+    StencilMask,
+    /// The reflection buffer after the attenuation pass, before the blur, at its resolution.
+    ReflectionBuffer,
+    /// The reflection buffer after the blur.
+    BlurredReflection,
+}
+
+fn parse_frames(s: &str) -> Result<u32, String> {
+    let n: u32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("frame count `{s}` is not a whole number"))?;
+    if !(1..=1_000_000).contains(&n) {
+        return Err(format!("frame count {n} is not in 1..=1000000"));
+    }
+    Ok(n)
 }
 
 #[cfg(test)]
