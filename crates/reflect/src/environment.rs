@@ -9,6 +9,7 @@
 //! lookup for an engine's own shaders (a background, image-based lighting), bound as group 1
 //! with [`EnvironmentMap::bind_group`].
 
+use crate::bindings::{sampler_entry, texture_entry, uniform_entry};
 use crate::fullscreen::{color_pass, ColorTarget, Fullscreen, FullscreenPipeline};
 use crate::{shaders, ReflectError};
 
@@ -108,42 +109,14 @@ pub struct EnvironmentMap {
 
 /// The layout of group 1 of every shader that includes environment.wgsl.
 pub(crate) fn environment_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let fragment = wgpu::ShaderStages::FRAGMENT;
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("glossy environment"),
         entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: fragment,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(size_of::<EnvironmentUniforms>() as u64),
-                },
-                count: None,
-            },
+            uniform_entry(0, size_of::<EnvironmentUniforms>()),
             texture_entry(1, true),
-            wgpu::BindGroupLayoutEntry {
-                binding: 2,
-                visibility: fragment,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
+            sampler_entry(2),
         ],
     })
-}
-
-fn texture_entry(binding: u32, filterable: bool) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    }
 }
 
 /// The equirectangular sampler: wraps around the vertical seam, clamps at the poles.
@@ -218,12 +191,7 @@ impl Prefilter {
             },
             count: None,
         };
-        let sampler = wgpu::BindGroupLayoutEntry {
-            binding: 2,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-            count: None,
-        };
+        let sampler = sampler_entry(2);
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glossy environment prefilter"),
             entries: &[uniform, texture_entry(1, true), sampler],

@@ -10,6 +10,7 @@
 //! and its sampler, made once), group 3 the frame's ([`RoughnessTable`]: the factors and the
 //! map as a uniform, and the lobe table, recomputed only when the index of refraction changes).
 
+use crate::bindings::{sampler_entry, texture_entry, uniform_entry};
 use crate::{GgxMaterial, ReflectError};
 use glossy_optics::{GgxTable, GGX_THETA_BINS};
 
@@ -101,42 +102,13 @@ pub struct FloorTextures {
 
 /// The layout of group 2 of `fs_textured`: the engine's texture and sampler.
 pub(crate) fn floor_textures_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let fragment = wgpu::ShaderStages::FRAGMENT;
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("glossy floor textures"),
         entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: fragment,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 1,
-                visibility: fragment,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 2,
-                visibility: fragment,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 3,
-                visibility: fragment,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
+            texture_entry(0, true),
+            sampler_entry(1),
+            texture_entry(2, true),
+            sampler_entry(3),
         ],
     })
 }
@@ -170,32 +142,11 @@ fn flat_normal_map(device: &wgpu::Device) -> (wgpu::TextureView, wgpu::Sampler) 
 
 /// The layout of group 3 of `fs_textured`: the frame's uniform and lobe table.
 pub(crate) fn roughness_table_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let fragment = wgpu::ShaderStages::FRAGMENT;
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("glossy roughness table"),
         entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: fragment,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(
-                        size_of::<FloorMaterialUniforms>() as u64
-                    ),
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 1,
-                visibility: fragment,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            },
+            uniform_entry(0, size_of::<FloorMaterialUniforms>()),
+            texture_entry(1, false),
         ],
     })
 }

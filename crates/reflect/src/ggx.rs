@@ -3,6 +3,7 @@
 //! directional albedo. The lobe's numbers come from [`glossy_optics::GgxTable`], recomputed only
 //! when the roughness or the index of refraction changes.
 
+use crate::bindings::{sampler_entry, texture_entry, uniform_entry};
 use crate::floor_textures::{FloorTextures, RoughnessTable};
 use crate::fullscreen::{Fullscreen, FullscreenPipeline};
 use crate::view::{CameraView, ReflectedView, ReflectorPlane};
@@ -288,40 +289,14 @@ impl GgxPipelines {
         sampled_layout: &wgpu::BindGroupLayout,
         color_format: wgpu::TextureFormat,
     ) -> Self {
-        let fragment = wgpu::ShaderStages::FRAGMENT;
-        let uniform = |binding: u32, size: usize| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: fragment,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: wgpu::BufferSize::new(size as u64),
-            },
-            count: None,
-        };
-        let texture = |binding: u32, filterable: bool| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: fragment,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
         let filter_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glossy ggx filter"),
             entries: &[
-                uniform(0, size_of::<GgxUniforms>()),
-                uniform(1, size_of::<GgxTableUniforms>()),
-                texture(2, true),
-                texture(3, false),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 4,
-                    visibility: fragment,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
+                uniform_entry(0, size_of::<GgxUniforms>()),
+                uniform_entry(1, size_of::<GgxTableUniforms>()),
+                texture_entry(2, true),
+                texture_entry(3, false),
+                sampler_entry(4),
             ],
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {

@@ -170,6 +170,7 @@
 //! # let _ = instance; }
 //! ```
 
+mod bindings;
 mod composite;
 pub mod culling;
 mod environment;
