@@ -146,15 +146,7 @@ fn render(dir: &Path, scene: &Path) -> (RgbaImage, Vec<String>) {
 /// World x of the floor point under pixel `(column, row)`, if the pixel sees the floor in front
 /// of the bar's plane.
 fn floor_x(column: u32, row: u32) -> Option<f32> {
-    let aspect = SIZE.0 as f32 / SIZE.1 as f32;
-    let clip_from_world = Mat4::perspective_rh(FOV_DEG.to_radians(), aspect, 0.05, 500.0)
-        * Mat4::look_at_rh(EYE, TARGET, Vec3::Y);
-    let world_from_clip = clip_from_world.inverse();
-    let ndc_x = (column as f32 + 0.5) / SIZE.0 as f32 * 2.0 - 1.0;
-    let ndc_y = 1.0 - (row as f32 + 0.5) / SIZE.1 as f32 * 2.0;
-    let near = world_from_clip.project_point3(Vec3::new(ndc_x, ndc_y, 0.0));
-    let far = world_from_clip.project_point3(Vec3::new(ndc_x, ndc_y, 1.0));
-    let dir = (far - near).normalize();
+    let (near, dir) = eye_ray(column, row);
     if dir.y >= -1e-4 {
         return None;
     }

@@ -624,32 +624,55 @@ fn lobe_row_rough(theta: f32, roughness: f32) -> LobeRow {
     return row;
 }
 
-// The floor texture's coordinates of the world point where the eye ray through `uv` meets the
-// reflector.
-fn floor_texture_uv(uv: vec2<f32>) -> vec2<f32> {
-    let p = vec4<f32>(floor_hit(uv).point, 1.0);
-    return vec2<f32>(dot(floor_material.uv_from_world_u, p), dot(floor_material.uv_from_world_v, p));
+// A reflection texel's footprint on the floor: where the eye rays through it and through its
+// right and lower neighbours meet the reflector (exact for a plane). Computed once per texel
+// and mapped into each floor texture's coordinates by that texture's affine map.
+struct Footprint {
+    centre: vec4<f32>,
+    right: vec4<f32>,
+    down: vec4<f32>,
+}
+
+fn footprint_at(frag: vec2<f32>) -> Footprint {
+    let texel = u.target_size.zw;
+    var f: Footprint;
+    f.centre = vec4<f32>(floor_hit(frag * texel).point, 1.0);
+    f.right = vec4<f32>(floor_hit((frag + vec2<f32>(1.0, 0.0)) * texel).point, 1.0);
+    f.down = vec4<f32>(floor_hit((frag + vec2<f32>(0.0, 1.0)) * texel).point, 1.0);
+    return f;
+}
+
+// A footprint in a texture's coordinates: the centre's uv and its change to the neighbours.
+struct TextureFootprint {
+    uv: vec2<f32>,
+    ddx: vec2<f32>,
+    ddy: vec2<f32>,
+}
+
+fn mapped(f: Footprint, u_row: vec4<f32>, v_row: vec4<f32>) -> TextureFootprint {
+    var t: TextureFootprint;
+    t.uv = vec2<f32>(dot(u_row, f.centre), dot(v_row, f.centre));
+    t.ddx = vec2<f32>(dot(u_row, f.right), dot(v_row, f.right)) - t.uv;
+    t.ddy = vec2<f32>(dot(u_row, f.down), dot(v_row, f.down)) - t.uv;
+    return t;
 }
 
 // Most fetches of the floor texture per texel along the major axis of its footprint.
 const MATERIAL_TAPS: u32 = 4u;
 
-// (perceptual roughness, metalness) of the floor under the texel at `frag`: the texture's mean
-// over the texel's footprint on the floor, times the factors. The footprint is the coordinates'
-// change to the neighbouring texels (exact for a plane); towards the horizon it is long and
+// (perceptual roughness, metalness) of the floor under the texel of footprint `f`: the
+// texture's mean over the footprint, times the factors. Towards the horizon the footprint is long and
 // thin, so the mean is taken anisotropically here, by up to MATERIAL_TAPS fetches along its
 // major axis at the minor axis's level, rather than left to the sampler (whose anisotropy
 // is 1 on drivers where 8x hangs, and which would then blur a texel's roughness over its
 // footprint's long side: a rough stripe's roughness bleeding sideways near the horizon).
-fn floor_material_at(frag: vec2<f32>) -> vec2<f32> {
-    let texel = u.target_size.zw;
-    let uv = floor_texture_uv(frag * texel);
-    let ddx = floor_texture_uv((frag + vec2<f32>(1.0, 0.0)) * texel) - uv;
-    let ddy = floor_texture_uv((frag + vec2<f32>(0.0, 1.0)) * texel) - uv;
-    let lx = length(ddx);
-    let ly = length(ddy);
-    let major = select(ddy, ddx, lx >= ly);
-    let minor = select(ddx, ddy, lx >= ly);
+fn floor_material_at(f: Footprint) -> vec2<f32> {
+    let t = mapped(f, floor_material.uv_from_world_u, floor_material.uv_from_world_v);
+    let uv = t.uv;
+    let lx = length(t.ddx);
+    let ly = length(t.ddy);
+    let major = select(t.ddy, t.ddx, lx >= ly);
+    let minor = select(t.ddx, t.ddy, lx >= ly);
     let taps = u32(clamp(ceil(length(major) / max(length(minor), 1e-12)), 1.0, f32(MATERIAL_TAPS)));
     let step = major / f32(taps);
     var sum = vec4<f32>(0.0);
@@ -661,20 +684,12 @@ fn floor_material_at(frag: vec2<f32>) -> vec2<f32> {
     return clamp(vec2<f32>(s.g, s.b) * floor_material.params.xy, vec2<f32>(0.0), vec2<f32>(1.0));
 }
 
-// The normal map's coordinates of the floor point under reflection texel `frag`.
-fn normal_uv(frag: vec2<f32>) -> vec2<f32> {
-    let p = vec4<f32>(floor_hit(frag * u.target_size.zw).point, 1.0);
-    return vec2<f32>(dot(floor_material.normal_uv_from_world_u, p), dot(floor_material.normal_uv_from_world_v, p));
-}
-
-// The floor's perturbed normal (world space) under the texel at `frag`: the normal map's mean
+// The floor's perturbed normal (world space) under the texel of footprint `f`: the normal map's mean
 // over the texel's footprint, scaled as glTF says (X and Y by `scale`), in the frame the Khronos
 // sample viewer builds without tangents: T along increasing u in the plane, B = N x T.
-fn floor_normal_at(frag: vec2<f32>) -> vec3<f32> {
-    let uv = normal_uv(frag);
-    let ddx = normal_uv(frag + vec2<f32>(1.0, 0.0)) - uv;
-    let ddy = normal_uv(frag + vec2<f32>(0.0, 1.0)) - uv;
-    let c = textureSampleGrad(floor_normal, floor_normal_sampler, uv, ddx, ddy).xyz * 2.0 - 1.0;
+fn floor_normal_at(f: Footprint) -> vec3<f32> {
+    let t = mapped(f, floor_material.normal_uv_from_world_u, floor_material.normal_uv_from_world_v);
+    let c = textureSampleGrad(floor_normal, floor_normal_sampler, t.uv, t.ddx, t.ddy).xyz * 2.0 - 1.0;
     let tangent_space = vec3<f32>(c.xy * floor_material.normal_params.x, max(c.z, 1e-3));
     let n = u.plane.xyz;
     // dP/du within the plane: orthogonal to the gradient of v, one unit of u along it.
@@ -793,11 +808,12 @@ fn perturbed(t: Texel, normal: vec3<f32>) -> Texel {
 @fragment
 fn fs_textured(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let geometric = texel_geometry(frag);
-    let material = floor_material_at(frag.xy);
+    let footprint = footprint_at(frag.xy);
+    let material = floor_material_at(footprint);
     var t = geometric;
     var cos_theta = t.cos_theta;
     if NORMAL_MAP && t.ok {
-        let normal = floor_normal_at(frag.xy);
+        let normal = floor_normal_at(footprint);
         // Fresnel and the lobe see the view ray against the perturbed normal.
         cos_theta = clamp(-dot(t.hit.dir, normal), 0.0, 1.0);
         t = perturbed(t, normal);
